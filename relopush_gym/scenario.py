@@ -1,0 +1,208 @@
+"""Frozen scenario types: the single problem description read by the env and the planner.
+
+A :class:`Scenario` holds the workspace, the car's start pose (rear axle), the boxes, the goal
+locations and the fixed box -> goal assignment. It is validated on construction: every problem
+raises :class:`ScenarioError`, whose ``problems`` name the field and value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from relopush_gym.geometry import (
+    outside_depth,
+    polygons_overlap_depth,
+    rect_corners,
+    square_corners,
+    wrap_to_pi,
+)
+from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+
+#: Overlaps deeper than this [m] are rejected; physics resolves anything smaller.
+OVERLAP_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    """One reason a scenario is invalid: where (``line``, ``field``), the value and why."""
+
+    field: str
+    value: str
+    reason: str
+    line: int | None = None
+    path: str | None = None
+
+    def __str__(self) -> str:
+        where = f"{self.path or '<input>'}:{self.line}: " if self.line is not None else ""
+        return f"{where}{self.field}={self.value}: {self.reason}"
+
+
+class ScenarioError(ValueError):
+    """A scenario or instance file is invalid; ``problems`` lists every reason found."""
+
+    def __init__(self, problems: list[Problem]) -> None:
+        self.problems = list(problems)
+        shown = "; ".join(str(p) for p in self.problems[:5])
+        more = f" (+{len(self.problems) - 5} more)" if len(self.problems) > 5 else ""
+        super().__init__(f"invalid scenario: {shown}{more}")
+
+
+@dataclass(frozen=True, slots=True)
+class Placement:
+    """A named box or goal: centre ``(x, y)`` [m], yaw ``th`` [rad], ``n_sides`` pushing sides."""
+
+    name: str
+    x: float
+    y: float
+    th: float = 0.0
+    n_sides: int = 4
+
+    @property
+    def pose(self) -> np.ndarray:
+        """The pose ``(x, y, th)`` as a float64 array."""
+        return np.array([self.x, self.y, self.th])
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """A rearrangement problem.
+
+    Attributes:
+        boxes: The boxes in their start placements.
+        goals: The goal locations.
+        assignment: ``(box name, goal name)`` pairs, a bijection between boxes and goals.
+        robot: Start pose of the car's rear axle ``(x, y, yaw)``.
+        workspace: The walled rectangle.
+        car: The car; its footprint must start inside the walls and clear of boxes.
+        box_spec: The cubes.
+    """
+
+    boxes: tuple[Placement, ...]
+    goals: tuple[Placement, ...]
+    assignment: tuple[tuple[str, str], ...]
+    robot: tuple[float, float, float]
+    workspace: Workspace = field(default_factory=Workspace)
+    car: CarSpec = field(default_factory=CarSpec)
+    box_spec: BoxSpec = field(default_factory=BoxSpec)
+
+    def __post_init__(self) -> None:
+        problems = validate(self)
+        if problems:
+            raise ScenarioError(problems)
+
+    @property
+    def n_boxes(self) -> int:
+        """Number of boxes."""
+        return len(self.boxes)
+
+    def box_poses(self) -> np.ndarray:
+        """``(N, 3)`` box poses in ``boxes`` order."""
+        return np.array([b.pose for b in self.boxes]).reshape(-1, 3)
+
+    def goal_poses(self) -> np.ndarray:
+        """``(N, 3)`` goal poses ordered like ``boxes`` (the goal assigned to each box)."""
+        goals = {g.name: g for g in self.goals}
+        target = dict(self.assignment)
+        return np.array([goals[target[b.name]].pose for b in self.boxes]).reshape(-1, 3)
+
+    def with_state(self, robot: np.ndarray, box_poses: np.ndarray) -> Scenario:
+        """The same problem from another world state (for re-planning mid-episode)."""
+        boxes = tuple(
+            replace(b, x=float(p[0]), y=float(p[1]), th=float(p[2]))
+            for b, p in zip(self.boxes, np.asarray(box_poses), strict=True)
+        )
+        r = np.asarray(robot, dtype=np.float64)
+        return replace(self, boxes=boxes, robot=(float(r[0]), float(r[1]), float(r[2])))
+
+
+def robot_corners(pose: np.ndarray, car: CarSpec) -> np.ndarray:
+    """``(N, 4, 2)`` corners of the car body (rear axle frame) at ``(N, 3)`` poses."""
+    return rect_corners(pose, car.front, car.back, car.half_width)
+
+
+def _finite_problems(s: Scenario) -> list[Problem]:
+    out = []
+    for kind, items in (("boxes", s.boxes), ("goals", s.goals)):
+        for p in items:
+            for attr in ("x", "y", "th"):
+                v = getattr(p, attr)
+                if not isinstance(v, (int, float)) or not math.isfinite(v):
+                    out.append(Problem(f"{kind}.{p.name}.{attr}", repr(v), "not a finite number"))
+            if p.n_sides < 1:
+                out.append(Problem(f"{kind}.{p.name}.n_sides", str(p.n_sides), "must be >= 1"))
+    for i, v in enumerate(s.robot):
+        if not isinstance(v, (int, float)) or not math.isfinite(v):
+            out.append(Problem(f"robot[{i}]", repr(v), "not a finite number"))
+    return out
+
+
+def _assignment_problems(s: Scenario) -> list[Problem]:
+    out = []
+    box_names = [b.name for b in s.boxes]
+    goal_names = [g.name for g in s.goals]
+    for kind, names in (("boxes", box_names), ("goals", goal_names)):
+        dups = sorted({n for n in names if names.count(n) > 1})
+        if dups:
+            out.append(Problem(kind, ",".join(dups), "duplicate names"))
+    if not s.boxes:
+        out.append(Problem("boxes", "", "at least one box is required"))
+    srcs = [a for a, _ in s.assignment]
+    dsts = [b for _, b in s.assignment]
+    if sorted(srcs) != sorted(set(box_names)) or len(srcs) != len(box_names):
+        out.append(Problem("assign", repr(s.assignment), "must assign every box exactly once"))
+    if len(set(dsts)) != len(dsts) or not set(dsts) <= set(goal_names):
+        out.append(Problem("assign", repr(s.assignment), "goals must be distinct, known names"))
+    return out
+
+
+def _geometry_problems(s: Scenario) -> list[Problem]:
+    out = []
+    ws, size = s.workspace, s.box_spec.size
+    bodies = [(f"boxes.{b.name}", square_corners(b.pose, size)[0]) for b in s.boxes]
+    bodies.append(("robot", robot_corners(np.array(s.robot), s.car)[0]))
+    for name, poly in bodies:
+        depth = float(outside_depth(poly[None], ws.width, ws.height)[0])
+        if depth > OVERLAP_TOLERANCE:
+            out.append(Problem(name, f"{depth:.4f} m", "sticks out of the workspace"))
+    for i in range(len(bodies)):
+        for j in range(i + 1, len(bodies)):
+            depth = polygons_overlap_depth(bodies[i][1], bodies[j][1])
+            if depth > OVERLAP_TOLERANCE:
+                out.append(Problem(f"{bodies[i][0]}|{bodies[j][0]}", f"{depth:.4f} m", "overlap"))
+    for g in s.goals:
+        if not ws.contains_point(g.x, g.y):
+            out.append(Problem(f"goals.{g.name}", f"({g.x}, {g.y})", "centre outside workspace"))
+    return out
+
+
+def validate(s: Scenario) -> list[Problem]:
+    """Every problem with ``s``: non-finite numbers, names, assignment, bounds and overlaps."""
+    problems = _finite_problems(s) + _assignment_problems(s)
+    if problems:
+        return problems
+    return _geometry_problems(s)
+
+
+def fit_goals(s: Scenario, margin: float = 0.01) -> Scenario:
+    """Move goals whose box would cross a wall just inside it, ``margin`` [m] from the wall.
+
+    The paper's ``data_2o1r`` puts goal d1 about 2 cm from the workspace corner, where a
+    0.15 m cube cannot physically sit; the original planner bounded only reference points.
+    This is a documented deviation: such goals shift by at most ``size / 2 + margin``.
+    """
+    lo = s.box_spec.size / 2.0 + margin
+    ws = s.workspace
+    goals = tuple(
+        replace(g, x=float(np.clip(g.x, lo, ws.width - lo)), y=float(np.clip(g.y, lo, ws.height - lo)))
+        for g in s.goals
+    )
+    return replace(s, goals=goals)
+
+
+def normalized(s: Scenario) -> Scenario:
+    """``s`` with the robot yaw wrapped to [-pi, pi)."""
+    x, y, yaw = s.robot
+    return replace(s, robot=(x, y, float(wrap_to_pi(yaw))))
