@@ -21,9 +21,6 @@ from relopush_gym.geometry import (
 )
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
 
-#: Overlaps deeper than this [m] are rejected; physics resolves anything smaller.
-OVERLAP_TOLERANCE = 1e-3
-
 
 @dataclass(frozen=True, slots=True)
 class Problem:
@@ -78,6 +75,9 @@ class Scenario:
         workspace: The walled rectangle.
         car: The car; its footprint must start inside the walls and clear of boxes.
         box_spec: The cubes.
+        overlap_tolerance: Overlaps and wall crossings deeper than this [m] are rejected. 1 mm
+            for problem files (physics resolves anything smaller); :meth:`with_state` uses the
+            simulator's own contact tolerance (1 cm) so a mid-episode snapshot is accepted.
     """
 
     boxes: tuple[Placement, ...]
@@ -87,6 +87,7 @@ class Scenario:
     workspace: Workspace = field(default_factory=Workspace)
     car: CarSpec = field(default_factory=CarSpec)
     box_spec: BoxSpec = field(default_factory=BoxSpec)
+    overlap_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
         problems = validate(self)
@@ -108,14 +109,17 @@ class Scenario:
         target = dict(self.assignment)
         return np.array([goals[target[b.name]].pose for b in self.boxes]).reshape(-1, 3)
 
-    def with_state(self, robot: np.ndarray, box_poses: np.ndarray) -> Scenario:
+    def with_state(
+        self, robot: np.ndarray, box_poses: np.ndarray, overlap_tolerance: float = 0.01
+    ) -> Scenario:
         """The same problem from another world state (for re-planning mid-episode)."""
         boxes = tuple(
             replace(b, x=float(p[0]), y=float(p[1]), th=float(p[2]))
             for b, p in zip(self.boxes, np.asarray(box_poses), strict=True)
         )
         r = np.asarray(robot, dtype=np.float64)
-        return replace(self, boxes=boxes, robot=(float(r[0]), float(r[1]), float(r[2])))
+        robot_pose = (float(r[0]), float(r[1]), float(r[2]))
+        return replace(self, boxes=boxes, robot=robot_pose, overlap_tolerance=overlap_tolerance)
 
 
 def robot_corners(pose: np.ndarray, car: CarSpec) -> np.ndarray:
@@ -165,12 +169,12 @@ def _geometry_problems(s: Scenario) -> list[Problem]:
     bodies.append(("robot", robot_corners(np.array(s.robot), s.car)[0]))
     for name, poly in bodies:
         depth = float(outside_depth(poly[None], ws.width, ws.height)[0])
-        if depth > OVERLAP_TOLERANCE:
+        if depth > s.overlap_tolerance:
             out.append(Problem(name, f"{depth:.4f} m", "sticks out of the workspace"))
     for i in range(len(bodies)):
         for j in range(i + 1, len(bodies)):
             depth = polygons_overlap_depth(bodies[i][1], bodies[j][1])
-            if depth > OVERLAP_TOLERANCE:
+            if depth > s.overlap_tolerance:
                 out.append(Problem(f"{bodies[i][0]}|{bodies[j][0]}", f"{depth:.4f} m", "overlap"))
     for g in s.goals:
         if not ws.contains_point(g.x, g.y):
