@@ -1,0 +1,1 @@
+"""agents: evaluation against the expert, RL baselines, demonstrations and the hardware adapter."""

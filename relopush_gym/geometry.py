@@ -106,7 +106,8 @@ def polygons_overlap_depth(a: ArrayLike, b: ArrayLike) -> float:
         normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         proj_a, proj_b = pa @ normals.T, pb @ normals.T
-        overlap = np.minimum(proj_a.max(0), proj_b.max(0)) - np.maximum(proj_a.min(0), proj_b.min(0))
+        hi = np.minimum(proj_a.max(0), proj_b.max(0))
+        overlap = hi - np.maximum(proj_a.min(0), proj_b.min(0))
         depth = min(depth, float(overlap.min()))
         if depth <= 0.0:
             return 0.0

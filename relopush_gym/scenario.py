@@ -200,7 +200,9 @@ def fit_goals(s: Scenario, margin: float = 0.01) -> Scenario:
     lo = s.box_spec.size / 2.0 + margin
     ws = s.workspace
     goals = tuple(
-        replace(g, x=float(np.clip(g.x, lo, ws.width - lo)), y=float(np.clip(g.y, lo, ws.height - lo)))
+        replace(
+            g, x=float(np.clip(g.x, lo, ws.width - lo)), y=float(np.clip(g.y, lo, ws.height - lo))
+        )
         for g in s.goals
     )
     return replace(s, goals=goals)

@@ -13,7 +13,7 @@ import sys
 
 #: subcommand -> (module under ``scripts``, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "run": ("run_cmd", "plan and execute one episode with the expert; print metrics, write a plot/video"),
+    "run": ("run_cmd", "plan and execute one episode with the expert; print metrics, write media"),
     "plan": ("plan_cmd", "plan one paper instance and print its metrics"),
     "bench": ("bench_cmd", "benchmark planners on instance files (Tables I and II)"),
     "eval": ("eval_cmd", "evaluate a policy in the env over many episodes (Table III)"),
