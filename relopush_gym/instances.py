@@ -54,7 +54,10 @@ def _placements(body: str, group: str) -> tuple[Placement, ...]:
         name = parts[0].strip()
         if not name:
             raise _LineError(f"{group}[{k}].name", repr(item), "empty name")
-        x, y, th = (_number(v, f"{group}.{name}.{f}") for v, f in zip(parts[1:4], "x y th".split(), strict=True))
+        x, y, th = (
+            _number(v, f"{group}.{name}.{f}")
+            for v, f in zip(parts[1:4], ("x", "y", "th"), strict=True)
+        )
         n = _number(parts[4], f"{group}.{name}.n_sides")
         if n != int(n) or n < 1:
             raise _LineError(f"{group}.{name}.n_sides", parts[4], "must be a positive integer")
@@ -83,7 +86,8 @@ def _scenario_from_groups(g: dict[str, str], workspace: Workspace, car: CarSpec,
     robot_txt = g["robot"].split(";")[0].split(",")
     if len(robot_txt) != 3:
         raise _LineError("robot", repr(g["robot"]), "expected x,y,yaw")
-    robot = tuple(_number(v, f"robot.{f}") for v, f in zip(robot_txt, ("x", "y", "yaw"), strict=True))
+    fields = ("x", "y", "yaw")
+    robot = tuple(_number(v, f"robot.{f}") for v, f in zip(robot_txt, fields, strict=True))
     pairs = []
     for k, item in enumerate(filter(None, g["assign"].split(";"))):
         parts = [p.strip() for p in item.split(",")]
