@@ -1,0 +1,148 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ompl import base as ob
+
+from planners import dubins as D
+from planners.collision import CollisionWorld, Footprint
+from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+
+RHO = 0.29 / np.tan(0.185)
+N_PAIRS = 2000
+
+
+def _random_poses(rng: np.random.Generator, n: int) -> np.ndarray:
+    return np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5.2, n),
+                            rng.uniform(-np.pi, np.pi, n)])
+
+
+def _ang(a: np.ndarray | float) -> np.ndarray:
+    return np.abs((np.asarray(a) + np.pi) % (2 * np.pi) - np.pi)
+
+
+@pytest.fixture
+def pairs(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    return _random_poses(rng, N_PAIRS), _random_poses(rng, N_PAIRS)
+
+
+def _ompl_state(space: ob.DubinsStateSpace, q: np.ndarray) -> ob.State:
+    s = space.allocState()
+    s.setX(float(q[0]))
+    s.setY(float(q[1]))
+    s.setYaw(float(q[2]))
+    return s
+
+
+def test_length_and_interpolation_match_ompl(pairs: tuple[np.ndarray, np.ndarray]) -> None:
+    q0, q1 = pairs
+    batch = D.shortest(q0, q1, RHO)
+    space = ob.DubinsStateSpace(RHO)
+    out = space.allocState()
+    for i in range(N_PAIRS):
+        a, b = _ompl_state(space, q0[i]), _ompl_state(space, q1[i])
+        assert abs(space.distance(a, b) - batch.length[i]) < 1e-9
+        ts = (0.0, 0.25, 0.5, 0.9, 1.0) if i < 500 else (0.5,)
+        ours = D.interpolate(q0[i], batch.word[i], batch.segments[i], RHO,
+                             np.array(ts) * batch.length[i])
+        for t, p in zip(ts, ours, strict=True):
+            space.interpolate(a, b, t, out)
+            assert abs(out.getX() - p[0]) < 1e-9 and abs(out.getY() - p[1]) < 1e-9
+            assert _ang(out.getYaw() - p[2]) < 1e-9
+
+
+def test_length_properties(pairs: tuple[np.ndarray, np.ndarray]) -> None:
+    q0, q1 = pairs
+    batch = D.shortest(q0, q1, RHO)
+    euclid = np.hypot(*(q1[:, :2] - q0[:, :2]).T)
+    assert np.all(batch.length >= euclid - 1e-12)
+    assert np.all(batch.segments >= 0.0)
+    np.testing.assert_allclose(batch.segments.sum(1), batch.length, rtol=0, atol=1e-12)
+    assert set(np.unique(batch.word)) <= set(range(6))
+    assert np.all(D.shortest(q0, q0, RHO).length < 1e-12)
+
+
+def test_samples_endpoints_spacing_curvature(pairs: tuple[np.ndarray, np.ndarray]) -> None:
+    q0, q1 = pairs
+    batch = D.shortest(q0, q1, RHO)
+    step = 0.05
+    for i in range(N_PAIRS):
+        pts = D.sample(q0[i], batch.word[i], batch.segments[i], RHO, step)
+        assert np.abs(pts[0, :2] - q0[i, :2]).max() < 1e-9 and _ang(pts[0, 2] - q0[i, 2]) < 1e-9
+        assert np.abs(pts[-1, :2] - q1[i, :2]).max() < 1e-9
+        assert _ang(pts[-1, 2] - q1[i, 2]) < 1e-9
+        ds = batch.length[i] / (len(pts) - 1)
+        assert ds <= step + 1e-12
+        chord = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+        assert chord.max() <= ds + 1e-9
+        dyaw = _ang(np.diff(pts[:, 2]))
+        assert dyaw.max() / ds <= (1.0 / RHO) * (1 + 1e-6)
+
+
+def test_shortest_one_and_path() -> None:
+    q0, q1 = np.array([0.0, 0.0, 0.0]), np.array([3.0, 0.0, 0.0])
+    length, word, seg = D.shortest_one(q0, q1, 1.0)
+    assert length == pytest.approx(3.0) and word in (D.DubinsWord.LSL, D.DubinsWord.RSR)
+    assert seg == pytest.approx([0.0, 3.0, 0.0])
+    pts = D.path(q0, q1, 1.0, 0.1)
+    assert len(pts) == 31 and pts[-1] == pytest.approx(q1)
+    # a U-turn: left arc of pi at radius 1 ends 2 m to the left, heading back
+    length, word, seg = D.shortest_one(q0, np.array([0.0, 2.0, np.pi]), 1.0)
+    assert length == pytest.approx(np.pi) and word == D.DubinsWord.LSL
+
+
+def test_word_order_is_ompl() -> None:
+    assert [w.name for w in D.DubinsWord] == ["LSL", "RSR", "RSL", "LSR", "RLR", "LRL"]
+
+
+def test_is_long_path_hand_checked() -> None:
+    q0 = np.zeros((6, 3))
+    q0[:, 2] = [0, 0, 0, np.pi / 2, np.pi / 2, 0]
+    q1 = np.array([[10.0, 0, 0], [1.0, 0, np.pi], [3.0, 0, np.pi],
+                   [3.9, 0, np.pi / 2], [4.1, 0, np.pi / 2], [0.0, 4.5, np.pi / 2]])
+    # thresholds: 0-10, 2-1, 2-3, 4-3.9, 4-4.1, (1+1+sqrt(4-0))-4.5
+    assert D.is_long_path(q0, q1, 1.0).tolist() == [True, False, True, False, True, True]
+    assert D.is_long_path(q0[:1], q1[:1] * 0.1, 2.0).tolist() == [True]
+
+
+def test_bad_input_rejected() -> None:
+    good = np.zeros(3)
+    with pytest.raises(ValueError, match="NaN"):
+        D.shortest(np.array([np.nan, 0, 0]), good, 1.0)
+    with pytest.raises(ValueError, match="NaN"):
+        D.is_long_path(good, np.array([0, np.inf, 0]), 1.0)
+    with pytest.raises(ValueError):
+        D.shortest(good, good, 0.0)
+    with pytest.raises(ValueError):
+        D.shortest(np.zeros((2, 3)), np.zeros((3, 3)), 1.0)
+    with pytest.raises(ValueError):
+        D.sample(good, 0, [1.0, 1.0, 1.0], 1.0, 0.0)
+    with pytest.raises(ValueError):
+        D.sample(good, 7, [1.0, 1.0, 1.0], 1.0, 0.1)
+
+
+def test_edges_free_matches_sample_and_check(rng: np.random.Generator) -> None:
+    car, box = CarSpec(), BoxSpec()
+    fp = Footprint.pushing(car, box)
+    boxes = _random_poses(rng, 6)
+    world = CollisionWorld(Workspace(4.0, 5.2), boxes, box_size=box.size)
+    q0, q1 = _random_poses(rng, 300), _random_poses(rng, 300)
+    ahead = rng.uniform(0.3, 1.5, 150)  # half the edges: short forward pushes, mostly free
+    q1[:150, 0] = q0[:150, 0] + ahead * np.cos(q0[:150, 2])
+    q1[:150, 1] = q0[:150, 1] + ahead * np.sin(q0[:150, 2])
+    q1[:150, 2] = q0[:150, 2] + rng.uniform(-0.3, 0.3, 150)
+    ignore = rng.integers(-1, 6, size=(300, 2))
+    free, length = D.edges_free(q0, q1, RHO, 0.05, world, fp, ignore)
+    batch = D.shortest(q0, q1, RHO)
+    np.testing.assert_allclose(length, batch.length, atol=1e-12)
+    for i in range(300):
+        pts = D.sample(q0[i], batch.word[i], batch.segments[i], RHO, 0.05)
+        assert free[i] == world.path_free(pts, fp, ignore=ignore[i])
+    assert 30 < free.sum() < 270
+    # a short, clear straight push inside the room is free; the ignore list matters
+    start, end = np.array([[1.0, 1.0, 0.0]]), np.array([[2.5, 1.0, 0.0]])
+    blocker = CollisionWorld(Workspace(4.0, 5.2), np.array([[2.0, 1.0, 0.0]]))
+    assert D.edges_free(start, end, RHO, 0.05, blocker, fp)[0].tolist() == [False]
+    assert D.edges_free(start, end, RHO, 0.05, blocker, fp, np.array([[0]]))[0].tolist() == [True]
+    with pytest.raises(ValueError):
+        D.edges_free(start, end, RHO, 0.05, blocker, fp, np.array([[3]]))
