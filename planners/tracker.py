@@ -69,33 +69,38 @@ class TrackerConfig:
                 raise ValueError(f"TrackerConfig.{name} must be finite and > 0, got {value!r}")
 
 
-def split_runs(path: FloatArray, direction: NDArray[np.int8]) -> list[tuple[FloatArray, int]]:
-    """Split a path into runs of constant driving direction, each with its direction.
-
-    Consecutive runs share the cusp pose, so the car stops at a cusp and sets off the other
-    way. Runs of a single pose (no motion) are dropped.
+def run_slices(direction: NDArray[np.int8]) -> list[tuple[int, int, int]]:
+    """Index ranges of the constant-direction runs of a path.
 
     Args:
-        path: ``(K, 3)`` rear-axle poses.
         direction: ``(K,)`` +1 forward / -1 reverse; entry ``k`` is the direction of the step
             from pose ``k`` to ``k + 1`` (the last entry is ignored), as in ``Segment``.
+
+    Returns:
+        ``(first, last, +1 | -1)`` per run: poses ``first..last`` inclusive. Consecutive runs
+        share the cusp pose, so the car stops at a cusp and sets off the other way.
+    """
+    d = np.asarray(direction).reshape(-1)
+    if d.shape[0] < 2:
+        return []
+    step_dir = np.where(d[:-1] < 0, -1, 1)
+    cusps = np.flatnonzero(np.diff(step_dir)) + 1
+    bounds = [0, *cusps.tolist(), step_dir.shape[0]]
+    return [(a, b, int(step_dir[a])) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+
+
+def split_runs(path: FloatArray, direction: NDArray[np.int8]) -> list[tuple[FloatArray, int]]:
+    """Split a path into runs of constant driving direction (see :func:`run_slices`).
+
+    Runs that do not move (zero length) are dropped.
 
     Returns:
         A list of ``(poses (k, 3), +1 | -1)``.
     """
     p = as_poses(path)
-    d = np.asarray(direction).reshape(-1)
-    if d.shape[0] != p.shape[0]:
-        raise ValueError(f"direction has {d.shape[0]} entries for {p.shape[0]} poses")
-    if p.shape[0] < 2:
-        return []
-    step_dir = np.where(d[:-1] < 0, -1, 1)
-    runs: list[tuple[FloatArray, int]] = []
-    start = 0
-    for i in range(1, step_dir.shape[0] + 1):
-        if i == step_dir.shape[0] or step_dir[i] != step_dir[start]:
-            runs.append((p[start:i + 1].copy(), int(step_dir[start])))
-            start = i
+    if np.asarray(direction).reshape(-1).shape[0] != p.shape[0]:
+        raise ValueError(f"direction has {np.size(direction)} entries for {p.shape[0]} poses")
+    runs = [(p[a:b + 1].copy(), d) for a, b, d in run_slices(direction)]
     return [r for r in runs if _run_length(r[0]) > 1e-9]
 
 
