@@ -1,0 +1,98 @@
+"""Typed configuration of the push planners (ReloPush, NPR, MP).
+
+Defaults are the reference values of ``relopush_reference.md`` (sections 2, 5-9) except where
+``docs/planner.md`` lists a deliberate deviation. ``paper_mode=True`` switches off every
+improvement beyond the paper so the benchmark can report both behaviours.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # hybrid_astar imports numba kernels; keep this module cheap to import
+    from planners.hybrid_astar import HybridAStarConfig
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerConfig:
+    """Parameters shared by all planners.
+
+    Attributes:
+        r_push: Minimum turning radius of the rear axle while pushing [m]
+            (0.29 / tan 0.185: the push-stable steering limit).
+        r_free: Minimum turning radius when not pushing [m] (0.29 / tan 0.28).
+        standoff: Gap between bumper and box face at the approach goal [m]; the car then drives
+            this far straight in to contact (counted as driven length).
+        retreat: How far the car backs out along its own push path after a push [m], so the
+            next Hybrid A* query starts clear of the box it just released.
+        sample_step: Spacing of path samples and collision checks [m].
+        wall_margin: The footprint must stay this far inside the walls [m].
+        obstacle_margin: Inflation of every obstacle square [m].
+        prerelocation: Repair invalid Short push edges by relocating the pushed box (ReloPush).
+        prereloc_step: Candidate spacing along each push direction [m] (reference: 0.1).
+        prereloc_any_edge: Also repair invalid Long edges (an improvement; the paper repairs
+            only Short ones).
+        max_prereloc_tries: Nearest candidates examined per invalid edge (0 = no limit).
+        blocker_removal: Relocate boxes sitting on intermediate graph vertices.
+        blocker_step: Step of the blocker relocation search [m].
+        blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
+            and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
+        retry_orders: On a dead end, retry with another first delivery (an improvement).
+        goal_tolerance: Position tolerance [m] of a delivered box (the env's).
+        yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
+        time_budget_s: Default per-instance planning budget [s].
+        hybrid_astar: Hybrid A* settings for free driving; ``None`` derives them from r_free.
+        paper_mode: Disable improvements beyond the paper (prereloc_any_edge, retry_orders).
+    """
+
+    r_push: float = 0.29 / math.tan(0.185)
+    r_free: float = 0.29 / math.tan(0.28)
+    standoff: float = 0.25
+    retreat: float = 0.25
+    sample_step: float = 0.05
+    wall_margin: float = 0.0
+    obstacle_margin: float = 0.0
+    prerelocation: bool = True
+    prereloc_step: float = 0.1
+    prereloc_any_edge: bool = True
+    max_prereloc_tries: int = 6
+    blocker_removal: bool = True
+    blocker_step: float = 0.1
+    blocker_clearance: float = 0.62
+    retry_orders: bool = True
+    goal_tolerance: float = 0.10
+    yaw_tolerance: float = math.radians(15.0)
+    time_budget_s: float = 10.0
+    hybrid_astar: HybridAStarConfig | None = None
+    paper_mode: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("r_push", "r_free", "sample_step", "prereloc_step", "blocker_step",
+                     "goal_tolerance", "yaw_tolerance", "time_budget_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"PlannerConfig.{name} must be finite and > 0, got {value!r}")
+        for name in ("standoff", "retreat", "wall_margin", "obstacle_margin",
+                     "blocker_clearance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"PlannerConfig.{name} must be finite and >= 0, got {value!r}")
+        if self.max_prereloc_tries < 0:
+            raise ValueError(f"PlannerConfig.max_prereloc_tries must be >= 0, "
+                             f"got {self.max_prereloc_tries}")
+
+    @property
+    def use_any_edge_prereloc(self) -> bool:
+        """Whether invalid Long edges are repaired too."""
+        return self.prerelocation and self.prereloc_any_edge and not self.paper_mode
+
+    @property
+    def use_retry_orders(self) -> bool:
+        """Whether a dead end restarts with another first delivery."""
+        return self.retry_orders and not self.paper_mode
+
+    def with_(self, **changes: Any) -> PlannerConfig:
+        """A copy with ``changes`` applied (validated again)."""
+        return replace(self, **changes)

@@ -1,0 +1,74 @@
+"""Pushing poses: box-centre graph vertices and the rear-axle poses that push from them.
+
+A box with yaw ``th`` has K = 4 pushing poses, headings ``th + k * pi / 2``. While pushing, the
+box centre sits ``contact_offset = car.front + size / 2`` (0.375 m) ahead of the rear axle, so a
+vertex ``(x, y, psi)`` is pushed from the rear-axle contact pose ``contact_offset`` behind it
+along ``psi``; the approach goal lies a further ``standoff`` behind.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from relopush_gym.geometry import as_poses, offset_poses, wrap_to_pi, yaw_error_mod
+from relopush_gym.specs import BoxSpec, CarSpec
+
+FloatArray = NDArray[np.float64]
+
+
+def contact_offset(car: CarSpec, box: BoxSpec) -> float:
+    """Rear axle -> box centre distance [m] while the box touches the bumper."""
+    return car.front + box.size / 2.0
+
+
+def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:
+    """Box-centre pushing poses ``(N * n_sides, 3)``: pose ``n * K + k`` heads ``th + 2 pi k / K``.
+
+    Args:
+        centres: ``(N, 3)`` box poses.
+        n_sides: Pushing sides K per box.
+    """
+    c = as_poses(centres)
+    k = np.arange(n_sides) * (2.0 * np.pi / n_sides)
+    out = np.repeat(c, n_sides, axis=0)
+    out[:, 2] = wrap_to_pi(out[:, 2] + np.tile(k, len(c)))
+    return out
+
+
+def axle_behind(vertices: ArrayLike, distance: float) -> FloatArray:
+    """Rear-axle poses ``distance`` [m] behind each box-centre vertex along its heading."""
+    return offset_poses(vertices, -distance)
+
+
+def box_ahead(axle_poses: ArrayLike, distance: float) -> FloatArray:
+    """Box-centre poses ``distance`` [m] ahead of each rear-axle pose (the box at the bumper)."""
+    return offset_poses(axle_poses, distance)
+
+
+def straight_poses(start: ArrayLike, length: float, step: float) -> FloatArray:
+    """Poses along a straight line from ``start`` (3,) for ``length`` [m] (negative: back).
+
+    Both ends are included; samples are at most ``step`` [m] apart.
+    """
+    s0 = np.asarray(start, dtype=np.float64).reshape(3)
+    n = max(1, int(np.ceil(abs(length) / step - 1e-9)))
+    t = np.linspace(0.0, length, n + 1)
+    out = np.repeat(s0[None], n + 1, axis=0)
+    out[:, 0] += t * np.cos(s0[2])
+    out[:, 1] += t * np.sin(s0[2])
+    return out
+
+
+def delivered_mask(
+    box_poses: ArrayLike, goal_poses: ArrayLike, tolerance: float, yaw_tolerance: float
+) -> NDArray[np.bool_]:
+    """Which boxes are within ``tolerance`` [m] and ``yaw_tolerance`` [rad] (mod 90 deg) of goal."""
+    b, g = as_poses(box_poses), as_poses(goal_poses)
+    dist = np.hypot(b[:, 0] - g[:, 0], b[:, 1] - g[:, 1])
+    return np.asarray((dist <= tolerance) & (yaw_error_mod(b[:, 2], g[:, 2]) <= yaw_tolerance))
+
+
+def faces_heading(box_yaw: float, heading: float, tol: float = 1e-6) -> bool:
+    """Whether ``heading`` [rad] is normal to one of the faces of a box with yaw ``box_yaw``."""
+    return bool(yaw_error_mod(box_yaw, heading) <= tol)
