@@ -1,5 +1,33 @@
-"""relopush_gym: a 2D pymunk push world for multi-object rearrangement with a car."""
+"""relopush_gym: a 2D pymunk push world for multi-object rearrangement with a car.
+
+Importing the package registers the Gymnasium ids (string entry points, JSON-able kwargs):
+``ReloPush-m2-v0`` (the paper's two-box blocker scene, data_2o1r), ``ReloPush-m3-v0``,
+``-m4-v0``, ``-m5-v0``, ``-m6-v0``, ``-m8-v0`` and ``ReloPush-Random-v0`` (kwarg ``n_boxes``).
+"""
 
 from __future__ import annotations
 
+from gymnasium.envs.registration import register, registry
+
 __version__ = "0.1.0"
+
+#: Registered id -> (scenario, max_episode_steps at 10 Hz). The paper's real executions took
+#: 97-275 s; every limit is at least 3x the longest of them for its box count.
+EPISODE_STEPS = {
+    "ReloPush-m2-v0": ("m2", 3000),
+    "ReloPush-m3-v0": ("m3", 4000),
+    "ReloPush-m4-v0": ("m4", 5000),
+    "ReloPush-m5-v0": ("m5", 6000),
+    "ReloPush-m6-v0": ("m6", 7000),
+    "ReloPush-m8-v0": ("m8", 9000),
+    "ReloPush-Random-v0": ("random", 9000),
+}
+
+for _env_id, (_scenario, _steps) in EPISODE_STEPS.items():
+    if _env_id not in registry:
+        register(
+            id=_env_id,
+            entry_point="relopush_gym.env:ReloPushEnv",
+            max_episode_steps=_steps,
+            kwargs={"scenario": _scenario},
+        )

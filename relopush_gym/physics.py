@@ -1,0 +1,240 @@
+"""PushWorld: the pymunk simulation of the car, the boxes and the walls (the only pymunk user).
+
+Design (``physics_and_reliability.md`` section 2.4):
+
+* Metres and seconds; ``collision_slop`` 1 mm (pymunk's default 0.1 assumes pixels); a fixed
+  physics step; a **fresh Space for every scenario** (hidden contact caches make a reused or
+  copied Space non-reproducible).
+* The car is a dynamic body dragged by a kinematic *control body* through a force-limited
+  ``PivotJoint`` (at the rear axle) and ``GearJoint``, pymunk's tank idiom. The control body
+  carries the bicycle-model velocity; contacts still act on the car, so it stalls against
+  a wall instead of driving through it (a kinematic pusher tunnels).
+* Top-down floor friction of each box: a ``PivotJoint`` and a ``GearJoint`` to the static body
+  with ``max_bias = 0`` and force / torque limited to the Coulomb values.
+* Walls are thick static boxes outside the workspace.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from relopush_gym.geometry import outside_depth, square_corners, wrap_to_pi
+from relopush_gym.scenario import Scenario
+from relopush_gym.state import DriveCommand, WorldState
+
+_WALL, _CAR, _BUMPER, _BOX = 1, 2, 3, 4
+
+
+class PhysicsDivergence(RuntimeError):
+    """The simulation produced a non-finite number; the episode cannot continue."""
+
+
+@dataclass(frozen=True, slots=True)
+class PhysicsParams:
+    """Solver and contact settings of :class:`PushWorld`.
+
+    Attributes:
+        dt: Fixed physics step [s]; <= 5 ms keeps impact penetration below 0.5 cm at 2 m/s.
+        iterations: Solver iterations per step.
+        collision_slop: Allowed overlap [m] before contacts push back.
+        wall_thickness: Thickness of the static walls [m] (thick walls cannot be tunnelled).
+        bumper_depth: Depth of the thin bumper shape at the car's front face [m].
+        box_friction: Friction coefficient of a box's surface. pymunk multiplies the two
+            shapes' coefficients, so the bumper gets ``bumper_friction / box_friction`` and
+            box-box contacts get ``box_friction**2``.
+        car_friction: Friction coefficient of the car's sides and back.
+        wall_friction: Friction coefficient of the walls.
+        gravity: Used only for the Coulomb floor-friction limits [m/s^2].
+        torque_arm: Floor-friction torque limit per unit of ``mu m g * size`` [m/m]. A
+            uniformly loaded square spinning in place resists with 0.383 (its mean radius),
+            but Coulomb friction couples force and torque: a box that slides while turning
+            (as when pushed along an arc) feels far less torque. The two joints limit force
+            and torque independently, so 0.2 stands in for that coupling; with it a box stays
+            on the bumper along the paper's 1.55 m push radius and slides off at 0.45 rad
+            steering (tests/relopush_gym/test_physics.py, docs/env.md).
+    """
+
+    dt: float = 0.005
+    iterations: int = 10
+    collision_slop: float = 0.001
+    wall_thickness: float = 0.5
+    bumper_depth: float = 0.02
+    box_friction: float = 0.8
+    car_friction: float = 0.5
+    wall_friction: float = 0.5
+    gravity: float = 9.81
+    torque_arm: float = 0.2
+
+
+@dataclass(frozen=True, slots=True)
+class Contacts:
+    """Contacts at the end of the last physics step.
+
+    Attributes:
+        car_wall: Whether the car touches a wall.
+        bumper: ``(N,)`` bool, whether box i touches the front bumper.
+    """
+
+    car_wall: bool
+    bumper: np.ndarray
+
+
+def _rect(body: pymunk.Body, x0: float, x1: float, y0: float, y1: float) -> pymunk.Poly:
+    return pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+
+
+class PushWorld:
+    """A pymunk world built from one :class:`Scenario`; build a new one for every reset.
+
+    Args:
+        scenario: Start poses of the car and the boxes, the workspace, car and box specs.
+        params: Solver settings.
+    """
+
+    def __init__(self, scenario: Scenario, params: PhysicsParams | None = None) -> None:
+        self.scenario = scenario
+        self.params = params or PhysicsParams()
+        self._space = pymunk.Space()
+        self._space.iterations = self.params.iterations
+        self._space.collision_slop = self.params.collision_slop
+        self._n_steps = 0
+        self._speed = 0.0
+        self._steer = 0.0
+        self._add_walls()
+        self._car, self._control = self._add_car()
+        self._boxes = [self._add_box(p) for p in scenario.box_poses()]
+        self._box_index = {next(iter(b.shapes)): i for i, b in enumerate(self._boxes)}
+
+    @property
+    def t(self) -> float:
+        """Simulated time since construction [s]."""
+        return self._n_steps * self.params.dt
+
+    def _add_walls(self) -> None:
+        ws, t = self.scenario.workspace, self.params.wall_thickness
+        w, h, static = ws.width, ws.height, self._space.static_body
+        walls = [_rect(static, -t, 0.0, -t, h + t), _rect(static, w, w + t, -t, h + t),
+                 _rect(static, -t, w + t, -t, 0.0), _rect(static, -t, w + t, h, h + t)]
+        for wall in walls:
+            wall.friction = self.params.wall_friction
+            wall.collision_type = _WALL
+        self._space.add(*walls)
+
+    def _add_car(self) -> tuple[pymunk.Body, pymunk.Body]:
+        car, p = self.scenario.car, self.params
+        length, hw = car.front + car.back, car.half_width
+        moment = car.mass * (length**2 + car.width**2) / 12.0
+        body = pymunk.Body(car.mass, moment)
+        body.center_of_gravity = ((car.front - car.back) / 2.0, 0.0)
+        x, y, yaw = self.scenario.robot
+        # The angle first: pymunk rotates about the centre of gravity, which is not the origin.
+        body.angle, body.position = float(wrap_to_pi(yaw)), (x, y)
+        hull = _rect(body, -car.back, car.front - p.bumper_depth, -hw, hw)
+        hull.friction, hull.collision_type = p.car_friction, _CAR
+        bumper = _rect(body, car.front - p.bumper_depth, car.front, -hw, hw)
+        bumper.friction = self.scenario.box_spec.bumper_friction / p.box_friction
+        bumper.collision_type = _BUMPER
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position, control.angle = body.position, body.angle
+        pivot = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+        gear = pymunk.GearJoint(control, body, 0.0, 1.0)
+        for joint, limit in ((pivot, car.max_force), (gear, car.max_torque)):
+            joint.max_bias, joint.max_force = 0.0, limit
+        self._space.add(body, hull, bumper, control, pivot, gear)
+        return body, control
+
+    def _add_box(self, pose: np.ndarray) -> pymunk.Body:
+        spec, p = self.scenario.box_spec, self.params
+        body = pymunk.Body(spec.mass, pymunk.moment_for_box(spec.mass, (spec.size, spec.size)))
+        body.angle, body.position = float(pose[2]), (float(pose[0]), float(pose[1]))
+        shape = pymunk.Poly.create_box(body, (spec.size, spec.size))
+        shape.friction, shape.collision_type = p.box_friction, _BOX
+        static = self._space.static_body
+        slide = pymunk.PivotJoint(static, body, (0.0, 0.0), (0.0, 0.0))
+        spin = pymunk.GearJoint(static, body, 0.0, 1.0)
+        normal = spec.floor_friction * spec.mass * p.gravity
+        slide.max_bias, slide.max_force = 0.0, normal
+        spin.max_bias, spin.max_force = 0.0, normal * p.torque_arm * spec.size
+        self._space.add(body, shape, slide, spin)
+        return body
+
+    def step(self, command: DriveCommand, n_steps: int) -> None:
+        """Advance ``n_steps`` physics steps while the actuators chase ``command``.
+
+        Speed and steering move towards the (clipped) targets at the car's rate limits;
+        each step the control body gets the bicycle-model velocity along the car's actual
+        heading, and the joints drag the car after it within their force limits.
+        """
+        car, dt = self.scenario.car, self.params.dt
+        v_t = min(max(command.speed, -car.max_speed), car.max_speed)
+        d_t = min(max(command.steer, -car.max_steer), car.max_steer)
+        dv, dd = car.max_accel * dt, car.max_steer_rate * dt
+        v, d, inv_l = self._speed, self._steer, 1.0 / car.wheelbase
+        body, control, space_step = self._car, self._control, self._space.step
+        cos, sin, tan = math.cos, math.sin, math.tan
+        for _ in range(n_steps):
+            v = v + dv if v_t > v + dv else (v - dv if v_t < v - dv else v_t)
+            d = d + dd if d_t > d + dd else (d - dd if d_t < d - dd else d_t)
+            yaw = body.angle
+            control.velocity = (v * cos(yaw), v * sin(yaw))
+            control.angular_velocity = v * tan(d) * inv_l
+            space_step(dt)
+        self._speed, self._steer = v, d
+        self._n_steps += n_steps
+
+    def state(self) -> WorldState:
+        """The current snapshot; raises :class:`PhysicsDivergence` on any non-finite value."""
+        body = self._car
+        x, y = body.position
+        yaw = body.angle
+        vx, vy = body.velocity_at_local_point((0.0, 0.0))
+        raw = [(b.position.x, b.position.y, b.angle) for b in self._boxes]
+        boxes = np.array(raw, dtype=np.float64).reshape(-1, 3)
+        boxes[:, 2] = wrap_to_pi(boxes[:, 2])
+        speed = vx * math.cos(yaw) + vy * math.sin(yaw)
+        robot = np.array([x, y, float(wrap_to_pi(yaw))])
+        state = WorldState(self.t, robot, speed, self._steer, boxes)
+        if not state.is_finite():
+            raise PhysicsDivergence(f"non-finite state at t={self.t:.3f} s: {state}")
+        return state
+
+    def contacts(self) -> Contacts:
+        """Which boxes touch the bumper and whether the car touches a wall."""
+        bumper = np.zeros(len(self._boxes), dtype=bool)
+        wall = [False]
+
+        def visit(arbiter: pymunk.Arbiter) -> None:
+            a, b = arbiter.shapes
+            types = {a.collision_type, b.collision_type}
+            if _WALL in types:
+                wall[0] = True
+            elif types == {_BUMPER, _BOX}:
+                bumper[self._box_index[b if b.collision_type == _BOX else a]] = True
+
+        self._car.each_arbiter(visit)
+        return Contacts(wall[0], bumper)
+
+    def displace_box(self, index: int, pose: np.ndarray) -> None:
+        """Move box ``index`` to ``pose`` at rest (a disturbance / test hook).
+
+        Raises:
+            ValueError: Bad index, non-finite pose, or a footprint outside the walls.
+        """
+        p = np.asarray(pose, dtype=np.float64)
+        if not 0 <= index < len(self._boxes):
+            raise ValueError(f"box index {index} out of range 0..{len(self._boxes) - 1}")
+        if p.shape != (3,) or not np.isfinite(p).all():
+            raise ValueError(f"pose must be 3 finite numbers (x, y, yaw), got {p.tolist()}")
+        ws = self.scenario.workspace
+        depth = float(outside_depth(square_corners(p, self.scenario.box_spec.size),
+                                    ws.width, ws.height)[0])
+        if depth > self.scenario.overlap_tolerance:
+            raise ValueError(f"box pose {p.tolist()} sticks {depth:.4f} m out of the walls")
+        body = self._boxes[index]
+        body.angle, body.position = float(p[2]), (float(p[0]), float(p[1]))
+        body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+        self._space.reindex_shapes_for_body(body)

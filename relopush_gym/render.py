@@ -1,0 +1,149 @@
+"""Top-down rendering with pygame (the only pygame user; imported lazily on first draw).
+
+World metres map to pixels at ``scale`` px/m with y pointing up on screen. Frames are drawn
+on an offscreen surface and read back with ``pygame.image.tobytes`` (about 4x faster than
+``surfarray.array3d``). ``human`` mode blits the same surface to a window.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from relopush_gym.geometry import rect_corners, square_corners
+from relopush_gym.specs import CarSpec, Workspace
+from relopush_gym.state import WorldState
+
+Colour = tuple[int, int, int]
+Overlay = tuple[np.ndarray, Colour]
+
+
+@dataclass(frozen=True, slots=True)
+class Palette:
+    """Colours (RGB) of the drawn items."""
+
+    floor: Colour = (236, 236, 230)
+    wall: Colour = (70, 70, 70)
+    goal: Colour = (40, 160, 70)
+    box: Colour = (196, 142, 84)
+    box_edge: Colour = (110, 70, 30)
+    car: Colour = (60, 100, 200)
+    bumper: Colour = (200, 40, 40)
+    overlay: Colour = (230, 120, 0)
+
+
+def normalize_overlays(
+    paths: Sequence[np.ndarray | tuple[np.ndarray, Colour]], default: Colour
+) -> list[Overlay]:
+    """Validate overlay paths: ``(N, 2)`` or ``(N, 3)`` finite arrays, optional RGB colour.
+
+    Raises:
+        ValueError: A path with the wrong shape, non-finite values or a bad colour.
+    """
+    out = []
+    for k, item in enumerate(paths):
+        arr, colour = (item if isinstance(item, tuple) else (item, default))
+        pts = np.asarray(arr, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] not in (2, 3) or not np.isfinite(pts).all():
+            raise ValueError(f"overlay {k}: expected a finite (N, 2) or (N, 3) array, "
+                             f"got shape {pts.shape}")
+        rgb = tuple(int(c) for c in colour)
+        if len(rgb) != 3 or not all(0 <= c <= 255 for c in rgb):
+            raise ValueError(f"overlay {k}: colour must be 3 ints in 0..255, got {colour!r}")
+        out.append((pts[:, :2].copy(), (rgb[0], rgb[1], rgb[2])))
+    return out
+
+
+class Renderer:
+    """Draws a :class:`WorldState` with its goals and overlays.
+
+    Args:
+        workspace: The walled rectangle.
+        car: Car geometry (body and bumper).
+        box_size: Cube side [m].
+        scale: Pixels per metre.
+        palette: Colours.
+    """
+
+    def __init__(self, workspace: Workspace, car: CarSpec, box_size: float, scale: float,
+                 palette: Palette | None = None) -> None:
+        self.workspace, self.car, self.box_size, self.scale = workspace, car, box_size, scale
+        self.palette = palette or Palette()
+        self.size = (round(workspace.width * scale), round(workspace.height * scale))
+        self._pg: Any = None
+        self._surface: Any = None
+        self._window: Any = None
+        self._clock: Any = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state.update(_pg=None, _surface=None, _window=None, _clock=None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def _ensure(self) -> None:
+        if self._pg is None:
+            import pygame
+
+            self._pg = pygame
+            self._surface = pygame.Surface(self.size)
+
+    def _px(self, xy: np.ndarray) -> list[tuple[float, float]]:
+        h = self.workspace.height
+        return [(float(x * self.scale), float((h - y) * self.scale)) for x, y in xy]
+
+    def draw(self, state: WorldState, goals: np.ndarray, overlays: Sequence[Overlay] = ()
+             ) -> None:
+        """Draw one frame onto the offscreen surface."""
+        self._ensure()
+        pg, surf, pal = self._pg, self._surface, self.palette
+        surf.fill(pal.floor)
+        line = max(1, round(self.scale * 0.01))
+        for corners in square_corners(goals, self.box_size):
+            pg.draw.polygon(surf, pal.goal, self._px(corners), line)
+        for corners in square_corners(state.boxes, self.box_size):
+            pts = self._px(corners)
+            pg.draw.polygon(surf, pal.box, pts)
+            pg.draw.polygon(surf, pal.box_edge, pts, 1)
+        c = self.car
+        body = rect_corners(state.robot, c.front, c.back, c.half_width)[0]
+        bumper = rect_corners(state.robot, c.front, -(c.front - 0.02), c.half_width)[0]
+        pg.draw.polygon(surf, pal.car, self._px(body))
+        pg.draw.polygon(surf, pal.bumper, self._px(bumper))
+        for path, colour in overlays:
+            if len(path) >= 2:
+                pg.draw.lines(surf, colour, False, self._px(path), max(1, line // 2 + 1))
+        pg.draw.rect(surf, pal.wall, surf.get_rect(), max(2, line))
+
+    def rgb(self) -> np.ndarray:
+        """The last drawn frame as a new ``(H, W, 3)`` uint8 array."""
+        self._ensure()
+        raw = self._pg.image.tobytes(self._surface, "RGB")
+        w, h = self.size
+        return np.frombuffer(raw, dtype=np.uint8).reshape(h, w, 3).copy()
+
+    def show(self, fps: float) -> None:
+        """Blit the last frame to a window (``human`` mode), at most ``fps`` frames/s."""
+        self._ensure()
+        pg = self._pg
+        if self._window is None:
+            pg.display.init()
+            self._window = pg.display.set_mode(self.size)
+            self._clock = pg.time.Clock()
+        pg.event.pump()
+        self._window.blit(self._surface, (0, 0))
+        pg.display.flip()
+        self._clock.tick(fps)
+
+    def close(self) -> None:
+        """Close the window, if any; the renderer can be used again afterwards."""
+        if self._window is not None:
+            self._pg.display.quit()
+        self._window = self._clock = None
+        self._surface = None
+        self._pg = None

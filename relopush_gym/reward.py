@@ -1,0 +1,95 @@
+"""Goal errors, success and reward terms (pure, vectorised over any leading batch shape).
+
+Everything goal-related is computed from the float32 box/goal features of
+:mod:`relopush_gym.observation` (``x, y, cos 4th, sin 4th`` per box), so the env's reward is
+bit-identical to ``compute_reward(achieved_goal, desired_goal, info)`` as SB3's HER requires.
+
+Reward types:
+
+* ``sparse``: ``reward_goals = -(fraction of boxes not at their goal)``, 0 when solved.
+* ``dense``: ``reward_distance = -distance_weight * mean_i(pos_err_i + yaw_weight *
+  yaw_err_i)`` plus ``reward_success = success_bonus`` when solved; in the ``"state"`` and
+  ``"pixels"`` modes also ``reward_approach = -approach_weight * (bumper-centre distance to the
+  nearest box not at its goal)`` and ``reward_wall = -wall_penalty`` while the car touches a
+  wall. In ``"goal"`` mode these two robot terms are 0, because HER relabels rewards from
+  goals alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from relopush_gym.config import EnvConfig
+
+
+def goal_errors(achieved: np.ndarray, desired: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-box position error [m] and yaw error mod 90 degrees [rad].
+
+    Args:
+        achieved: ``(..., 4N)`` box features.
+        desired: ``(..., 4N)`` goal features.
+
+    Returns:
+        Two ``(..., N)`` float64 arrays.
+    """
+    a = np.asarray(achieved, dtype=np.float64)
+    d = np.asarray(desired, dtype=np.float64)
+    a = a.reshape(*a.shape[:-1], -1, 4)
+    d = d.reshape(*d.shape[:-1], -1, 4)
+    pos = np.hypot(a[..., 0] - d[..., 0], a[..., 1] - d[..., 1])
+    # angle between the 4*yaw unit vectors, divided by 4: the yaw error modulo 90 degrees
+    cross = a[..., 3] * d[..., 2] - a[..., 2] * d[..., 3]
+    dot = a[..., 2] * d[..., 2] + a[..., 3] * d[..., 3]
+    yaw = np.abs(np.arctan2(cross, dot)) / 4.0
+    return pos, yaw
+
+
+def boxes_at_goal(pos_err: np.ndarray, yaw_err: np.ndarray, cfg: EnvConfig) -> np.ndarray:
+    """``(..., N)`` bool: within ``position_tolerance`` and ``yaw_tolerance``."""
+    return (pos_err <= cfg.position_tolerance) & (yaw_err <= cfg.yaw_tolerance)
+
+
+def goal_reward_terms(
+    achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig
+) -> dict[str, np.ndarray]:
+    """The reward terms that depend on the goals only, each of shape ``(...)``."""
+    pos, yaw = goal_errors(achieved, desired)
+    at = boxes_at_goal(pos, yaw, cfg)
+    if cfg.reward_type == "sparse":
+        return {"reward_goals": -(1.0 - at.mean(axis=-1))}
+    return {
+        "reward_distance": -cfg.distance_weight * (pos + cfg.yaw_weight * yaw).mean(axis=-1),
+        "reward_success": np.where(at.all(axis=-1), cfg.success_bonus, 0.0),
+    }
+
+
+def goal_reward(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig) -> np.ndarray:
+    """Sum of :func:`goal_reward_terms` (this is ``compute_reward``), shape ``(...)``."""
+    terms = goal_reward_terms(achieved, desired, cfg)
+    total = np.zeros(np.shape(next(iter(terms.values()))))
+    for value in terms.values():
+        total = total + value
+    return total
+
+
+def robot_reward_terms(
+    bumper_xy: np.ndarray, boxes_xy: np.ndarray, at_goal: np.ndarray, car_wall: bool,
+    cfg: EnvConfig,
+) -> dict[str, float]:
+    """The dense terms that depend on the robot (0 in sparse and in ``"goal"`` mode).
+
+    Args:
+        bumper_xy: ``(2,)`` centre of the bumper face [m].
+        boxes_xy: ``(N, 2)`` box centres [m].
+        at_goal: ``(N,)`` bool.
+        car_wall: Whether the car touches a wall.
+        cfg: Weights.
+    """
+    if cfg.reward_type == "sparse" or cfg.obs_mode == "goal":
+        return {"reward_approach": 0.0, "reward_wall": 0.0}
+    todo = boxes_xy[~at_goal]
+    near = float(np.min(np.hypot(*(todo - bumper_xy).T))) if len(todo) else 0.0
+    return {
+        "reward_approach": -cfg.approach_weight * near,
+        "reward_wall": -cfg.wall_penalty if car_wall else 0.0,
+    }
