@@ -146,3 +146,46 @@ def test_edges_free_matches_sample_and_check(rng: np.random.Generator) -> None:
     assert D.edges_free(start, end, RHO, 0.05, blocker, fp, np.array([[0]]))[0].tolist() == [True]
     with pytest.raises(ValueError):
         D.edges_free(start, end, RHO, 0.05, blocker, fp, np.array([[3]]))
+
+
+def test_ompl_adapter_matches_numba_and_handles_pi(rng: np.random.Generator) -> None:
+    from planners import ompl_adapter as O
+
+    q0, q1 = _random_poses(rng, 50), _random_poses(rng, 50)
+    batch = D.shortest(q0, q1, RHO)
+    for i in range(50):
+        assert O.dubins_distance(q0[i], q1[i], RHO) == pytest.approx(batch.length[i], abs=1e-9)
+        mid = O.dubins_interpolate(q0[i], q1[i], RHO, [0.5])[0]
+        ours = D.interpolate(q0[i], batch.word[i], batch.segments[i], RHO, batch.length[i] / 2)
+        assert np.abs(mid[:2] - ours[0, :2]).max() < 1e-9
+        assert O.reeds_shepp_distance(q0[i], q1[i], RHO) <= batch.length[i] + 1e-9
+    # yaw exactly +pi (outside OMPL's [-pi, pi) SO(2) bounds) is wrapped, not rejected
+    assert O.dubins_distance([0, 0, np.pi], [-1, 0, np.pi], 1.0) == pytest.approx(1.0)
+    assert O.dubins_distance([0, 0, 3 * np.pi], [-1, 0, -np.pi], 1.0) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="NaN"):
+        O.reeds_shepp_distance([0, 0, np.nan], [1, 0, 0], 1.0)
+    with pytest.raises(ValueError):
+        O.dubins_interpolate([0, 0, 0], [1, 0, 0], 1.0, [1.5])
+
+
+def test_reeds_shepp_path_cusps_and_ends() -> None:
+    from planners import ompl_adapter as O
+
+    q0, q1 = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.5, 0.0])  # sideways: needs cusps
+    poses, dirs, length = O.reeds_shepp_path(q0, q1, 1.0, 0.05)
+    assert poses[0] == pytest.approx(q0) and np.abs(poses[-1] - q1).max() < 1e-9
+    chord = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    assert chord.max() <= 0.05 + 1e-9
+    assert chord.sum() == pytest.approx(length, rel=1e-3)
+    switches = np.flatnonzero(np.diff(dirs[:-1]) != 0)
+    assert len(switches) >= 1
+    # the motion from each pose is along its heading with the recorded sign
+    d = np.diff(poses[:, :2], axis=0)
+    mid = poses[:-1, 2] + 0.5 * np.angle(np.exp(1j * np.diff(poses[:, 2])))
+    along = (d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid)) * dirs[:-1]
+    assert np.all(along > -1e-9)
+    # straight ahead is one forward segment; straight behind one reverse segment
+    _, dirs_f, len_f = O.reeds_shepp_path(q0, np.array([1.0, 0.0, 0.0]), 1.0, 0.1)
+    _, dirs_b, len_b = O.reeds_shepp_path(q0, np.array([-1.0, 0.0, 0.0]), 1.0, 0.1)
+    assert (dirs_f == 1).all() and (dirs_b == -1).all()
+    assert len_f == pytest.approx(1.0) and len_b == pytest.approx(1.0)

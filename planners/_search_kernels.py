@@ -1,0 +1,113 @@
+"""numba kernels of the Hybrid A* search (private): primitive checks and the grid heuristic."""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+from numba import njit
+
+from planners._kernels import pose_free, wrap_pi
+
+
+@njit(cache=True)
+def expand_kernel(
+    px: float, py: float, th: float, prims: np.ndarray, rects: np.ndarray, radii: np.ndarray,
+    obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Check every motion primitive from one pose.
+
+    Args:
+        px: Start x [m].
+        py: Start y [m].
+        th: Start yaw [rad].
+        prims: ``(P, S, 3)`` body-frame samples of each primitive (the start excluded, the
+            end last), spaced at most the collision-check resolution apart.
+        rects: Footprint rectangles (layout of :mod:`planners._kernels`).
+        radii: Per-rect centre and reject radius.
+        obs: Packed obstacle squares.
+        skip: ``(M,)`` obstacles to ignore.
+        bounds: Wall bounds less the margin.
+
+    Returns:
+        ``(free (P,) bool, ends (P, 3) world end poses)``.
+    """
+    n_p, n_s = prims.shape[0], prims.shape[1]
+    free = np.empty(n_p, dtype=np.bool_)
+    ends = np.empty((n_p, 3))
+    c, s = math.cos(th), math.sin(th)
+    for p in range(n_p):
+        ok = True
+        for k in range(n_s):
+            lx, ly = prims[p, k, 0], prims[p, k, 1]
+            wx, wy = px + c * lx - s * ly, py + s * lx + c * ly
+            wth = th + prims[p, k, 2]
+            if not pose_free(wx, wy, wth, rects, radii, obs, skip, bounds):
+                ok = False
+                break
+        free[p] = ok
+        lx, ly = prims[p, n_s - 1, 0], prims[p, n_s - 1, 1]
+        ends[p, 0] = px + c * lx - s * ly
+        ends[p, 1] = py + s * lx + c * ly
+        ends[p, 2] = wrap_pi(th + prims[p, n_s - 1, 2])
+    return free, ends
+
+
+@njit(cache=True)
+def blocked_cells(
+    nx: int, ny: int, res: float, obs: np.ndarray, bounds: np.ndarray, r_free: float
+) -> np.ndarray:
+    """Cells ``(nx, ny)`` where no point can hold the rear axle (True = blocked).
+
+    A cell is blocked only when even its most favourable point lies within ``r_free`` (the
+    radius of the largest disk about the rear axle inside the footprint) of an obstacle
+    square or outside ``bounds`` shrunk by ``r_free``, so blocking never removes a feasible
+    rear-axle position: the grid distance stays a (near-)admissible heuristic.
+    """
+    out = np.zeros((nx, ny), dtype=np.bool_)
+    slack = r_free - 0.5 * math.sqrt(2.0) * res
+    for i in range(nx):
+        cx = (i + 0.5) * res
+        for j in range(ny):
+            cy = (j + 0.5) * res
+            if (cx < bounds[0] + slack or cx > bounds[1] - slack
+                    or cy < bounds[2] + slack or cy > bounds[3] - slack):
+                out[i, j] = True
+                continue
+            for m in range(obs.shape[0]):
+                dx, dy = cx - obs[m, 0], cy - obs[m, 1]
+                lx = abs(obs[m, 2] * dx + obs[m, 3] * dy) - obs[m, 4]
+                ly = abs(-obs[m, 3] * dx + obs[m, 2] * dy) - obs[m, 4]
+                d = math.hypot(max(lx, 0.0), max(ly, 0.0))
+                if d < slack:
+                    out[i, j] = True
+                    break
+    return out
+
+
+@njit(cache=True)
+def grid_dijkstra(blocked: np.ndarray, gi: int, gj: int, res: float) -> np.ndarray:
+    """8-connected Dijkstra distances [m] from cell ``(gi, gj)``; unreachable cells are inf."""
+    nx, ny = blocked.shape
+    dist = np.full((nx, ny), np.inf)
+    dist[gi, gj] = 0.0
+    heap = [(0.0, gi * ny + gj)]
+    diag = res * math.sqrt(2.0)
+    while len(heap) > 0:
+        d, idx = heapq.heappop(heap)
+        i, j = idx // ny, idx % ny
+        if d > dist[i, j]:
+            continue
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                if di == 0 and dj == 0:
+                    continue
+                a, b = i + di, j + dj
+                if a < 0 or b < 0 or a >= nx or b >= ny or blocked[a, b]:
+                    continue
+                nd = d + (diag if di != 0 and dj != 0 else res)
+                if nd < dist[a, b]:
+                    dist[a, b] = nd
+                    heapq.heappush(heap, (nd, a * ny + b))
+    return dist

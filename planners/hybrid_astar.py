@@ -1,0 +1,276 @@
+"""Hybrid A* for the car's reaching motions (and forward-only pushes for the baselines).
+
+A lattice search over ``(x, y, yaw)`` cells with constant-curvature motion primitives, an
+analytic Reeds-Shepp (reverse allowed) or Dubins (forward only) shot to the exact goal, and
+a typed result. Deliberate corrections of the original (relopush_reference.md section 9):
+the swept footprint is checked every ``check_step`` metres along each primitive, not only at
+primitive ends; the heuristic is real-valued (no int truncation), uses true headings and the
+exact footprint's free-space grid; the search has an expansion cap and a deadline.
+"""
+
+from __future__ import annotations
+
+import heapq
+import logging
+import math
+import time
+from dataclasses import dataclass
+from enum import Enum
+from functools import cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planners import _search_kernels as SK
+from planners import dubins
+from planners._hastar_support import HeuristicCache, KernelArgs, Lattice, kernel_args, shoot
+from planners.collision import CollisionWorld, Footprint, check_poses
+from relopush_gym.specs import Workspace
+
+FloatArray = NDArray[np.float64]
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class HybridAStarConfig:
+    """Search parameters; lengths in metres, angles in radians, times in seconds.
+
+    Attributes:
+        turning_radius: Minimum turning radius of the primitives and the analytic shot
+            (free driving 0.29 / tan(0.28) = 1.0085 m; pushing 1.5496 m).
+        step: Arc length of one primitive (the original's r * delta = 0.2567 m).
+        n_steer: Number of curvatures per direction, evenly spread over +-1/turning_radius
+            (odd, so straight driving is one of them).
+        xy_resolution: Cell size of the closed set.
+        yaw_bins: Heading cells of the closed set.
+        allow_reverse: Generate reverse primitives and use Reeds-Shepp shots.
+        reverse_penalty: Cost multiplier on reverse arc length (>= 1 keeps h admissible).
+        direction_switch_penalty: Cost added per change between forward and reverse [m].
+        steer_change_penalty: Cost added per change of curvature between primitives [m].
+        analytic_every: Try the analytic shot every this many expansions (and at the start).
+        analytic_near: Always try the shot when the node is closer than this to the goal.
+        max_expansions: Expansion budget; exceeding it gives BUDGET_EXCEEDED.
+        time_budget_s: Wall-clock budget of one query.
+        check_step: Maximum spacing of footprint checks along primitives and shots.
+        heuristic_resolution: Cell size of the holonomic (grid) heuristic.
+    """
+
+    turning_radius: float = 0.29 / math.tan(0.28)
+    step: float = 0.2566667
+    n_steer: int = 3
+    xy_resolution: float = 0.1
+    yaw_bins: int = 72
+    allow_reverse: bool = True
+    reverse_penalty: float = 1.5
+    direction_switch_penalty: float = 0.5
+    steer_change_penalty: float = 0.05
+    analytic_every: int = 5
+    analytic_near: float = 0.8
+    max_expansions: int = 20000
+    time_budget_s: float = 1.0
+    check_step: float = 0.05
+    heuristic_resolution: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("turning_radius", "step", "xy_resolution", "time_budget_s", "check_step",
+                     "heuristic_resolution"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"HybridAStarConfig.{name} must be finite and > 0, got {v!r}")
+        if self.n_steer < 1 or self.n_steer % 2 == 0:
+            raise ValueError(f"HybridAStarConfig.n_steer must be odd and >= 1, got {self.n_steer}")
+        if self.yaw_bins < 4 or self.max_expansions < 1 or self.analytic_every < 1:
+            raise ValueError("HybridAStarConfig: yaw_bins >= 4, max_expansions >= 1 and "
+                             "analytic_every >= 1 are required")
+        if self.reverse_penalty < 1.0 or self.direction_switch_penalty < 0.0 \
+                or self.steer_change_penalty < 0.0:
+            raise ValueError("HybridAStarConfig: reverse_penalty >= 1 and penalties >= 0 "
+                             "keep the heuristic admissible")
+
+
+class SearchStatus(Enum):
+    """How a Hybrid A* query ended."""
+
+    FOUND = "found"
+    NO_PATH = "no_path"
+    BUDGET_EXCEEDED = "budget_exceeded"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class HybridAStarResult:
+    """Outcome of one query.
+
+    Attributes:
+        status: Why the search ended.
+        path: ``(K, 3)`` rear-axle poses from start to exactly the goal (empty if not FOUND),
+            spaced at most ``check_step`` apart.
+        directions: ``(K,)`` int8, +1 forward / -1 reverse for the motion from pose k to k+1
+            (the last entry repeats the previous one).
+        length: Driven length of ``path`` [m] (0 when not FOUND).
+        expansions: Nodes expanded.
+        time_s: Wall-clock time of the query [s].
+    """
+
+    status: SearchStatus
+    path: FloatArray
+    directions: NDArray[np.int8]
+    length: float
+    expansions: int
+    time_s: float
+
+    @property
+    def found(self) -> bool:
+        """Whether a path was found."""
+        return self.status is SearchStatus.FOUND
+
+
+@dataclass(slots=True)
+class _Node:
+    pose: FloatArray
+    g: float
+    parent: int
+    prim: int
+
+
+@cache
+def warm_up() -> None:
+    """Load (or JIT-compile) every numba kernel once per process, outside any timed query.
+
+    Cold compilation takes ~2 s, loading the on-disk cache ~0.15 s; both would otherwise be
+    charged to the first query's time budget. :class:`HybridAStar` calls this on creation.
+    """
+    world = CollisionWorld(Workspace(2.0, 2.0), np.array([[1.6, 1.6, 0.0]]))
+    fp = Footprint(((-0.1, 0.1, -0.1, 0.1),))
+    for reverse in (True, False):
+        cfg = HybridAStarConfig(turning_radius=0.3, allow_reverse=reverse, max_expansions=50)
+        HybridAStar(cfg, warm=False).plan(np.array([0.4, 0.4, 0.0]),
+                                          np.array([1.0, 1.2, 1.0]), world, fp)
+    dubins.edges_free(np.array([[0.4, 0.4, 0.0]]), np.array([[1.0, 1.0, 1.0]]), 0.3, 0.05,
+                      world, fp, np.array([[0]]))
+    world.first_collision(np.array([0.4, 0.4, 0.0]), fp)
+
+
+class HybridAStar:
+    """Reusable planner: primitives are built once, heuristic grids are cached per goal."""
+
+    def __init__(self, config: HybridAStarConfig | None = None, warm: bool = True) -> None:
+        if warm:
+            warm_up()
+        self.config = config or HybridAStarConfig()
+        self.lattice = Lattice.build(self.config)
+        self.heuristics = HeuristicCache(self.config)
+
+    def plan(
+        self,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        world: CollisionWorld,
+        footprint: Footprint,
+        deadline: float | None = None,
+    ) -> HybridAStarResult:
+        """Plan from ``start`` to exactly ``goal`` (rear-axle poses ``(3,)``).
+
+        Args:
+            start: Start pose.
+            goal: Goal pose.
+            world: Walls and obstacles (remove the boxes the robot may touch beforehand).
+            footprint: The swept body (``Footprint.car`` or ``Footprint.pushing``).
+            deadline: Optional absolute ``time.perf_counter()`` value; the search stops at the
+                earlier of it and ``config.time_budget_s`` after the call.
+
+        Raises:
+            ValueError: NaN/inf or wrongly shaped poses.
+        """
+        t0 = time.perf_counter()
+        s, g = check_poses(start, "start")[0], check_poses(goal, "goal")[0]
+        stop = t0 + self.config.time_budget_s
+        if deadline is not None:
+            stop = min(stop, deadline)
+        if not world.poses_free(s, footprint)[0]:
+            return self._fail(SearchStatus.INVALID_START, 0, t0)
+        if not world.poses_free(g, footprint)[0]:
+            return self._fail(SearchStatus.INVALID_GOAL, 0, t0)
+        return self._search(s, g, world, footprint, stop, t0)
+
+    def _fail(self, status: SearchStatus, expansions: int, t0: float) -> HybridAStarResult:
+        return HybridAStarResult(status, np.zeros((0, 3)), np.zeros(0, dtype=np.int8), 0.0,
+                                 expansions, time.perf_counter() - t0)
+
+    def _search(
+        self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
+        stop: float, t0: float,
+    ) -> HybridAStarResult:
+        cfg, lat = self.config, self.lattice
+        args = kernel_args(world, footprint)
+        h = self.heuristics.get(g, world, footprint)
+        nodes = [_Node(s, 0.0, -1, -1)]
+        heap: list[tuple[float, float, int]] = [(h(s), 0.0, 0)]
+        if math.isinf(heap[0][0]):  # the grid heuristic proves the goal unreachable
+            return self._fail(SearchStatus.NO_PATH, 0, t0)
+        closed: dict[tuple[int, int, int], float] = {}
+        expansions = 0
+        while heap:
+            _, _, idx = heapq.heappop(heap)
+            node = nodes[idx]
+            key = lat.key(node.pose)
+            if key in closed:
+                continue
+            closed[key] = node.g
+            if expansions >= cfg.max_expansions or (expansions % 16 == 0
+                                                     and time.perf_counter() > stop):
+                return self._fail(SearchStatus.BUDGET_EXCEEDED, expansions, t0)
+            shot = self._try_shot(node, g, expansions, args)
+            if shot is not None:
+                return self._finish(nodes, idx, shot, expansions, t0)
+            expansions += 1
+            free, ends = SK.expand_kernel(node.pose[0], node.pose[1], node.pose[2], lat.prims,
+                                          *args)
+            for p in np.flatnonzero(free):
+                end = ends[p]
+                if lat.key(end) in closed:
+                    continue
+                h_end = h(end)
+                if math.isinf(h_end):
+                    continue
+                cost = node.g + lat.step_cost(node.prim, int(p))
+                nodes.append(_Node(end, cost, idx, int(p)))
+                heapq.heappush(heap, (cost + h_end, -cost, len(nodes) - 1))
+        return self._fail(SearchStatus.NO_PATH, expansions, t0)
+
+    def _try_shot(
+        self, node: _Node, goal: FloatArray, expansions: int, args: KernelArgs
+    ) -> tuple[FloatArray, NDArray[np.int8], float] | None:
+        cfg = self.config
+        near = math.hypot(goal[0] - node.pose[0], goal[1] - node.pose[1]) < cfg.analytic_near
+        if not near and expansions % cfg.analytic_every != 0:
+            return None
+        return shoot(node.pose, goal, cfg, args)
+
+    def _finish(
+        self, nodes: list[_Node], idx: int, shot: tuple[FloatArray, NDArray[np.int8], float],
+        expansions: int, t0: float,
+    ) -> HybridAStarResult:
+        chain = []
+        while idx > 0:
+            chain.append(idx)
+            idx = nodes[idx].parent
+        parts, dirs, length = [nodes[0].pose[None, :]], [], 0.0
+        for i in reversed(chain):
+            n = nodes[i]
+            parts.append(self.lattice.world_samples(nodes[n.parent].pose, n.prim))
+            d = self.lattice.directions[n.prim]
+            dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
+            length += self.config.step
+        shot_poses, shot_dirs, shot_len = shot
+        parts.append(shot_poses[1:])
+        arrive = np.concatenate(dirs + [shot_dirs[:-1]])  # arrive[k]: motion from pose k to k+1
+        directions = np.append(arrive, arrive[-1]).astype(np.int8)
+        path = np.vstack(parts)
+        path[:, 2] = (path[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        path.setflags(write=False)
+        logger.debug("hybrid A*: %d expansions, length %.3f m", expansions, length + shot_len)
+        return HybridAStarResult(SearchStatus.FOUND, path, directions, length + shot_len,
+                                 expansions, time.perf_counter() - t0)
+

@@ -1,0 +1,117 @@
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from planners.collision import CollisionWorld, Footprint
+from planners.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
+from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+
+CAR = CarSpec()
+FP = Footprint.car(CAR)
+R_FREE = 0.29 / np.tan(0.28)
+
+
+def _ang(a: np.ndarray) -> np.ndarray:
+    return np.abs((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _assert_valid(res, start, goal, world, fp, cfg) -> None:  # type: ignore[no-untyped-def]
+    assert res.status is SearchStatus.FOUND and res.found
+    path = res.path
+    assert path.shape[1] == 3 and len(res.directions) == len(path)
+    assert np.abs(path[0, :2] - start[:2]).max() < 1e-9 and _ang(path[0, 2] - start[2]) < 1e-9
+    assert np.abs(path[-1, :2] - goal[:2]).max() < 1e-6 and _ang(path[-1, 2] - goal[2]) < 1e-6
+    assert world.poses_free(path, fp).all()
+    chord = np.hypot(*np.diff(path[:, :2], axis=0).T)
+    assert chord.max() <= cfg.check_step + 1e-9
+    dyaw = _ang(np.diff(path[:, 2]))
+    moving = chord > 1e-6
+    # arcs: yaw change = arc / r and chord = 2 r sin(arc / 2r) <= arc, hence the 1e-3 slack
+    assert np.all(dyaw[moving] <= chord[moving] / cfg.turning_radius * (1 + 1e-3) + 1e-9)
+    assert np.all(dyaw[~moving] < 1e-5)  # cusps: no turning on the spot
+    assert res.length == pytest.approx(chord.sum(), rel=2e-3)
+    assert set(np.unique(res.directions)) <= {-1, 1}
+
+
+def test_found_around_boxes_is_valid() -> None:
+    boxes = np.array([[2.0, 2.0, 0.0], [2.0, 2.15, 0.0], [2.0, 1.85, 0.0], [1.2, 3.0, 0.4]])
+    world = CollisionWorld(Workspace(4.0, 4.0), boxes)
+    cfg = HybridAStarConfig()
+    start, goal = np.array([1.0, 2.0, 0.0]), np.array([3.0, 2.0, 0.0])
+    res = HybridAStar(cfg).plan(start, goal, world, FP)
+    _assert_valid(res, start, goal, world, FP, cfg)
+    assert res.length > 2.3  # it had to go around the wall of boxes
+    again = HybridAStar(cfg).plan(start, goal, world, FP)
+    np.testing.assert_array_equal(again.path, res.path)  # deterministic
+
+
+def test_reverse_used_when_needed() -> None:
+    world = CollisionWorld(Workspace(4.0, 4.0))
+    cfg = HybridAStarConfig()
+    start = np.array([2.0, 0.45, -np.pi / 2])  # bumper 0.15 m from the bottom wall
+    goal = np.array([2.0, 2.0, np.pi / 2])
+    res = HybridAStar(cfg).plan(start, goal, world, FP)
+    _assert_valid(res, start, goal, world, FP, cfg)
+    assert (res.directions == -1).any()
+    forward_only = HybridAStarConfig(allow_reverse=False, max_expansions=5000)
+    res_f = HybridAStar(forward_only).plan(start, goal, world, FP)
+    assert res_f.status is SearchStatus.NO_PATH
+
+
+def test_forward_only_pushing_footprint() -> None:
+    box = BoxSpec()
+    fp = Footprint.pushing(CAR, box)
+    world = CollisionWorld(Workspace(4.0, 5.2), np.array([[2.0, 2.6, 0.0]]))
+    cfg = HybridAStarConfig(turning_radius=0.29 / np.tan(0.185), allow_reverse=False)
+    start, goal = np.array([0.8, 1.0, np.pi / 2]), np.array([3.0, 4.0, 0.0])
+    res = HybridAStar(cfg).plan(start, goal, world, fp)
+    _assert_valid(res, start, goal, world, fp, cfg)
+    assert (res.directions == 1).all()
+
+
+def test_invalid_start_and_goal() -> None:
+    world = CollisionWorld(Workspace(4.0, 4.0), np.array([[1.2, 1.0, 0.0]]))
+    ha = HybridAStar()
+    res = ha.plan(np.array([1.0, 1.0, 0.0]), np.array([3.0, 3.0, 0.0]), world, FP)
+    assert res.status is SearchStatus.INVALID_START and not res.found
+    assert res.path.shape == (0, 3) and res.length == 0.0
+    res = ha.plan(np.array([2.0, 3.0, 0.0]), np.array([3.9, 3.0, 0.0]), world, FP)
+    assert res.status is SearchStatus.INVALID_GOAL
+
+
+def test_no_path_to_enclosed_goal() -> None:
+    ring = [(2.0 + 0.7 * np.cos(a), 2.0 + 0.7 * np.sin(a), a)
+            for a in np.linspace(0, 2 * np.pi, 40, endpoint=False)]
+    world = CollisionWorld(Workspace(4.0, 4.0), np.array(ring))
+    res = HybridAStar().plan(np.array([0.5, 0.5, 0.0]), np.array([2.0, 2.0, 0.0]), world, FP)
+    assert res.status is SearchStatus.NO_PATH
+
+
+def test_no_path_by_exhausting_the_lattice() -> None:
+    # a 0.4 m corridor: the car cannot turn round, and forward-only it cannot face back
+    world = CollisionWorld(Workspace(3.0, 0.4))
+    cfg = HybridAStarConfig(allow_reverse=False)
+    res = HybridAStar(cfg).plan(np.array([0.5, 0.2, 0.0]), np.array([2.0, 0.2, np.pi]), world, FP)
+    assert res.status is SearchStatus.NO_PATH and res.expansions > 3
+
+
+def test_budget_exceeded() -> None:
+    boxes = np.array([[2.0, y, 0.0] for y in np.arange(0.5, 3.6, 0.15)])
+    world = CollisionWorld(Workspace(4.0, 4.0), boxes)
+    start, goal = np.array([1.0, 2.0, 0.0]), np.array([3.0, 2.0, 0.0])
+    res = HybridAStar(HybridAStarConfig(max_expansions=3)).plan(start, goal, world, FP)
+    assert res.status is SearchStatus.BUDGET_EXCEEDED and res.expansions == 3
+    res = HybridAStar().plan(start, goal, world, FP, deadline=time.perf_counter() - 1.0)
+    assert res.status is SearchStatus.BUDGET_EXCEEDED
+
+
+def test_bad_input() -> None:
+    world = CollisionWorld(Workspace())
+    with pytest.raises(ValueError, match="NaN"):
+        HybridAStar().plan(np.array([np.nan, 1.0, 0.0]), np.zeros(3), world, FP)
+    for bad in ({"n_steer": 2}, {"step": 0.0}, {"reverse_penalty": 0.5}, {"yaw_bins": 2}):
+        with pytest.raises(ValueError):
+            HybridAStarConfig(**bad)  # type: ignore[arg-type]
