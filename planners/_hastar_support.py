@@ -20,8 +20,6 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 Shot = tuple[FloatArray, NDArray[np.int8], float]
-# Worst-case ratio of the 8-connected (octile) distance to the Euclidean one: sqrt(4 - 2 sqrt 2).
-_OCTILE = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,11 +51,10 @@ class Lattice:
         return cls(cfg, np.ascontiguousarray(np.array(prims)), np.array(d_out, dtype=np.int8),
                    np.array(k_out, dtype=np.int64))
 
-    def key(self, pose: FloatArray) -> tuple[int, int, int]:
-        """Closed-set cell of a pose."""
-        res, bins = self.config.xy_resolution, self.config.yaw_bins
-        yaw_cell = int(math.floor((pose[2] % (2.0 * math.pi)) / (2.0 * math.pi) * bins)) % bins
-        return int(math.floor(pose[0] / res)), int(math.floor(pose[1] / res)), yaw_cell
+    def key_args(self, height: float) -> tuple[float, int, int]:
+        """``(1 / xy_resolution, y cells, yaw bins)`` for :func:`_search_kernels.lattice_key`."""
+        cfg = self.config
+        return 1.0 / cfg.xy_resolution, math.ceil(height / cfg.xy_resolution) + 3, cfg.yaw_bins
 
     def step_cost(self, prev: int, p: int) -> float:
         """Cost [m] of primitive ``p`` after primitive ``prev`` (-1 at the start)."""
@@ -116,26 +113,47 @@ class HeuristicCache:
             self._grids[key] = hit
         return hit
 
-    def get(
-        self, goal: FloatArray, world: CollisionWorld, footprint: Footprint
-    ) -> Callable[[FloatArray], float]:
-        """``h(pose)`` = max(Euclidean, RS or Dubins length, deflated grid distance) [m]."""
+    def get(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> Heuristic:
+        """The heuristic towards ``goal`` in ``world`` for ``footprint``."""
         cfg = self.config
-        dist = self.grid(goal, world, footprint)
-        res, nx, ny = cfg.heuristic_resolution, dist.shape[0], dist.shape[1]
         curve = ompl_adapter.distance_to("rs" if cfg.allow_reverse else "dubins", goal,
                                          cfg.turning_radius)
-        slack = math.sqrt(2.0) * res
-        gx, gy = float(goal[0]), float(goal[1])
+        return Heuristic(self.grid(goal, world, footprint), cfg.heuristic_resolution,
+                         math.sqrt(2.0) * cfg.heuristic_resolution, float(goal[0]),
+                         float(goal[1]), curve)
 
-        def h(pose: FloatArray) -> float:
-            x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
-            i = min(max(int(x / res), 0), nx - 1)
-            j = min(max(int(y / res), 0), ny - 1)
-            grid = dist[i, j] / _OCTILE - slack
-            return max(math.hypot(x - gx, y - gy), curve(x, y, yaw), grid)
 
-        return h
+@dataclass(frozen=True, eq=False)
+class Heuristic:
+    """h = max(Euclidean, deflated holonomic grid distance, RS or Dubins length) [m].
+
+    The first two terms are cheap (numba, computed for every child); the curve term costs
+    an OMPL call and is added lazily when a node is popped.
+
+    Attributes:
+        grid: Holonomic distances [m] to the goal cell (inf = unreachable).
+        res: Grid cell size [m].
+        slack: Deflation [m] for start/goal offsets inside their cells (one cell diagonal).
+        gx: Goal x [m].
+        gy: Goal y [m].
+        curve: ``f(x, y, yaw)`` RS or Dubins length to the goal [m].
+    """
+
+    grid: FloatArray
+    res: float
+    slack: float
+    gx: float
+    gy: float
+    curve: Callable[[float, float, float], float]
+
+    def cheap(self, pose: FloatArray) -> float:
+        """Euclidean and grid terms only."""
+        return float(SK.cheap_heuristic(float(pose[0]), float(pose[1]), self.grid, self.res,
+                                        self.slack, self.gx, self.gy))
+
+    def full(self, pose: FloatArray, cheap: float) -> float:
+        """``cheap`` maxed with the curve term."""
+        return max(cheap, self.curve(float(pose[0]), float(pose[1]), float(pose[2])))
 
 
 KernelArgs = tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_], FloatArray]

@@ -111,3 +111,52 @@ def grid_dijkstra(blocked: np.ndarray, gi: int, gj: int, res: float) -> np.ndarr
                     dist[a, b] = nd
                     heapq.heappush(heap, (nd, a * ny + b))
     return dist
+
+
+_OCTILE = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))  # worst octile / Euclidean distance ratio
+
+
+@njit(cache=True)
+def lattice_key(x: float, y: float, yaw: float, inv_res: float, ny: int, bins: int) -> int:
+    """Closed-set cell of a pose as one integer (x and y cells shifted by one)."""
+    ix = int(math.floor(x * inv_res)) + 1
+    iy = int(math.floor(y * inv_res)) + 1
+    two_pi = 2.0 * math.pi
+    iyaw = int(math.floor((yaw % two_pi) / two_pi * bins)) % bins
+    return (ix * ny + iy) * bins + iyaw
+
+
+@njit(cache=True)
+def cheap_heuristic(
+    x: float, y: float, grid: np.ndarray, hres: float, slack: float, gx: float, gy: float
+) -> float:
+    """max(Euclidean distance, deflated grid distance) [m]; inf where the grid is unreachable."""
+    nx, ny = grid.shape
+    i = min(max(int(x / hres), 0), nx - 1)
+    j = min(max(int(y / hres), 0), ny - 1)
+    d = grid[i, j]
+    if math.isinf(d):
+        return math.inf
+    return max(math.hypot(x - gx, y - gy), d / _OCTILE - slack)
+
+
+@njit(cache=True)
+def expand_children(
+    px: float, py: float, th: float, prims: np.ndarray, rects: np.ndarray, radii: np.ndarray,
+    obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray, grid: np.ndarray, hres: float,
+    slack: float, gx: float, gy: float, inv_res: float, ny: int, bins: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`expand_kernel` plus each child's closed-set key and cheap heuristic.
+
+    Returns:
+        ``(free (P,), ends (P, 3), keys (P,) int64, h_cheap (P,))``.
+    """
+    free, ends = expand_kernel(px, py, th, prims, rects, radii, obs, skip, bounds)
+    n_p = ends.shape[0]
+    keys = np.empty(n_p, dtype=np.int64)
+    hc = np.empty(n_p)
+    for p in range(n_p):
+        x, y = ends[p, 0], ends[p, 1]
+        keys[p] = lattice_key(x, y, ends[p, 2], inv_res, ny, bins)
+        hc[p] = cheap_heuristic(x, y, grid, hres, slack, gx, gy)
+    return free, ends, keys, hc

@@ -23,7 +23,14 @@ from numpy.typing import NDArray
 
 from planners import _search_kernels as SK
 from planners import dubins
-from planners._hastar_support import HeuristicCache, KernelArgs, Lattice, kernel_args, shoot
+from planners._hastar_support import (
+    Heuristic,
+    HeuristicCache,
+    KernelArgs,
+    Lattice,
+    kernel_args,
+    shoot,
+)
 from planners.collision import CollisionWorld, Footprint, check_poses
 from relopush_gym.specs import Workspace
 
@@ -132,6 +139,9 @@ class _Node:
     g: float
     parent: int
     prim: int
+    key: int
+    h: float
+    full: bool = False  # whether h already includes the (costly) RS/Dubins term
 
 
 @cache
@@ -143,13 +153,17 @@ def warm_up() -> None:
     """
     world = CollisionWorld(Workspace(2.0, 2.0), np.array([[1.6, 1.6, 0.0]]))
     fp = Footprint(((-0.1, 0.1, -0.1, 0.1),))
+    start, goal = np.array([0.4, 0.4, 0.0]), np.array([1.0, 1.2, 1.0])
     for reverse in (True, False):
         cfg = HybridAStarConfig(turning_radius=0.3, allow_reverse=reverse, max_expansions=50)
-        HybridAStar(cfg, warm=False).plan(np.array([0.4, 0.4, 0.0]),
-                                          np.array([1.0, 1.2, 1.0]), world, fp)
-    dubins.edges_free(np.array([[0.4, 0.4, 0.0]]), np.array([[1.0, 1.0, 1.0]]), 0.3, 0.05,
-                      world, fp, np.array([[0]]))
-    world.first_collision(np.array([0.4, 0.4, 0.0]), fp)
+        planner = HybridAStar(cfg, warm=False)
+        planner.plan(start, goal, world, fp)
+        h = planner.heuristics.get(goal, world, fp)
+        SK.expand_children(start[0], start[1], start[2], planner.lattice.prims,
+                           *kernel_args(world, fp), h.grid, h.res, h.slack, h.gx, h.gy,
+                           *planner.lattice.key_args(2.0))
+    dubins.edges_free(start[None, :], goal[None, :], 0.3, 0.05, world, fp, np.array([[0]]))
+    world.first_collision(start, fp)
 
 
 class HybridAStar:
@@ -205,19 +219,25 @@ class HybridAStar:
         cfg, lat = self.config, self.lattice
         args = kernel_args(world, footprint)
         h = self.heuristics.get(g, world, footprint)
-        nodes = [_Node(s, 0.0, -1, -1)]
-        heap: list[tuple[float, float, int]] = [(h(s), 0.0, 0)]
-        if math.isinf(heap[0][0]):  # the grid heuristic proves the goal unreachable
+        key_args = lat.key_args(world.workspace.height)
+        start_key = SK.lattice_key(s[0], s[1], s[2], *key_args)
+        nodes = [_Node(s, 0.0, -1, -1, start_key, h.cheap(s))]
+        if math.isinf(nodes[0].h):  # the grid heuristic proves the goal unreachable
             return self._fail(SearchStatus.NO_PATH, 0, t0)
-        closed: dict[tuple[int, int, int], float] = {}
+        heap: list[tuple[float, float, int]] = [(nodes[0].h, 0.0, 0)]
+        closed: set[int] = set()
         expansions = 0
         while heap:
-            _, _, idx = heapq.heappop(heap)
+            idx = heapq.heappop(heap)[2]
             node = nodes[idx]
-            key = lat.key(node.pose)
-            if key in closed:
+            if node.key in closed:
                 continue
-            closed[key] = node.g
+            if not node.full:  # lazy heuristic: add the curve term, re-queue if f grew
+                node.h, node.full = h.full(node.pose, node.h), True
+                if heap and node.g + node.h > heap[0][0]:
+                    heapq.heappush(heap, (node.g + node.h, -node.g, idx))
+                    continue
+            closed.add(node.key)
             if expansions >= cfg.max_expansions or (expansions % 16 == 0
                                                      and time.perf_counter() > stop):
                 return self._fail(SearchStatus.BUDGET_EXCEEDED, expansions, t0)
@@ -225,19 +245,25 @@ class HybridAStar:
             if shot is not None:
                 return self._finish(nodes, idx, shot, expansions, t0)
             expansions += 1
-            free, ends = SK.expand_kernel(node.pose[0], node.pose[1], node.pose[2], lat.prims,
-                                          *args)
-            for p in np.flatnonzero(free):
-                end = ends[p]
-                if lat.key(end) in closed:
-                    continue
-                h_end = h(end)
-                if math.isinf(h_end):
-                    continue
-                cost = node.g + lat.step_cost(node.prim, int(p))
-                nodes.append(_Node(end, cost, idx, int(p)))
-                heapq.heappush(heap, (cost + h_end, -cost, len(nodes) - 1))
+            self._expand(nodes, idx, heap, closed, args, h, key_args)
         return self._fail(SearchStatus.NO_PATH, expansions, t0)
+
+    def _expand(
+        self, nodes: list[_Node], idx: int, heap: list[tuple[float, float, int]],
+        closed: set[int], args: KernelArgs, h: Heuristic, key_args: tuple[float, int, int],
+    ) -> None:
+        """Push every collision-free, unclosed, grid-reachable child of ``nodes[idx]``."""
+        node, lat = nodes[idx], self.lattice
+        free, ends, keys, hc = SK.expand_children(
+            node.pose[0], node.pose[1], node.pose[2], lat.prims, *args, h.grid, h.res, h.slack,
+            h.gx, h.gy, *key_args)
+        for p in np.flatnonzero(free):
+            key, h_end = int(keys[p]), float(hc[p])
+            if key in closed or math.isinf(h_end):
+                continue
+            cost = node.g + lat.step_cost(node.prim, int(p))
+            nodes.append(_Node(ends[p], cost, idx, int(p), key, h_end))
+            heapq.heappush(heap, (cost + h_end, -cost, len(nodes) - 1))
 
     def _try_shot(
         self, node: _Node, goal: FloatArray, expansions: int, args: KernelArgs

@@ -149,16 +149,32 @@ def _find_cusp(space: Any, a: Any, b: Any, out: Any, lo: float, hi: float, h: fl
     return hi
 
 
+def _step_signs(
+    poses: FloatArray, ds: float, rho: float
+) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
+    """Per step: the sign of the motion and whether the step straddles a cusp.
+
+    A step of arc length ``ds`` driven in one direction has a chord of at least
+    ``2 rho sin(ds / 2 rho)``; a step that reverses inside is visibly shorter.
+    """
+    d = np.diff(poses[:, :2], axis=0)
+    mid = poses[:-1, 2] + 0.5 * np.angle(np.exp(1j * np.diff(poses[:, 2])))
+    along = d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid)
+    signs = np.where(along < 0.0, -1, 1).astype(np.int8)
+    min_chord = 2.0 * rho * math.sin(min(ds / (2.0 * rho), math.pi / 2)) * (1.0 - 1e-9)
+    return signs, np.hypot(d[:, 0], d[:, 1]) < min_chord
+
+
 def reeds_shepp_path(
     q0: ArrayLike, q1: ArrayLike, rho: float, step: float
 ) -> tuple[FloatArray, NDArray[np.int8], float]:
     """The shortest Reeds-Shepp path sampled at uniform arc spacing <= ``step`` [m].
 
-    OMPL does not expose the segments, so the driving direction at each sample is measured
-    by a tiny forward difference, and every cusp (direction switch) found between two samples
-    is located by bisection (to a few 1e-6 m) and inserted as an extra pose, so that no
-    step straddles a cusp. Two cusps closer than ``step`` would be merged (not seen at the
-    radii used here).
+    OMPL does not expose the segments. Each step's direction is the sign of its displacement
+    along the mid-step heading; a step whose chord is shorter than any one-direction motion
+    of that arc length straddles a cusp, which is then located by bisection (to a few 1e-6 m)
+    and inserted as an extra pose, so that no step of the result reverses inside. Two cusps
+    closer than ``step`` would be merged (not seen at the radii used here).
 
     Returns:
         ``(poses (K, 3), directions (K,) int8, length [m])``: ``directions[k]`` is the driving
@@ -168,19 +184,23 @@ def reeds_shepp_path(
     if not (math.isfinite(step) and step > 0.0):
         raise ValueError(f"sampling step must be finite and > 0, got {step!r}")
     length = reeds_shepp_distance(q0, q1, rho)
-    space, a, b, out = _space("rs", _check_rho(rho))
     n = max(1, int(math.ceil(length / step - 1e-9)))
+    ts = np.linspace(0.0, 1.0, n + 1)
+    poses = reeds_shepp_interpolate(q0, q1, rho, ts)
+    signs, mixed = _step_signs(poses, length / n, _check_rho(rho))
+    if not mixed.any():
+        return poses, np.append(signs, signs[-1]), length
+    space, a, b, out = _space("rs", _check_rho(rho))
     h = 1e-6 / max(length, 1.0)  # forward-difference fraction: ~1e-6 m
-    ts = list(np.linspace(0.0, 1.0, n + 1))
-    signs = [_motion_sign(space, a, b, out, t, h) for t in ts[:-1]]
-    fracs, dirs = [ts[0]], [signs[0]]
-    for k in range(1, n):
-        if signs[k] != signs[k - 1]:
-            fracs.append(_find_cusp(space, a, b, out, ts[k - 1], ts[k], h))
-            dirs.append(signs[k])
+    fracs, dirs = [], []
+    for k in range(n):
         fracs.append(ts[k])
-        dirs.append(signs[k])
+        if mixed[k]:
+            dirs.append(_motion_sign(space, a, b, out, ts[k], h))
+            fracs.append(_find_cusp(space, a, b, out, ts[k], ts[k + 1], h))
+            dirs.append(_motion_sign(space, a, b, out, fracs[-1], h))
+        else:
+            dirs.append(int(signs[k]))
     fracs.append(1.0)
     dirs.append(dirs[-1])
-    poses = _interpolate("rs", q0, q1, rho, np.asarray(fracs))
-    return poses, np.asarray(dirs, dtype=np.int8), length
+    return _interpolate("rs", q0, q1, rho, np.asarray(fracs)), np.asarray(dirs, np.int8), length
