@@ -21,17 +21,18 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
-from planners.tracker import PathTracker, TrackerConfig, run_slices
-from relopush_gym.geometry import (
-    offset_poses,
-    outside_depth,
-    polygons_overlap_depth,
-    square_corners,
-    to_local,
-    yaw_error_mod,
+from planners.execution import (
+    Run,
+    box_in_car_frame,
+    drift_from_path,
+    goal_errors,
+    retreat_poses,
+    runs_of,
 )
-from relopush_gym.scenario import Scenario, robot_corners
+from planners.plan import FailureReason, Plan, PlanFailure, SegmentKind
+from planners.tracker import PathTracker, TrackerConfig
+from relopush_gym.geometry import to_local
+from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 
 logger = logging.getLogger(__name__)
@@ -58,6 +59,8 @@ class ExpertConfig:
         drift_tolerance: Re-plan when a pushed box is this far from its planned pose [m].
         bystander_tolerance: Re-plan when a box not being pushed moved this far [m].
         retreat: How far to back off before a re-plan that interrupts a push [m].
+        settle_step: Boxes count as at rest when none moved more than this in a step [m].
+        settle_time_s: Longest wait for the boxes to come to rest before a re-plan [s].
         max_replans: Give up (stop the car) after this many re-plans in one episode.
     """
 
@@ -68,11 +71,13 @@ class ExpertConfig:
     drift_tolerance: float = 0.08
     bystander_tolerance: float = 0.03
     retreat: float = 0.2
+    settle_step: float = 5e-4
+    settle_time_s: float = 2.0
     max_replans: int = 8
 
     def __post_init__(self) -> None:
         for name in ("time_budget_s", "contact_gap", "contact_lateral", "drift_tolerance",
-                     "bystander_tolerance", "retreat"):
+                     "bystander_tolerance", "retreat", "settle_step", "settle_time_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"ExpertConfig.{name} must be finite and > 0, got {value!r}")
@@ -101,29 +106,6 @@ class ExecutionStats:
     failure: PlanFailure | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class _Run:
-    """A constant-direction piece of a segment, as the tracker follows it."""
-
-    poses: FloatArray
-    direction: int
-    segment: Segment | None
-    box_path: FloatArray | None
-    last_of_segment: bool
-
-
-def _runs_of(segment: Segment) -> list[_Run]:
-    slices = run_slices(segment.direction)
-    runs = []
-    for k, (a, b, d) in enumerate(slices):
-        poses = segment.path[a:b + 1]
-        if np.hypot(*np.diff(poses[:, :2], axis=0).T).sum() <= 1e-9 and k < len(slices) - 1:
-            continue
-        box = None if segment.box_path is None else segment.box_path[a:b + 1]
-        runs.append(_Run(poses, d, segment, box, k == len(slices) - 1))
-    return runs
-
-
 class ReloPushExpert:
     """Plan-and-track policy with SB3's ``predict``; closed loop over contact and drift.
 
@@ -147,9 +129,11 @@ class ReloPushExpert:
         self.stats = ExecutionStats()
         self.plan: Plan | None = None
         self._scenario: Scenario | None = None
-        self._runs: list[_Run] = []
+        self._runs: list[Run] = []
         self._tracker: PathTracker | None = None
         self._expected = np.zeros((0, 3))
+        self._prev_boxes = np.zeros((0, 3))
+        self._pending, self._pending_since = False, 0.0
         self._last_t = math.inf
         self._episode_start = True
 
@@ -191,7 +175,9 @@ class ReloPushExpert:
             self._start_episode(base.scenario)
         self._episode_start = False
         self._last_t = world.t
-        return self._control(world).to_action(base.car)
+        cmd = self._control(world)
+        self._prev_boxes = world.boxes.copy()
+        return cmd.to_action(base.car)
 
     def _is_batched(self, observation: Any) -> bool:
         space = self.base.observation_space
@@ -203,15 +189,16 @@ class ReloPushExpert:
     def _start_episode(self, scenario: Scenario) -> None:
         self._scenario = scenario
         self.stats = ExecutionStats()
-        self.plan, self._runs = None, []
+        self.plan, self._runs, self._pending = None, [], False
         self._tracker = PathTracker(scenario.car, self._tracker_config())
         self._expected = scenario.box_poses()
+        self._prev_boxes = self._expected.copy()
         self._plan_from(scenario, [])
 
     def _tracker_config(self) -> TrackerConfig:
         return replace(self.config.tracker, control_dt=float(self.base.config.control_dt))
 
-    def _plan_from(self, scenario: Scenario, prefix: list[_Run]) -> bool:
+    def _plan_from(self, scenario: Scenario, prefix: list[Run]) -> bool:
         result = self.planner.plan(scenario, time_budget_s=self.config.time_budget_s)
         if isinstance(result, PlanFailure):
             self.stats.planning_time_s += result.planning_time_s
@@ -221,47 +208,65 @@ class ReloPushExpert:
             return False
         self.stats.planning_time_s += result.metrics.planning_time_s
         self.plan = result
-        self._runs = prefix + [r for s in result.segments for r in _runs_of(s)]
+        self._runs = prefix + [r for s in result.segments for r in runs_of(s)]
         self._next_run(None)
         return True
 
     # ---- control -------------------------------------------------------------------------
 
     def _control(self, world: WorldState) -> DriveCommand:
+        if self._tracker is None or self.failed:
+            return _STOP
+        if not self._pending:
+            reason = self._monitor(world)
+            if reason is not None:
+                self._trigger(world, reason)
+        return self._while_pending(world) if self._pending else self._track(world)
+
+    def _track(self, world: WorldState) -> DriveCommand:
         tracker = self._tracker
-        if tracker is None or self.failed:
-            return DriveCommand(0.0, 0.0)
-        reason = self._monitor(world)
-        if reason is not None:
-            self._replan(world, reason)
+        assert tracker is not None
         for _ in range(len(self._runs) + 2):
-            if self.failed:
-                return DriveCommand(0.0, 0.0)
             cmd = tracker.command(world.robot)
             if not tracker.done:
                 return cmd
             reason = self._finish_run(world)
             if reason is not None:
-                self._replan(world, reason)
-            elif not self._next_run(cmd):
+                self._trigger(world, reason)
+                return self._while_pending(world) if self._pending else _STOP
+            if not self._next_run(cmd):
                 return cmd
-        return DriveCommand(0.0, 0.0)
+        return _STOP
+
+    def _while_pending(self, world: WorldState) -> DriveCommand:
+        """Retreat, wait for the boxes to come to rest, then plan from the true state."""
+        tracker = self._tracker
+        assert tracker is not None and self._scenario is not None
+        if not tracker.done:
+            cmd = tracker.command(world.robot)
+            if not tracker.done:
+                return cmd
+        waited = world.t - self._pending_since
+        if self._boxes_moving(world) and waited < self.config.settle_time_s:
+            return tracker.command(world.robot)  # a rate-limited stop
+        self._pending = False
+        self._expected = world.boxes.copy()
+        if not self._plan_from(self._scenario.with_state(world.robot, world.boxes), []):
+            return _STOP
+        return self._track(world)
 
     def _next_run(self, last: DriveCommand | None) -> bool:
         if not self._runs or self._tracker is None:
             return False
         run = self._runs[0]
-        pushing = run.segment is not None and run.segment.pushing
-        self._tracker.reset(run.poses, run.direction, pushing, self._end_speed(run), last)
+        self._tracker.reset(run.poses, run.direction, run.pushing, self._end_speed(run), last)
         return True
 
-    def _end_speed(self, run: _Run) -> float:
+    def _end_speed(self, run: Run) -> float:
         nxt = self._runs[1] if len(self._runs) > 1 else None
-        if nxt is None or nxt.direction != run.direction:
+        if nxt is None or nxt.direction != run.direction or nxt.pushing != run.pushing:
             return 0.0
-        same_mode = (nxt.segment is not None and nxt.segment.pushing) == (
-            run.segment is not None and run.segment.pushing)
-        return self.config.tracker.creep_speed * 3 if same_mode else 0.0
+        return self.config.tracker.creep_speed * 3.0
 
     def _finish_run(self, world: WorldState) -> str | None:
         """Book-keeping when the tracker ends a run; returns a re-plan reason or None."""
@@ -270,9 +275,9 @@ class ReloPushExpert:
         if seg is not None and seg.pushing and run.last_of_segment:
             i = self._box_index(seg.box)
             self._expected[i] = world.boxes[i]
-            if seg.kind is SegmentKind.DELIVER and not self._at_goal(world, i):
+            if seg.kind is SegmentKind.DELIVER and not self._at_goal(world)[i]:
                 return "goal"
-        if not self._runs and not self._all_at_goal(world):
+        if not self._runs and not self._at_goal(world).all():
             return "goal"
         return None
 
@@ -290,78 +295,74 @@ class ReloPushExpert:
         moved = np.hypot(*(world.boxes[:, :2] - self._expected[:, :2]).T)
         if active >= 0:
             moved[active] = 0.0
-        return "bystander" if moved.max(initial=0.0) > self.config.bystander_tolerance else None
+        if moved.max(initial=0.0) > self.config.bystander_tolerance:
+            logger.debug("bystander: box %d moved %.3f m; run %s, index %s/%s, robot %s",
+                         int(moved.argmax()), moved.max(), None if run is None or
+                         run.segment is None else run.segment.kind, self._tracker and
+                         self._tracker.index, None if run is None else len(run.poses),
+                         world.robot)
+            return "bystander"
+        return None
 
-    def _check_push(self, world: WorldState, run: _Run, box: int) -> str | None:
+    def _check_push(self, world: WorldState, run: Run, box: int) -> str | None:
         assert run.box_path is not None and self._tracker is not None
-        cfg, spec = self.config, self.base.car
+        cfg, contact = self.config, self._contact_offset()
         i = min(self._tracker.index, len(run.box_path) - 1)
-        planned = run.box_path[i]
-        actual = world.boxes[box]
-        err = float(np.hypot(*(actual[:2] - planned[:2])))
+        err = drift_from_path(world.boxes[box], run.box_path, i)
         self.stats.max_box_error_m = max(self.stats.max_box_error_m, err)
-        contact = spec.front + self._scenario_box_size() / 2.0
-        planned_local = to_local(run.poses[i], planned[None, :2])[0, 0]
-        if abs(planned_local[0] - contact) < 0.02:  # the plan has the box on the bumper here
-            local = to_local(world.robot, actual[None, :2])[0, 0]
+        planned = box_in_car_frame(run.poses[i], run.box_path[i])
+        if abs(planned[0] - contact) < 0.02:  # the plan has the box on the bumper here
+            local = box_in_car_frame(world.robot, world.boxes[box])
             if local[0] - contact > cfg.contact_gap or abs(local[1]) > cfg.contact_lateral:
                 return "contact"
         return "drift" if err > cfg.drift_tolerance else None
 
-    def _replan(self, world: WorldState, reason: str) -> None:
+    def _trigger(self, world: WorldState, reason: str) -> None:
+        """Start a re-plan: count it, back off if a box is at the bumper, plan when settled."""
+        assert self._tracker is not None and self._scenario is not None
         self.stats.replan_reasons.append(reason)
         self.stats.n_contact_losses += reason == "contact"
         self.stats.n_replans += 1
         logger.info("re-plan %d at t=%.1f s: %s", self.stats.n_replans, world.t, reason)
+        self._runs = []
         if self.stats.n_replans > self.config.max_replans:
             self.stats.failure = PlanFailure(FailureReason.NO_SOLUTION, "too many re-plans", 0.0)
-            self._runs = []
             return
-        assert self._scenario is not None
-        prefix, start = self._retreat(world)
-        self._expected = world.boxes.copy()
-        scenario = self._scenario.with_state(start, world.boxes)
-        self._plan_from(scenario, prefix)
+        self._tracker.stop()
+        if self._box_at_bumper(world):
+            for dist in (self.config.retreat, self.config.retreat / 2.0):
+                poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
+                if poses is not None:
+                    self._tracker.reset(poses, -1, False)
+                    break
+        self._pending, self._pending_since = True, world.t
 
-    def _retreat(self, world: WorldState) -> tuple[list[_Run], FloatArray]:
-        """A straight reverse run that clears the bumper, as long as the walls allow."""
-        for dist in (self.config.retreat, self.config.retreat / 2):
-            poses = np.array([offset_poses(world.robot, -s)[0]
-                              for s in np.linspace(0.0, dist, 9)])
-            if self._free(poses, world):
-                return [_Run(poses, -1, None, None, True)], poses[-1]
-        return [], np.asarray(world.robot, dtype=np.float64)
-
-    def _free(self, poses: FloatArray, world: WorldState) -> bool:
+    def _box_at_bumper(self, world: WorldState) -> bool:
         assert self._scenario is not None
-        ws, car = self._scenario.workspace, self._scenario.car
-        corners = robot_corners(poses, car)
-        if outside_depth(corners, ws.width, ws.height).max() > 0.0:
+        car, size = self._scenario.car, self._scenario.box_spec.size
+        local = to_local(world.robot, world.boxes[:, :2])[0]
+        near = (local[:, 0] > 0.0) & (local[:, 0] < car.front + size + 0.05)
+        return bool((near & (np.abs(local[:, 1]) < car.half_width + size / 2 + 0.02)).any())
+
+    def _boxes_moving(self, world: WorldState) -> bool:
+        prev = self._prev_boxes
+        if prev.shape != world.boxes.shape:
             return False
-        boxes = square_corners(world.boxes, self._scenario_box_size())
-        return all(polygons_overlap_depth(c, b) <= 0.005 for c in corners[1:] for b in boxes)
+        return bool(np.abs(world.boxes - prev).max(initial=0.0) > self.config.settle_step)
 
-
-    def _scenario_box_size(self) -> float:
+    def _contact_offset(self) -> float:
         assert self._scenario is not None
-        return self._scenario.box_spec.size
+        return self._scenario.car.front + self._scenario.box_spec.size / 2.0
 
     def _box_index(self, name: str | None) -> int:
         assert self._scenario is not None
         return [b.name for b in self._scenario.boxes].index(str(name))
 
-    def _goal_errors(self, world: WorldState) -> tuple[FloatArray, FloatArray]:
+    def _at_goal(self, world: WorldState) -> NDArray[np.bool_]:
         assert self._scenario is not None
-        goals = self._scenario.goal_poses()
-        pos = np.hypot(*(world.boxes[:, :2] - goals[:, :2]).T)
-        return pos, yaw_error_mod(world.boxes[:, 2], goals[:, 2])
-
-    def _at_goal(self, world: WorldState, i: int) -> bool:
-        pos, yaw = self._goal_errors(world)
+        pos, yaw = goal_errors(self._scenario, world.boxes)
         cfg = self.base.config
-        return bool(pos[i] <= cfg.position_tolerance and yaw[i] <= cfg.yaw_tolerance)
-
-    def _all_at_goal(self, world: WorldState) -> bool:
-        return all(self._at_goal(world, i) for i in range(world.n_boxes))
+        return np.asarray((pos <= cfg.position_tolerance) & (yaw <= cfg.yaw_tolerance))
 
 
+_STOP = DriveCommand(0.0, 0.0)

@@ -48,8 +48,8 @@ class TrackerConfig:
         control_dt: Time between commands [s]; must match the env's control period.
     """
 
-    push_max_steer: float = 0.185
-    free_max_steer: float = 0.28
+    push_max_steer: float = 0.22
+    free_max_steer: float = 0.40
     push_speed: float = 0.4
     free_speed: float = 0.6
     reverse_speed: float = 0.45
@@ -151,6 +151,10 @@ class PathTracker:
         if last is not None:
             self._last = last
         self.done = False
+
+    def stop(self) -> None:
+        """Abandon the run: from now on :meth:`command` brings the car to a stop."""
+        self.done = True
 
     @property
     def index(self) -> int:
