@@ -28,6 +28,7 @@ Arguments:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,7 +37,6 @@ import numpy as np
 from gymnasium import spaces
 
 from relopush_gym.config import ConfigError, EnvConfig
-from relopush_gym.geometry import offset_poses
 from relopush_gym.layouts import NOMINAL, RandomLayoutParams, nominal_scenario, random_scenario
 from relopush_gym.observation import (
     box_features,
@@ -53,6 +53,7 @@ from relopush_gym.reward import (
     goal_reward,
     goal_reward_terms,
     robot_reward_terms,
+    total_reward,
 )
 from relopush_gym.scenario import Scenario, fit_goals
 from relopush_gym.state import DriveCommand, WorldState, validate_action
@@ -158,10 +159,10 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Apply ``action`` for ``control_dt`` seconds (``substeps`` physics steps)."""
-        a, clipped = validate_action(action)
+        a0, a1, clipped = validate_action(action)
         if self._world is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        command = DriveCommand(float(a[0]) * self.car.max_speed, float(a[1]) * self.car.max_steer)
+        command = DriveCommand(a0 * self.car.max_speed, a1 * self.car.max_steer)
         self._world.step(command, self.config.substeps)
         self._state = self._world.state()
         obs, reward, success, info = self._evaluate(self._state, clipped)
@@ -171,23 +172,24 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
     def _evaluate(self, state: WorldState, clipped: bool
                   ) -> tuple[Any, float, bool, dict[str, Any]]:
         assert self._world is not None
-        cfg, goals = self.config, self._goal_feat
+        cfg = self.config
         boxes = box_features(state.boxes)
-        achieved, desired = boxes.ravel(), goals.ravel()
-        pos, yaw = goal_errors(achieved, desired)
+        pos, yaw = goal_errors(boxes.ravel(), self._goal_feat.ravel())
         at = boxes_at_goal(pos, yaw, cfg)
         contacts = self._world.contacts()
-        terms: dict[str, Any] = {k: float(v) for k, v in
-                                 goal_reward_terms(achieved, desired, cfg).items()}
-        bumper = offset_poses(state.robot, self.car.front)[0, :2]
+        goal_terms = goal_reward_terms(pos, yaw, at, cfg)
+        reward = float(total_reward(goal_terms))
+        x, y, heading = state.robot.tolist()
+        front = self.car.front
+        bumper = (x + front * math.cos(heading), y + front * math.sin(heading))
         robot_terms = robot_reward_terms(bumper, state.boxes[:, :2], at, contacts.car_wall, cfg)
-        reward = float(goal_reward(achieved, desired, cfg))
         reward += robot_terms["reward_approach"] + robot_terms["reward_wall"]
         success = bool(at.all())
         info = {"is_success": success, "n_boxes_at_goal": int(at.sum()), "boxes_at_goal": at,
                 "box_position_errors": pos, "box_yaw_errors": yaw,
                 "car_wall_contact": contacts.car_wall, "bumper_contacts": contacts.bumper,
-                "action_clipped": clipped, **terms, **robot_terms}
+                "action_clipped": clipped, **{k: float(v) for k, v in goal_terms.items()},
+                **robot_terms}
         return self._observe(state, boxes), reward, success, info
 
     def _observe(self, state: WorldState, boxes: np.ndarray) -> Any:

@@ -27,8 +27,12 @@ _MARGIN = 0.1
 def box_features(poses: np.ndarray) -> np.ndarray:
     """``(N, 3)`` cube poses to float32 ``(N, 4)`` features ``x, y, cos 4th, sin 4th``."""
     p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    out = np.empty((len(p), 4), dtype=np.float32)
+    out[:, :2] = p[:, :2]
     four = 4.0 * p[:, 2]
-    return np.stack([p[:, 0], p[:, 1], np.cos(four), np.sin(four)], axis=1).astype(np.float32)
+    out[:, 2] = np.cos(four)
+    out[:, 3] = np.sin(four)
+    return out
 
 
 def robot_features(state: WorldState, cfg: EnvConfig) -> np.ndarray:

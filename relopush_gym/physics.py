@@ -12,6 +12,11 @@ Design (``physics_and_reliability.md`` section 2.4):
 * Top-down floor friction of each box: a ``PivotJoint`` and a ``GearJoint`` to the static body
   with ``max_bias = 0`` and force / torque limited to the Coulomb values.
 * Walls are thick static boxes outside the workspace.
+
+Speed: the substep loop and :meth:`PushWorld.state` call Chipmunk through pymunk's cffi
+binding (``pymunk._chipmunk.lib``, pinned with pymunk 7.4) instead of the Python properties
+and ``Space.step``; that wrapper only adds bookkeeping for callbacks and deferred
+additions, which this world never uses, and costs as much as the solver itself here.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _cp
 
 from relopush_gym.geometry import outside_depth, square_corners, wrap_to_pi
 from relopush_gym.scenario import Scenario
@@ -108,6 +114,17 @@ class PushWorld:
         self._car, self._control = self._add_car()
         self._boxes = [self._add_box(p) for p in scenario.box_poses()]
         self._box_index = {next(iter(b.shapes)): i for i, b in enumerate(self._boxes)}
+        self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
+        self._flushed = False
+
+    def __getstate__(self) -> dict[str, object]:
+        state = dict(self.__dict__)
+        del state["_body_ptrs"]  # cffi pointers; rebuilt from the unpickled bodies
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
 
     @property
     def t(self) -> float:
@@ -169,38 +186,44 @@ class PushWorld:
         each step the control body gets the bicycle-model velocity along the car's actual
         heading, and the joints drag the car after it within their force limits.
         """
+        if not self._flushed:
+            self._space.step(0.0)  # lets pymunk run its one-off mass checks
+            self._flushed = True
         car, dt = self.scenario.car, self.params.dt
         v_t = min(max(command.speed, -car.max_speed), car.max_speed)
         d_t = min(max(command.steer, -car.max_steer), car.max_steer)
         dv, dd = car.max_accel * dt, car.max_steer_rate * dt
         v, d, inv_l = self._speed, self._steer, 1.0 / car.wheelbase
-        body, control, space_step = self._car, self._control, self._space.step
+        space, body, control = self._space._space, self._car._body, self._control._body
+        get_angle, set_vel, set_omega, space_step = (
+            _cp.cpBodyGetAngle, _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity,
+            _cp.cpSpaceStep)
         cos, sin, tan = math.cos, math.sin, math.tan
         for _ in range(n_steps):
             v = v + dv if v_t > v + dv else (v - dv if v_t < v - dv else v_t)
             d = d + dd if d_t > d + dd else (d - dd if d_t < d - dd else d_t)
-            yaw = body.angle
-            control.velocity = (v * cos(yaw), v * sin(yaw))
-            control.angular_velocity = v * tan(d) * inv_l
-            space_step(dt)
+            yaw = get_angle(body)
+            set_vel(control, (v * cos(yaw), v * sin(yaw)))
+            set_omega(control, v * tan(d) * inv_l)
+            space_step(space, dt)
         self._speed, self._steer = v, d
         self._n_steps += n_steps
 
     def state(self) -> WorldState:
         """The current snapshot; raises :class:`PhysicsDivergence` on any non-finite value."""
-        body = self._car
-        x, y = body.position
-        yaw = body.angle
-        vx, vy = body.velocity_at_local_point((0.0, 0.0))
-        raw = [(b.position.x, b.position.y, b.angle) for b in self._boxes]
-        boxes = np.array(raw, dtype=np.float64).reshape(-1, 3)
-        boxes[:, 2] = wrap_to_pi(boxes[:, 2])
-        speed = vx * math.cos(yaw) + vy * math.sin(yaw)
-        robot = np.array([x, y, float(wrap_to_pi(yaw))])
-        state = WorldState(self.t, robot, speed, self._steer, boxes)
-        if not state.is_finite():
-            raise PhysicsDivergence(f"non-finite state at t={self.t:.3f} s: {state}")
-        return state
+        get_pos, get_angle = _cp.cpBodyGetPosition, _cp.cpBodyGetAngle
+        flat: list[float] = []
+        for ptr in self._body_ptrs:
+            p = get_pos(ptr)
+            flat += (p.x, p.y, get_angle(ptr))
+        car_vel = _cp.cpBodyGetVelocityAtLocalPoint(self._body_ptrs[0], (0.0, 0.0))
+        yaw = flat[2]
+        speed = car_vel.x * math.cos(yaw) + car_vel.y * math.sin(yaw)
+        if not math.isfinite(sum(flat) + speed):
+            raise PhysicsDivergence(f"non-finite state at t={self.t:.3f} s: {flat}, {speed}")
+        poses = np.array(flat).reshape(-1, 3)
+        poses[:, 2] = (poses[:, 2] + math.pi) % (2.0 * math.pi) - math.pi  # wrap_to_pi
+        return WorldState.trusted(self.t, poses[0], speed, self._steer, poses[1:])
 
     def contacts(self) -> Contacts:
         """Which boxes touch the bumper and whether the car touches a wall."""

@@ -50,36 +50,47 @@ def boxes_at_goal(pos_err: np.ndarray, yaw_err: np.ndarray, cfg: EnvConfig) -> n
 
 
 def goal_reward_terms(
-    achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig
+    pos_err: np.ndarray, yaw_err: np.ndarray, at_goal: np.ndarray, cfg: EnvConfig
 ) -> dict[str, np.ndarray]:
-    """The reward terms that depend on the goals only, each of shape ``(...)``."""
-    pos, yaw = goal_errors(achieved, desired)
-    at = boxes_at_goal(pos, yaw, cfg)
+    """The reward terms that depend on the goals only, each of shape ``(...)``.
+
+    Args:
+        pos_err: ``(..., N)`` position errors [m] from :func:`goal_errors`.
+        yaw_err: ``(..., N)`` yaw errors [rad].
+        at_goal: ``(..., N)`` bool from :func:`boxes_at_goal`.
+        cfg: Reward type and weights.
+    """
     if cfg.reward_type == "sparse":
-        return {"reward_goals": -(1.0 - at.mean(axis=-1))}
+        return {"reward_goals": -(1.0 - at_goal.mean(axis=-1))}
     return {
-        "reward_distance": -cfg.distance_weight * (pos + cfg.yaw_weight * yaw).mean(axis=-1),
-        "reward_success": np.where(at.all(axis=-1), cfg.success_bonus, 0.0),
+        "reward_distance": -cfg.distance_weight * (pos_err + cfg.yaw_weight * yaw_err).mean(
+            axis=-1),
+        "reward_success": np.where(at_goal.all(axis=-1), cfg.success_bonus, 0.0),
     }
 
 
-def goal_reward(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig) -> np.ndarray:
-    """Sum of :func:`goal_reward_terms` (this is ``compute_reward``), shape ``(...)``."""
-    terms = goal_reward_terms(achieved, desired, cfg)
-    total = np.zeros(np.shape(next(iter(terms.values()))))
+def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
+    """Sum of reward terms, always in the same order (so batched and single sums agree)."""
+    total: np.ndarray = np.float64(0.0)  # type: ignore[assignment]
     for value in terms.values():
         total = total + value
     return total
 
 
+def goal_reward(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig) -> np.ndarray:
+    """The reward of goal features ``(..., 4N)`` (this is ``compute_reward``), shape ``(...)``."""
+    pos, yaw = goal_errors(achieved, desired)
+    return total_reward(goal_reward_terms(pos, yaw, boxes_at_goal(pos, yaw, cfg), cfg))
+
+
 def robot_reward_terms(
-    bumper_xy: np.ndarray, boxes_xy: np.ndarray, at_goal: np.ndarray, car_wall: bool,
+    bumper_xy: tuple[float, float], boxes_xy: np.ndarray, at_goal: np.ndarray, car_wall: bool,
     cfg: EnvConfig,
 ) -> dict[str, float]:
     """The dense terms that depend on the robot (0 in sparse and in ``"goal"`` mode).
 
     Args:
-        bumper_xy: ``(2,)`` centre of the bumper face [m].
+        bumper_xy: Centre of the bumper face [m].
         boxes_xy: ``(N, 2)`` box centres [m].
         at_goal: ``(N,)`` bool.
         car_wall: Whether the car touches a wall.
@@ -88,7 +99,8 @@ def robot_reward_terms(
     if cfg.reward_type == "sparse" or cfg.obs_mode == "goal":
         return {"reward_approach": 0.0, "reward_wall": 0.0}
     todo = boxes_xy[~at_goal]
-    near = float(np.min(np.hypot(*(todo - bumper_xy).T))) if len(todo) else 0.0
+    near = float(np.hypot(todo[:, 0] - bumper_xy[0], todo[:, 1] - bumper_xy[1]).min()
+                 ) if len(todo) else 0.0
     return {
         "reward_approach": -cfg.approach_weight * near,
         "reward_wall": -cfg.wall_penalty if car_wall else 0.0,

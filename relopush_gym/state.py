@@ -22,7 +22,7 @@ class InvalidActionError(ValueError):
     """An action is not a finite numeric array of shape ``(2,)``; nothing was simulated."""
 
 
-def validate_action(action: ArrayLike) -> tuple[np.ndarray, bool]:
+def validate_action(action: ArrayLike) -> tuple[float, float, bool]:
     """Check an env action and clip it to the Box ``[-1, 1]^2``.
 
     NaN, inf, a wrong shape or a non-numeric dtype raise (Gymnasium's passive checker and
@@ -32,24 +32,32 @@ def validate_action(action: ArrayLike) -> tuple[np.ndarray, bool]:
         action: Anything array-like holding two real numbers.
 
     Returns:
-        The clipped float64 action ``(2,)`` and whether clipping changed it.
+        The two clipped components and whether clipping changed either.
 
     Raises:
         InvalidActionError: Non-numeric dtype, shape other than ``(2,)``, or non-finite values.
     """
+    if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == (2,):
+        a0, a1 = action.tolist()  # fast path for what policies send
+    else:
+        a0, a1 = _coerce(action)
+    if not (math.isfinite(a0) and math.isfinite(a1)):
+        raise InvalidActionError(f"action must be finite, got {[a0, a1]}")
+    c0, c1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
+    return c0, c1, (c0 != a0 or c1 != a1)
+
+
+def _coerce(action: ArrayLike) -> tuple[float, float]:
     try:
         a = np.asarray(action)
     except (TypeError, ValueError) as e:
         raise InvalidActionError(f"action is not array-like: {e}") from None
-    if a.dtype.kind not in "fiu" or a.dtype == np.bool_:
+    if a.dtype.kind not in "fiu":
         raise InvalidActionError(f"action must be a real numeric array, got dtype {a.dtype}")
     if a.shape != (2,):
         raise InvalidActionError(f"action must have shape (2,), got {a.shape}")
-    a = a.astype(np.float64)
-    if not np.isfinite(a).all():
-        raise InvalidActionError(f"action must be finite, got {a.tolist()}")
-    clipped = np.clip(a, -1.0, 1.0)
-    return clipped, bool((clipped != a).any())
+    a0, a1 = a.astype(np.float64).tolist()
+    return a0, a1
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,8 +86,8 @@ class DriveCommand:
         Raises:
             InvalidActionError: See :func:`validate_action`.
         """
-        a, _ = validate_action(action)
-        return cls(float(a[0]) * car.max_speed, float(a[1]) * car.max_steer)
+        a0, a1, _ = validate_action(action)
+        return cls(a0 * car.max_speed, a1 * car.max_steer)
 
     def to_action(self, car: CarSpec) -> np.ndarray:
         """The normalised float32 action ``(2,)``, clipped to the car's limits."""
@@ -117,6 +125,21 @@ class WorldState:
             arr = np.array(getattr(self, name), dtype=np.float64)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+
+    @classmethod
+    def trusted(cls, t: float, robot: np.ndarray, speed: float, steer: float,
+                boxes: np.ndarray) -> WorldState:
+        """Build from fresh float64 arrays that nobody else holds, without copying them.
+
+        The simulator's fast path: the arrays are made read-only in place.
+        """
+        out = object.__new__(cls)
+        robot.setflags(write=False)
+        boxes.setflags(write=False)
+        for name, value in (("t", t), ("robot", robot), ("speed", speed), ("steer", steer),
+                            ("boxes", boxes)):
+            object.__setattr__(out, name, value)
+        return out
 
     @property
     def n_boxes(self) -> int:
