@@ -32,8 +32,9 @@ class PlannerConfig:
         obstacle_margin: Inflation of every obstacle square [m].
         prerelocation: Repair invalid Short push edges by relocating the pushed box (ReloPush).
         prereloc_step: Candidate spacing along each push direction [m] (reference: 0.1).
-        prereloc_any_edge: Also repair invalid Long edges (an improvement; the paper repairs
-            only Short ones).
+        extended_prereloc: When a round's paper-style graph leads to no delivery, rebuild it
+            repairing every invalid edge with any free candidate (an improvement; the paper
+            repairs only Short edges, with candidates that give Long paths).
         max_prereloc_tries: Nearest candidates examined per invalid edge (0 = no limit).
         blocker_removal: Relocate boxes sitting on intermediate graph vertices.
         blocker_step: Step of the blocker relocation search [m].
@@ -42,9 +43,15 @@ class PlannerConfig:
         retry_orders: On a dead end, retry with another first delivery (an improvement).
         goal_tolerance: Position tolerance [m] of a delivered box (the env's).
         yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
+        fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so
+            the car fits between the goal and a wall (see ``push_poses.fit_arrivals``).
         time_budget_s: Default per-instance planning budget [s].
-        hybrid_astar: Hybrid A* settings for free driving; ``None`` derives them from r_free.
-        paper_mode: Disable improvements beyond the paper (prereloc_any_edge, retry_orders).
+        reach_time_s: Wall-clock cap of one Hybrid A* reaching query [s] (when
+            ``hybrid_astar`` is None); hard queries past it are crossed out like failures.
+        reach_expansions: Expansion cap of one reaching query (when ``hybrid_astar`` is None).
+        hybrid_astar: Hybrid A* settings for free driving; ``None`` derives them from r_free,
+            reach_time_s and reach_expansions.
+        paper_mode: Disable improvements beyond the paper (extended_prereloc, retry_orders).
     """
 
     r_push: float = 0.29 / math.tan(0.185)
@@ -56,26 +63,29 @@ class PlannerConfig:
     obstacle_margin: float = 0.0
     prerelocation: bool = True
     prereloc_step: float = 0.1
-    prereloc_any_edge: bool = True
-    max_prereloc_tries: int = 6
+    extended_prereloc: bool = True
+    max_prereloc_tries: int = 0
     blocker_removal: bool = True
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
     goal_tolerance: float = 0.10
     yaw_tolerance: float = math.radians(15.0)
+    fit_safety: float = 0.02
     time_budget_s: float = 10.0
+    reach_time_s: float = 0.3
+    reach_expansions: int = 6000
     hybrid_astar: HybridAStarConfig | None = None
     paper_mode: bool = False
 
     def __post_init__(self) -> None:
         for name in ("r_push", "r_free", "sample_step", "prereloc_step", "blocker_step",
-                     "goal_tolerance", "yaw_tolerance", "time_budget_s"):
+                     "goal_tolerance", "yaw_tolerance", "time_budget_s", "reach_time_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"PlannerConfig.{name} must be finite and > 0, got {value!r}")
         for name in ("standoff", "retreat", "wall_margin", "obstacle_margin",
-                     "blocker_clearance"):
+                     "blocker_clearance", "fit_safety"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"PlannerConfig.{name} must be finite and >= 0, got {value!r}")
@@ -84,9 +94,9 @@ class PlannerConfig:
                              f"got {self.max_prereloc_tries}")
 
     @property
-    def use_any_edge_prereloc(self) -> bool:
-        """Whether invalid Long edges are repaired too."""
-        return self.prerelocation and self.prereloc_any_edge and not self.paper_mode
+    def use_extended_prereloc(self) -> bool:
+        """Whether a dead-end round escalates to the extended prerelocation graph."""
+        return self.prerelocation and self.extended_prereloc and not self.paper_mode
 
     @property
     def use_retry_orders(self) -> bool:

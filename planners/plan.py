@@ -36,7 +36,7 @@ class FailureReason(enum.Enum):
 
 
 def _frozen(a: np.ndarray, dtype: type, cols: int | None) -> np.ndarray:
-    out = np.array(a, dtype=dtype, copy=True)
+    out: np.ndarray = np.array(a, dtype=dtype, copy=True)
     if cols is not None and (out.ndim != 2 or out.shape[1] != cols):
         raise ValueError(f"expected shape (K, {cols}), got {out.shape}")
     out.setflags(write=False)
