@@ -104,7 +104,11 @@ def polygons_overlap_depth(a: ArrayLike, b: ArrayLike) -> float:
     for poly in (pa, pb):
         edges = np.roll(poly, -1, axis=0) - poly
         normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        norms = np.linalg.norm(normals, axis=1)
+        # degenerate (zero-length) edges, e.g. a 0.15 m box at 1e9 m, have no normal
+        normals = normals[norms > 0.0] / norms[norms > 0.0, None]
+        if not len(normals):
+            continue
         proj_a, proj_b = pa @ normals.T, pb @ normals.T
         hi = np.minimum(proj_a.max(0), proj_b.max(0))
         overlap = hi - np.maximum(proj_a.min(0), proj_b.min(0))
