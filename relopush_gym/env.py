@@ -92,6 +92,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
+        self._goal_flat = self._goal_feat.ravel()
         self._overlays: list[Overlay] = []
         self._renderers: dict[str, Renderer] = {}
 
@@ -151,6 +152,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._world = PushWorld(scenario, self._physics)
         self._scenario = scenario
         self._goal_feat = box_features(scenario.goal_poses())
+        self._goal_flat = self._goal_feat.ravel()
         self._overlays = []
         self._state = self._world.state()
         obs, _, _, info = self._evaluate(self._state, clipped=False)
@@ -174,8 +176,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         assert self._world is not None
         cfg = self.config
         boxes = box_features(state.boxes)
-        pos, yaw = goal_errors(boxes.ravel(), self._goal_feat.ravel())
+        pos, yaw = goal_errors(boxes.ravel(), self._goal_flat)
         at = boxes_at_goal(pos, yaw, cfg)
+        n_at = int(np.count_nonzero(at))
         contacts = self._world.contacts()
         goal_terms = goal_reward_terms(pos, yaw, at, cfg)
         reward = float(total_reward(goal_terms))
@@ -184,8 +187,8 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         bumper = (x + front * math.cos(heading), y + front * math.sin(heading))
         robot_terms = robot_reward_terms(bumper, state.boxes[:, :2], at, contacts.car_wall, cfg)
         reward += robot_terms["reward_approach"] + robot_terms["reward_wall"]
-        success = bool(at.all())
-        info = {"is_success": success, "n_boxes_at_goal": int(at.sum()), "boxes_at_goal": at,
+        success = n_at == self.n_boxes
+        info = {"is_success": success, "n_boxes_at_goal": n_at, "boxes_at_goal": at,
                 "box_position_errors": pos, "box_yaw_errors": yaw,
                 "car_wall_contact": contacts.car_wall, "bumper_contacts": contacts.bumper,
                 "action_clipped": clipped, **{k: float(v) for k, v in goal_terms.items()},

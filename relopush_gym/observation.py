@@ -13,6 +13,8 @@ equal for yaws 90 degrees apart. All bounds are finite: positions lie within the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
@@ -37,9 +39,9 @@ def box_features(poses: np.ndarray) -> np.ndarray:
 
 def robot_features(state: WorldState, cfg: EnvConfig) -> np.ndarray:
     """Float32 ``(6,)`` robot features; the speed is clipped to the observation bound."""
-    x, y, yaw = state.robot
+    x, y, yaw = state.robot.tolist()
     v = min(max(state.speed, -2.0 * cfg.max_speed), 2.0 * cfg.max_speed)
-    return np.array([x, y, np.cos(yaw), np.sin(yaw), v, state.steer], dtype=np.float32)
+    return np.array([x, y, math.cos(yaw), math.sin(yaw), v, state.steer], dtype=np.float32)
 
 
 def _bounds(cfg: EnvConfig, n_boxes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -60,11 +60,12 @@ def goal_reward_terms(
         at_goal: ``(..., N)`` bool from :func:`boxes_at_goal`.
         cfg: Reward type and weights.
     """
+    n = pos_err.shape[-1]  # sums divided by n rather than .mean(): same value, less overhead
     if cfg.reward_type == "sparse":
-        return {"reward_goals": -(1.0 - at_goal.mean(axis=-1))}
+        return {"reward_goals": -(1.0 - np.count_nonzero(at_goal, axis=-1) / n)}
     return {
-        "reward_distance": -cfg.distance_weight * (pos_err + cfg.yaw_weight * yaw_err).mean(
-            axis=-1),
+        "reward_distance": -cfg.distance_weight * (pos_err + cfg.yaw_weight * yaw_err).sum(
+            axis=-1) / n,
         "reward_success": np.where(at_goal.all(axis=-1), cfg.success_bonus, 0.0),
     }
 

@@ -1,0 +1,81 @@
+"""``relopush env-bench``: env control steps/s and render frames/s, with reference envs.
+
+Prints the machine (platform, CPU, cores, load average), then for every registered id the
+median control steps/s (single process, no rendering) and, in the same run, CartPole-v1 and
+(with ``--pusht-python``) gym-pusht's PushT-v0 from a throwaway venv, e.g.::
+
+    python3 -m venv /tmp/pusht-venv && /tmp/pusht-venv/bin/pip install gym-pusht
+    relopush env-bench --pusht-python /tmp/pusht-venv/bin/python
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict
+
+from tqdm import tqdm
+
+from relopush_gym.benchmark import (
+    Machine,
+    Rate,
+    env_ids,
+    pusht_rate,
+    render_rate,
+    repeated,
+    step_rate,
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the command's options."""
+    parser.add_argument("--steps", type=int, default=3000, help="control steps per repeat")
+    parser.add_argument("--frames", type=int, default=300, help="rendered frames per repeat")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats; the median is kept")
+    parser.add_argument("--ids", nargs="*", default=None, help="env ids (default: all)")
+    parser.add_argument("--pusht-python", default=None,
+                        help="interpreter of a venv with gym-pusht (it needs pymunk<7)")
+    parser.add_argument("--json", default=None, help="also write the figures to this file")
+
+
+def _measurements(args: argparse.Namespace) -> list[tuple[str, object]]:
+    ids = args.ids or env_ids()
+    jobs: list[tuple[str, object]] = [
+        (f"{i} steps/s", lambda i=i: step_rate(i, args.steps)) for i in ids]
+    jobs += [("ReloPush-m8-v0 obs_mode=goal steps/s",
+              lambda: step_rate("ReloPush-m8-v0", args.steps, obs_mode="goal")),
+             ("ReloPush-m8-v0 obs_mode=pixels steps/s",
+              lambda: step_rate("ReloPush-m8-v0", args.steps // 5, obs_mode="pixels")),
+             ("ReloPush-m3-v0 render frames/s", lambda: render_rate("ReloPush-m3-v0", args.frames)),
+             ("ReloPush-m8-v0 render frames/s", lambda: render_rate("ReloPush-m8-v0", args.frames)),
+             ("CartPole-v1 steps/s", lambda: step_rate("CartPole-v1", args.steps * 10))]
+    if args.pusht_python:
+        jobs.append(("PushT-v0 (gym-pusht, state) steps/s",
+                     lambda: pusht_rate(args.pusht_python, args.steps)))
+    return jobs
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the benchmark and print a table (and optionally JSON)."""
+    machine = Machine.current()
+    print(f"machine: {machine.platform}, Python {machine.python}, {machine.cpu}, "
+          f"{machine.cores} cores, loadavg {machine.loadavg}")
+    rates: list[Rate] = []
+    for name, measure in tqdm(_measurements(args), desc="env-bench", unit="case"):
+        rates.append(repeated(name, measure, args.repeats))
+    width = max(len(r.name) for r in rates)
+    for r in rates:
+        runs = ", ".join(f"{v:.0f}" for v in r.runs)
+        print(f"{r.name:<{width}}  {r.median:>9.0f}   (runs: {runs})")
+    by_name = {r.name: r.median for r in rates}
+    pusht = by_name.get("PushT-v0 (gym-pusht, state) steps/s")
+    if pusht:
+        m8 = by_name.get("ReloPush-m8-v0 steps/s")
+        if m8:
+            print(f"ReloPush-m8-v0 / PushT-v0 = {m8 / pusht:.2f}x (floor 1x, aim 2x)")
+    print(f"loadavg after: {Machine.current().loadavg}")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"machine": asdict(machine), "rates": [asdict(r) for r in rates]}, f,
+                      indent=2)
+    return 0
