@@ -20,7 +20,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from planners.expert import ExpertConfig, ReloPushExpert
+from planners.config import PlannerConfig
+from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
 
 #: The per-episode JSON fields the issue fixes (Table III plus planning); more follow them.
 REQUIRED_FIELDS = ("success", "execution_time_s", "n_contact_losses", "n_replans",
@@ -188,6 +189,7 @@ class EvalSpec:
         seed: Episode k is reset with seed ``seed + k``.
         instances: Instance file (episode k plays line k), or None for the env's own layouts.
         planner: Planner name for ``planners.make_planner``.
+        planner_config: Planner settings (None: defaults with the expert's planner margin).
         expert: Expert settings.
         env_kwargs: Extra ``gym.make`` keyword arguments.
     """
@@ -197,6 +199,7 @@ class EvalSpec:
     seed: int = 0
     instances: str | None = None
     planner: str = "relopush"
+    planner_config: PlannerConfig | None = None
     expert: ExpertConfig = field(default_factory=ExpertConfig)
     env_kwargs: tuple[tuple[str, Any], ...] = ()
 
@@ -222,7 +225,9 @@ def _run_job(spec: EvalSpec, k: int) -> EpisodeMetrics:
 
     env = gym.make(spec.env_id, **dict(spec.env_kwargs))
     try:
-        expert = ReloPushExpert(env, make_planner(spec.planner), spec.expert)
+        planner = (execution_planner(spec.planner, spec.expert) if spec.planner_config is None
+                   else make_planner(spec.planner, spec.planner_config))
+        expert = ReloPushExpert(env, planner, spec.expert)
         return run_episode(env, expert, spec.seed + k, _options(spec, k), episode=k).metrics
     finally:
         env.close()

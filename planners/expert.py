@@ -29,9 +29,9 @@ from planners.execution import (
     retreat_poses,
     runs_of,
 )
-from planners.plan import FailureReason, Plan, PlanFailure, SegmentKind
+from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
 from planners.tracker import PathTracker, TrackerConfig
-from relopush_gym.geometry import to_local
+from relopush_gym.geometry import to_local, yaw_error_mod
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 
@@ -53,11 +53,16 @@ class ExpertConfig:
 
     Attributes:
         tracker: Path tracker settings.
+        planner_margin: Obstacle inflation [m] of the planner the expert builds by default.
+            Plans with zero clearance brush boxes when executed; 3 cm removed every such
+            incident on the paper instances (docs/expert.md).
         time_budget_s: Planning budget per plan call [s].
         contact_gap: The box counts as off the bumper when it is this far ahead of contact [m].
         contact_lateral: ... or this far sideways from the bumper's centre [m].
         drift_tolerance: Re-plan when a pushed box is this far from its planned pose [m].
         bystander_tolerance: Re-plan when a box not being pushed moved this far [m].
+        yaw_tolerance: ... or turned this far (modulo 90 degrees), and count a contact loss
+            when a pushed box turns this far on the bumper relative to the plan [rad].
         retreat: How far to back off before a re-plan that interrupts a push [m].
         settle_step: Boxes count as at rest when none moved more than this in a step [m].
         settle_time_s: Longest wait for the boxes to come to rest before a re-plan [s].
@@ -65,11 +70,13 @@ class ExpertConfig:
     """
 
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    planner_margin: float = 0.03
     time_budget_s: float = 10.0
     contact_gap: float = 0.03
     contact_lateral: float = 0.06
     drift_tolerance: float = 0.08
     bystander_tolerance: float = 0.03
+    yaw_tolerance: float = math.radians(6.0)
     retreat: float = 0.2
     settle_step: float = 5e-4
     settle_time_s: float = 2.0
@@ -77,10 +84,13 @@ class ExpertConfig:
 
     def __post_init__(self) -> None:
         for name in ("time_budget_s", "contact_gap", "contact_lateral", "drift_tolerance",
-                     "bystander_tolerance", "retreat", "settle_step", "settle_time_s"):
+                     "bystander_tolerance", "yaw_tolerance", "retreat", "settle_step",
+                     "settle_time_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"ExpertConfig.{name} must be finite and > 0, got {value!r}")
+        if not (math.isfinite(self.planner_margin) and self.planner_margin >= 0.0):
+            raise ValueError(f"ExpertConfig.planner_margin must be >= 0, got {self.planner_margin}")
         if self.max_replans < 0:
             raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
 
@@ -106,6 +116,14 @@ class ExecutionStats:
     failure: PlanFailure | None = None
 
 
+def execution_planner(name: str, config: ExpertConfig) -> Planner:
+    """The planner ``name`` set up for execution: obstacles inflated by the planner margin."""
+    from planners import make_planner  # lazy: the planner pulls in numba kernels
+    from planners.config import PlannerConfig
+
+    return make_planner(name, PlannerConfig(obstacle_margin=config.planner_margin))
+
+
 class ReloPushExpert:
     """Plan-and-track policy with SB3's ``predict``; closed loop over contact and drift.
 
@@ -121,11 +139,7 @@ class ReloPushExpert:
                  config: ExpertConfig | None = None) -> None:
         self._env = env
         self.config = config or ExpertConfig()
-        if planner is None:
-            from planners import make_planner  # lazy: the planner pulls in numba kernels
-
-            planner = make_planner("relopush")
-        self.planner = planner
+        self.planner = planner or execution_planner("relopush", self.config)
         self.stats = ExecutionStats()
         self.plan: Plan | None = None
         self._scenario: Scenario | None = None
@@ -275,9 +289,9 @@ class ReloPushExpert:
         if seg is not None and seg.pushing and run.last_of_segment:
             i = self._box_index(seg.box)
             self._expected[i] = world.boxes[i]
-            if seg.kind is SegmentKind.DELIVER and not self._at_goal(world)[i]:
+            if self._ends_at_goal(seg, i) and not self._at_goal(world.boxes)[i]:
                 return "goal"
-        if not self._runs and not self._at_goal(world).all():
+        if not self._runs and not self._at_goal(world.boxes).all():
             return "goal"
         return None
 
@@ -293,9 +307,11 @@ class ReloPushExpert:
             if reason is not None:
                 return reason
         moved = np.hypot(*(world.boxes[:, :2] - self._expected[:, :2]).T)
+        turned = yaw_error_mod(world.boxes[:, 2], self._expected[:, 2])
         if active >= 0:
-            moved[active] = 0.0
-        if moved.max(initial=0.0) > self.config.bystander_tolerance:
+            moved[active] = turned[active] = 0.0
+        cfg = self.config
+        if (moved > cfg.bystander_tolerance).any() or (turned > cfg.yaw_tolerance).any():
             logger.debug("bystander: box %d moved %.3f m; run %s, index %s/%s, robot %s",
                          int(moved.argmax()), moved.max(), None if run is None or
                          run.segment is None else run.segment.kind, self._tracker and
@@ -313,7 +329,10 @@ class ReloPushExpert:
         planned = box_in_car_frame(run.poses[i], run.box_path[i])
         if abs(planned[0] - contact) < 0.02:  # the plan has the box on the bumper here
             local = box_in_car_frame(world.robot, world.boxes[box])
-            if local[0] - contact > cfg.contact_gap or abs(local[1]) > cfg.contact_lateral:
+            turned = yaw_error_mod(world.boxes[box, 2] - world.robot[2],
+                                   run.box_path[i, 2] - run.poses[i, 2])
+            if (local[0] - contact > cfg.contact_gap or abs(local[1]) > cfg.contact_lateral
+                    or turned > cfg.yaw_tolerance):
                 return "contact"
         return "drift" if err > cfg.drift_tolerance else None
 
@@ -358,9 +377,20 @@ class ReloPushExpert:
         assert self._scenario is not None
         return [b.name for b in self._scenario.boxes].index(str(name))
 
-    def _at_goal(self, world: WorldState) -> NDArray[np.bool_]:
+    def _ends_at_goal(self, segment: Segment, box: int) -> bool:
+        """Whether the plan puts the box at its goal with this segment.
+
+        Some deliveries stop short on purpose (e.g. before pushing on from another face).
+        """
+        if segment.kind is not SegmentKind.DELIVER or segment.box_path is None:
+            return False
+        boxes = self._expected.copy()
+        boxes[box] = segment.box_path[-1]
+        return bool(self._at_goal(boxes)[box])
+
+    def _at_goal(self, boxes: FloatArray) -> NDArray[np.bool_]:
         assert self._scenario is not None
-        pos, yaw = goal_errors(self._scenario, world.boxes)
+        pos, yaw = goal_errors(self._scenario, boxes)
         cfg = self.base.config
         return np.asarray((pos <= cfg.position_tolerance) & (yaw <= cfg.yaw_tolerance))
 

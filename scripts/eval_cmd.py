@@ -38,6 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner", default="relopush", help="relopush | npr | mp")
     parser.add_argument("--time-budget", type=float, default=10.0,
                         help="planning budget per plan call [s]")
+    parser.add_argument("--margin", type=float, default=0.03,
+                        help="planner obstacle inflation for execution [m]")
     parser.add_argument("--max-replans", type=int, default=8, help="re-plans per episode")
     parser.add_argument("--out", type=Path, required=True, help="results JSONL path")
 
@@ -105,7 +107,8 @@ def main(args: argparse.Namespace) -> int:
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
                     instances=instances, planner=args.planner,
                     expert=ExpertConfig(time_budget_s=args.time_budget,
-                                        max_replans=args.max_replans))
+                                        max_replans=args.max_replans,
+                                        planner_margin=args.margin))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     part = args.out.with_name(args.out.name + ".part")
     results: list[EpisodeMetrics] = []

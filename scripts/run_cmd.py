@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.evaluation import EpisodeTrace, run_episode
-from planners.expert import ExpertConfig, ReloPushExpert
+from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
 from scripts.eval_cmd import machine, resolve_instances
 
 PUSH_RGB = (220, 60, 40)
@@ -37,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner", default="relopush", help="relopush | npr | mp")
     parser.add_argument("--time-budget", type=float, default=10.0,
                         help="planning budget per plan call [s]")
+    parser.add_argument("--margin", type=float, default=0.03,
+                        help="planner obstacle inflation for execution [m]")
     parser.add_argument("--video", type=Path, default=None, help="write an mp4 here")
     parser.add_argument("--speedup", type=float, default=4.0,
                         help="video playback speed relative to simulated time")
@@ -120,12 +122,10 @@ def _print_metrics(trace: EpisodeTrace, as_json: bool) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Plan, execute, report; write the video and plot when asked."""
-    from planners import make_planner
-
     options = _options(args)
     env = gym.make(args.env, render_mode="rgb_array" if args.video else None)
-    expert = ReloPushExpert(env, make_planner(args.planner),
-                            ExpertConfig(time_budget_s=args.time_budget))
+    config = ExpertConfig(time_budget_s=args.time_budget, planner_margin=args.margin)
+    expert = ReloPushExpert(env, execution_planner(args.planner, config), config)
     base: Any = env.unwrapped
     fps = args.speedup / float(base.config.control_dt)
     recorder = _Recorder(args.video, fps)
