@@ -143,3 +143,37 @@ def test_bad_input_is_rejected() -> None:
         tracker.reset(straight(1.0), 0, False)
     with pytest.raises(ValueError):
         TrackerConfig(push_speed=-1.0)
+
+
+@pytest.mark.parametrize("left", [True, False])
+def test_push_arc_in_physics_keeps_the_box_on_the_bumper(left: bool) -> None:
+    """Tracking a 1.55 m push arc in the pymunk world: the box stays centred on the bumper."""
+    from relopush_gym.geometry import to_local
+    from relopush_gym.physics import PushWorld
+    from relopush_gym.scenario import Placement, Scenario
+
+    contact = CAR.front + 0.075
+    start = np.array([1.0, 2.5, 0.0])
+    sc = Scenario(boxes=(Placement("b1", 1.0 + contact + 0.002, 2.5),),
+                  goals=(Placement("g1", 3.0, 4.0),), assignment=(("b1", "g1"),),
+                  robot=(1.0, 2.5, 0.0))
+    world = PushWorld(sc)
+    radius = CAR.wheelbase / math.tan(0.185)
+    run = np.concatenate([straight(0.3), arc(radius, 1.3, left=left)[1:] + [0.3, 0, 0]]) + start
+    tracker = PathTracker(CAR, TrackerConfig(control_dt=DT))
+    tracker.reset(run, +1, pushing=True)
+    n_sub = round(DT / world.params.dt)
+    worst_lateral = worst_gap = 0.0
+    for _ in range(400):
+        cmd = tracker.command(world.state().robot)
+        if tracker.done:
+            break
+        world.step(cmd, n_sub)
+        s = world.state()
+        local = to_local(s.robot, s.boxes[:, :2])[0, 0]
+        worst_lateral = max(worst_lateral, abs(local[1]))
+        worst_gap = max(worst_gap, local[0] - contact)
+    assert tracker.done
+    s = world.state()
+    assert worst_lateral < 0.01 and worst_gap < 0.01
+    assert np.hypot(*(s.robot[:2] - run[-1, :2])) < 0.03

@@ -1,0 +1,51 @@
+"""Smoke tests of ``relopush run`` and ``relopush eval`` (real env, planner and expert)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from agents.evaluation import REQUIRED_FIELDS
+from scripts.cli import main
+
+
+def test_run_prints_metrics_and_writes_plot_and_video(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    plot, video = tmp_path / "m3.png", tmp_path / "m3.mp4"
+    rc = main(["run", "--env", "ReloPush-m3-v0", "--seed", "0", "--plot", str(plot),
+               "--video", str(video), "--speedup", "20"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "success" in out and "real-time factor" in out and "machine:" in out
+    assert plot.stat().st_size > 10_000 and video.stat().st_size > 10_000
+    assert not list(tmp_path.glob("*.part*"))
+
+
+def test_run_json_on_a_paper_instance(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = main(["run", "--env", "ReloPush-m3-v0", "--instances", "m3", "--index", "4", "--json"])
+    row = json.loads(capsys.readouterr().out.splitlines()[0])
+    assert rc == 0 and row["success"] is True
+    assert set(REQUIRED_FIELDS) <= set(row)
+
+
+def test_run_rejects_a_bad_index() -> None:
+    with pytest.raises(SystemExit, match="--index"):
+        main(["run", "--env", "ReloPush-m3-v0", "--instances", "m3", "--index", "500"])
+
+
+def test_eval_writes_one_line_per_episode_and_a_table(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    out_file = tmp_path / "res.jsonl"
+    rc = main(["eval", "--policy", "expert", "--env", "ReloPush-m3-v0", "--instances", "m3",
+               "--episodes", "2", "--out", str(out_file)])
+    out = capsys.readouterr().out
+    assert rc == 0
+    rows = [json.loads(line) for line in out_file.read_text().splitlines()]
+    assert [r["episode"] for r in rows] == [0, 1]
+    for r in rows:
+        assert list(r)[: len(REQUIRED_FIELDS)] == list(REQUIRED_FIELDS)
+        assert isinstance(r["success"], bool) and isinstance(r["n_replans"], int)
+    assert "N_loss" in out and "T_e (s)" in out and "execution success" in out
+    assert not (tmp_path / "res.jsonl.part").exists()
