@@ -12,13 +12,14 @@ from gymnasium.envs.registration import register, registry
 __version__ = "0.1.0"
 
 #: Registered id -> (scenario, max_episode_steps at 10 Hz). The paper's real executions took
-#: 97-275 s; every limit is at least 3x the longest of them for its box count.
+#: 97-275 s; 9000 steps (900 s) is over 3x the longest of them for every scenario. Pass
+#: ``max_episode_steps=`` to ``gym.make`` for shorter (e.g. RL) episodes.
 EPISODE_STEPS = {
-    "ReloPush-m2-v0": ("m2", 3000),
-    "ReloPush-m3-v0": ("m3", 4000),
-    "ReloPush-m4-v0": ("m4", 5000),
-    "ReloPush-m5-v0": ("m5", 6000),
-    "ReloPush-m6-v0": ("m6", 7000),
+    "ReloPush-m2-v0": ("m2", 9000),
+    "ReloPush-m3-v0": ("m3", 9000),
+    "ReloPush-m4-v0": ("m4", 9000),
+    "ReloPush-m5-v0": ("m5", 9000),
+    "ReloPush-m6-v0": ("m6", 9000),
     "ReloPush-m8-v0": ("m8", 9000),
     "ReloPush-Random-v0": ("random", 9000),
 }

@@ -55,6 +55,11 @@ class PhysicsParams:
         car_friction: Friction coefficient of the car's sides and back.
         wall_friction: Friction coefficient of the walls.
         gravity: Used only for the Coulomb floor-friction limits [m/s^2].
+        sleep_time: Boxes idle for this long [s] fall asleep: Chipmunk skips their joints and
+            contacts until an awake body touches them (the car never sleeps, being joined to
+            the kinematic control body). About 3x faster physics with 8 resting boxes;
+            replay stays deterministic. ``inf`` disables sleeping.
+        idle_speed: Speed [m/s] below which a body counts as idle.
         torque_arm: Floor-friction torque limit per unit of ``mu m g * size`` [m/m]. A
             uniformly loaded square spinning in place resists with 0.383 (its mean radius),
             but Coulomb friction couples force and torque: a box that slides while turning
@@ -73,6 +78,8 @@ class PhysicsParams:
     car_friction: float = 0.5
     wall_friction: float = 0.5
     gravity: float = 9.81
+    sleep_time: float = 0.5
+    idle_speed: float = 0.005
     torque_arm: float = 0.2
 
 
@@ -107,6 +114,8 @@ class PushWorld:
         self._space = pymunk.Space()
         self._space.iterations = self.params.iterations
         self._space.collision_slop = self.params.collision_slop
+        self._space.sleep_time_threshold = self.params.sleep_time
+        self._space.idle_speed_threshold = self.params.idle_speed
         self._n_steps = 0
         self._speed = 0.0
         self._steer = 0.0

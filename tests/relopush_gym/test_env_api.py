@@ -48,7 +48,7 @@ def test_sb3_check_env_without_warnings(env_id: str, mode: str) -> None:
 
 def test_registered_episode_limits_are_generous() -> None:
     for env_id in IDS:
-        assert gym.spec(env_id).max_episode_steps >= 3 * 975  # 3x the paper's longest run
+        assert gym.spec(env_id).max_episode_steps >= 3 * 2750  # 3x the paper's 275 s at 10 Hz
         assert gym.spec(env_id).entry_point == "relopush_gym.env:ReloPushEnv"
 
 
