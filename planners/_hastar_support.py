@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -11,8 +10,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners import _kernels as K
+from planners import _reeds_shepp as RS
 from planners import _search_kernels as SK
-from planners import ompl_adapter
 from planners.collision import CollisionWorld, Footprint
 
 if TYPE_CHECKING:
@@ -55,6 +54,11 @@ class Lattice:
         """``(1 / xy_resolution, y cells, yaw bins)`` for :func:`_search_kernels.lattice_key`."""
         cfg = self.config
         return 1.0 / cfg.xy_resolution, math.ceil(height / cfg.xy_resolution) + 3, cfg.yaw_bins
+
+    def cost_table(self) -> FloatArray:
+        """``(P + 1, P)`` step costs: row ``prev + 1`` (row 0 = start), column ``p``."""
+        n = self.prims.shape[0]
+        return np.array([[self.step_cost(prev, p) for p in range(n)] for prev in range(-1, n)])
 
     def step_cost(self, prev: int, p: int) -> float:
         """Cost [m] of primitive ``p`` after primitive ``prev`` (-1 at the start)."""
@@ -113,47 +117,6 @@ class HeuristicCache:
             self._grids[key] = hit
         return hit
 
-    def get(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> Heuristic:
-        """The heuristic towards ``goal`` in ``world`` for ``footprint``."""
-        cfg = self.config
-        curve = ompl_adapter.distance_to("rs" if cfg.allow_reverse else "dubins", goal,
-                                         cfg.turning_radius)
-        return Heuristic(self.grid(goal, world, footprint), cfg.heuristic_resolution,
-                         math.sqrt(2.0) * cfg.heuristic_resolution, float(goal[0]),
-                         float(goal[1]), curve)
-
-
-@dataclass(frozen=True, eq=False)
-class Heuristic:
-    """h = max(Euclidean, deflated holonomic grid distance, RS or Dubins length) [m].
-
-    The first two terms are cheap (numba, computed for every child); the curve term costs
-    an OMPL call and is added lazily when a node is popped.
-
-    Attributes:
-        grid: Holonomic distances [m] to the goal cell (inf = unreachable).
-        res: Grid cell size [m].
-        slack: Deflation [m] for start/goal offsets inside their cells (one cell diagonal).
-        gx: Goal x [m].
-        gy: Goal y [m].
-        curve: ``f(x, y, yaw)`` RS or Dubins length to the goal [m].
-    """
-
-    grid: FloatArray
-    res: float
-    slack: float
-    gx: float
-    gy: float
-    curve: Callable[[float, float, float], float]
-
-    def cheap(self, pose: FloatArray) -> float:
-        """Euclidean and grid terms only."""
-        return float(SK.cheap_heuristic(float(pose[0]), float(pose[1]), self.grid, self.res,
-                                        self.slack, self.gx, self.gy))
-
-    def full(self, pose: FloatArray, cheap: float) -> float:
-        """``cheap`` maxed with the curve term."""
-        return max(cheap, self.curve(float(pose[0]), float(pose[1]), float(pose[2])))
 
 
 KernelArgs = tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_], FloatArray]
@@ -165,37 +128,50 @@ def kernel_args(world: CollisionWorld, footprint: Footprint) -> KernelArgs:
     return rects, radii, obs, np.zeros(world.n_obstacles, dtype=np.bool_), bounds
 
 
-def _path_free(poses: FloatArray, args: KernelArgs) -> bool:
-    return int(K.first_collision_kernel(poses, *args)) < 0
+@dataclass(eq=False)
+class SearchState:
+    """Preallocated arrays of one search (see :mod:`planners._astar_kernel`)."""
+
+    nodes: tuple[FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64], FloatArray,
+                 NDArray[np.bool_], NDArray[np.int64]]
+    heap: tuple[FloatArray, FloatArray, NDArray[np.int64]]
+    closed: NDArray[np.bool_]
+    cnt: NDArray[np.int64]
+
+    @classmethod
+    def start(cls, pose: FloatArray, h0: float, key0: int, n_keys: int,
+              capacity: int) -> SearchState:
+        """A state holding only the start node."""
+        nodes = (np.empty((capacity, 3)), np.empty(capacity), np.empty(capacity, np.int64),
+                 np.empty(capacity, np.int64), np.empty(capacity),
+                 np.empty(capacity, np.bool_), np.empty(capacity, np.int64))
+        nodes[0][0], nodes[1][0], nodes[2][0], nodes[3][0] = pose, 0.0, -1, -1
+        nodes[4][0], nodes[5][0], nodes[6][0] = h0, False, key0
+        heap = (np.empty(2 * capacity), np.empty(2 * capacity), np.empty(2 * capacity, np.int64))
+        heap[0][0], heap[1][0], heap[2][0] = h0, 0.0, 0
+        return cls(nodes, heap, np.zeros(n_keys, np.bool_), np.array([1, 1, 0, -1], np.int64))
+
+    def chain(self, node: int) -> list[int]:
+        """Node indices from the start's first child to ``node``."""
+        out = []
+        while node > 0:
+            out.append(node)
+            node = int(self.nodes[2][node])
+        return out[::-1]
 
 
-def shoot(
-    pose: FloatArray, goal: FloatArray, cfg: HybridAStarConfig, args: KernelArgs
-) -> Shot | None:
-    """The analytic expansion: an exact RS (or Dubins) curve to the goal, if collision free.
+def shot_path(pose: FloatArray, goal: FloatArray, cfg: HybridAStarConfig) -> Shot:
+    """The analytic RS (or Dubins) curve to the goal, sampled every <= ``check_step``.
 
-    A coarse check every ~4 ``check_step`` rejects most blocked shots before the full,
-    ``check_step``-spaced sampling is built and checked.
+    RS samples include every segment end, so each cusp is an exact pose.
     """
     r = cfg.turning_radius
     if cfg.allow_reverse:
-        length = ompl_adapter.reeds_shepp_distance(pose, goal, r)
-        n = max(1, math.ceil(length / (4.0 * cfg.check_step)))
-        coarse = ompl_adapter.reeds_shepp_interpolate(pose, goal, r, np.linspace(0, 1, n + 1))
-        if not _path_free(coarse, args):
-            return None
-        poses, dirs, length = ompl_adapter.reeds_shepp_path(pose, goal, r, cfg.check_step)
-    else:
-        length, word, seg = _dubins_shortest(pose, goal, r)
-        poses = K.dubins_sample(pose, word, seg / r, r, cfg.check_step)
-        dirs = np.ones(poses.shape[0], dtype=np.int8)
-    if not _path_free(poses, args):
-        return None
-    return poses, dirs, float(length)
-
-
-def _dubins_shortest(q0: FloatArray, q1: FloatArray, rho: float) -> tuple[float, int, FloatArray]:
-    """Unchecked single-pair Dubins solve: ``(length [m], word, segments [m])``."""
-    w, t, p, q = K.dubins_solve(q0[0], q0[1], q0[2], q1[0], q1[1], q1[2], rho)
-    seg = np.array([t, p, q]) * rho
-    return float(seg.sum()), int(w), seg
+        seg = np.empty(5)
+        ptype, length = RS.rs_between(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], r,
+                                      seg)
+        poses, dirs = RS.rs_sample(pose, ptype, seg, r, cfg.check_step)
+        return poses, dirs, float(length)
+    w, t, p, q = K.dubins_solve(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], r)
+    poses = K.dubins_sample(pose, w, np.array([t, p, q]), r, cfg.check_step)
+    return poses, np.ones(poses.shape[0], dtype=np.int8), float((t + p + q) * r)

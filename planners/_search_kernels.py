@@ -138,25 +138,3 @@ def cheap_heuristic(
     if math.isinf(d):
         return math.inf
     return max(math.hypot(x - gx, y - gy), d / _OCTILE - slack)
-
-
-@njit(cache=True)
-def expand_children(
-    px: float, py: float, th: float, prims: np.ndarray, rects: np.ndarray, radii: np.ndarray,
-    obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray, grid: np.ndarray, hres: float,
-    slack: float, gx: float, gy: float, inv_res: float, ny: int, bins: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`expand_kernel` plus each child's closed-set key and cheap heuristic.
-
-    Returns:
-        ``(free (P,), ends (P, 3), keys (P,) int64, h_cheap (P,))``.
-    """
-    free, ends = expand_kernel(px, py, th, prims, rects, radii, obs, skip, bounds)
-    n_p = ends.shape[0]
-    keys = np.empty(n_p, dtype=np.int64)
-    hc = np.empty(n_p)
-    for p in range(n_p):
-        x, y = ends[p, 0], ends[p, 1]
-        keys[p] = lattice_key(x, y, ends[p, 2], inv_res, ny, bins)
-        hc[p] = cheap_heuristic(x, y, grid, hres, slack, gx, gy)
-    return free, ends, keys, hc

@@ -10,7 +10,6 @@ exact footprint's free-space grid; the search has an expansion cap and a deadlin
 
 from __future__ import annotations
 
-import heapq
 import logging
 import math
 import time
@@ -21,15 +20,15 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
+from planners import _astar_kernel as AK
 from planners import _search_kernels as SK
 from planners import dubins
 from planners._hastar_support import (
-    Heuristic,
     HeuristicCache,
-    KernelArgs,
     Lattice,
+    SearchState,
     kernel_args,
-    shoot,
+    shot_path,
 )
 from planners.collision import CollisionWorld, Footprint, check_poses
 from relopush_gym.specs import Workspace
@@ -64,7 +63,7 @@ class HybridAStarConfig:
 
     turning_radius: float = 0.29 / math.tan(0.28)
     step: float = 0.2566667
-    n_steer: int = 3
+    n_steer: int = 5
     xy_resolution: float = 0.1
     yaw_bins: int = 72
     allow_reverse: bool = True
@@ -133,17 +132,6 @@ class HybridAStarResult:
         return self.status is SearchStatus.FOUND
 
 
-@dataclass(slots=True)
-class _Node:
-    pose: FloatArray
-    g: float
-    parent: int
-    prim: int
-    key: int
-    h: float
-    full: bool = False  # whether h already includes the (costly) RS/Dubins term
-
-
 @cache
 def warm_up() -> None:
     """Load (or JIT-compile) every numba kernel once per process, outside any timed query.
@@ -155,13 +143,10 @@ def warm_up() -> None:
     fp = Footprint(((-0.1, 0.1, -0.1, 0.1),))
     start, goal = np.array([0.4, 0.4, 0.0]), np.array([1.0, 1.2, 1.0])
     for reverse in (True, False):
-        cfg = HybridAStarConfig(turning_radius=0.3, allow_reverse=reverse, max_expansions=50)
-        planner = HybridAStar(cfg, warm=False)
-        planner.plan(start, goal, world, fp)
-        h = planner.heuristics.get(goal, world, fp)
-        SK.expand_children(start[0], start[1], start[2], planner.lattice.prims,
-                           *kernel_args(world, fp), h.grid, h.res, h.slack, h.gx, h.gy,
-                           *planner.lattice.key_args(2.0))
+        for near in (0.0, 10.0):  # both the plain expansion path and an immediate shot
+            cfg = HybridAStarConfig(turning_radius=0.3, allow_reverse=reverse,
+                                    max_expansions=20, analytic_near=near, analytic_every=7)
+            HybridAStar(cfg, warm=False).plan(start, goal, world, fp)
     dubins.edges_free(start[None, :], goal[None, :], 0.3, 0.05, world, fp, np.array([[0]]))
     world.first_collision(start, fp)
 
@@ -175,6 +160,8 @@ class HybridAStar:
         self.config = config or HybridAStarConfig()
         self.lattice = Lattice.build(self.config)
         self.heuristics = HeuristicCache(self.config)
+        self._costs = self.lattice.cost_table()
+        self._chunk = 256  # expansions between deadline checks (~1 ms)
 
     def plan(
         self,
@@ -217,78 +204,43 @@ class HybridAStar:
         stop: float, t0: float,
     ) -> HybridAStarResult:
         cfg, lat = self.config, self.lattice
-        args = kernel_args(world, footprint)
-        h = self.heuristics.get(g, world, footprint)
-        key_args = lat.key_args(world.workspace.height)
-        start_key = SK.lattice_key(s[0], s[1], s[2], *key_args)
-        nodes = [_Node(s, 0.0, -1, -1, start_key, h.cheap(s))]
-        if math.isinf(nodes[0].h):  # the grid heuristic proves the goal unreachable
+        grid = self.heuristics.grid(g, world, footprint)
+        res = cfg.heuristic_resolution
+        heur = (grid, res, math.sqrt(2.0) * res, g)
+        inv_res, ny, bins = lat.key_args(world.workspace.height)
+        n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
+        h0 = float(SK.cheap_heuristic(s[0], s[1], grid, res, heur[2], g[0], g[1]))
+        if math.isinf(h0):  # the grid heuristic proves the goal unreachable
             return self._fail(SearchStatus.NO_PATH, 0, t0)
-        heap: list[tuple[float, float, int]] = [(nodes[0].h, 0.0, 0)]
-        closed: set[int] = set()
-        expansions = 0
-        while heap:
-            idx = heapq.heappop(heap)[2]
-            node = nodes[idx]
-            if node.key in closed:
-                continue
-            if not node.full:  # lazy heuristic: add the curve term, re-queue if f grew
-                node.h, node.full = h.full(node.pose, node.h), True
-                if heap and node.g + node.h > heap[0][0]:
-                    heapq.heappush(heap, (node.g + node.h, -node.g, idx))
-                    continue
-            closed.add(node.key)
-            if expansions >= cfg.max_expansions or (expansions % 16 == 0
-                                                     and time.perf_counter() > stop):
-                return self._fail(SearchStatus.BUDGET_EXCEEDED, expansions, t0)
-            shot = self._try_shot(node, g, expansions, args)
-            if shot is not None:
-                return self._finish(nodes, idx, shot, expansions, t0)
-            expansions += 1
-            self._expand(nodes, idx, heap, closed, args, h, key_args)
-        return self._fail(SearchStatus.NO_PATH, expansions, t0)
+        state = SearchState.start(s, h0, int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins)),
+                                  n_keys, cfg.max_expansions * lat.prims.shape[0] + 1)
+        params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
+                           cfg.analytic_near, cfg.max_expansions, cfg.check_step])
+        coll = kernel_args(world, footprint)
+        while True:
+            code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
+                                   self._costs, coll, heur, (inv_res, ny, bins), params,
+                                   self._chunk)
+            if code == 1:
+                return self._finish(state, g, t0)
+            if code == 2:
+                return self._fail(SearchStatus.NO_PATH, int(state.cnt[2]), t0)
+            if code == 3 or time.perf_counter() > stop:
+                return self._fail(SearchStatus.BUDGET_EXCEEDED, int(state.cnt[2]), t0)
 
-    def _expand(
-        self, nodes: list[_Node], idx: int, heap: list[tuple[float, float, int]],
-        closed: set[int], args: KernelArgs, h: Heuristic, key_args: tuple[float, int, int],
-    ) -> None:
-        """Push every collision-free, unclosed, grid-reachable child of ``nodes[idx]``."""
-        node, lat = nodes[idx], self.lattice
-        free, ends, keys, hc = SK.expand_children(
-            node.pose[0], node.pose[1], node.pose[2], lat.prims, *args, h.grid, h.res, h.slack,
-            h.gx, h.gy, *key_args)
-        for p in np.flatnonzero(free):
-            key, h_end = int(keys[p]), float(hc[p])
-            if key in closed or math.isinf(h_end):
-                continue
-            cost = node.g + lat.step_cost(node.prim, int(p))
-            nodes.append(_Node(ends[p], cost, idx, int(p), key, h_end))
-            heapq.heappush(heap, (cost + h_end, -cost, len(nodes) - 1))
-
-    def _try_shot(
-        self, node: _Node, goal: FloatArray, expansions: int, args: KernelArgs
-    ) -> tuple[FloatArray, NDArray[np.int8], float] | None:
-        cfg = self.config
-        near = math.hypot(goal[0] - node.pose[0], goal[1] - node.pose[1]) < cfg.analytic_near
-        if not near and expansions % cfg.analytic_every != 0:
-            return None
-        return shoot(node.pose, goal, cfg, args)
-
-    def _finish(
-        self, nodes: list[_Node], idx: int, shot: tuple[FloatArray, NDArray[np.int8], float],
-        expansions: int, t0: float,
-    ) -> HybridAStarResult:
-        chain = []
-        while idx > 0:
-            chain.append(idx)
-            idx = nodes[idx].parent
-        parts, dirs, length = [nodes[0].pose[None, :]], [], 0.0
-        for i in reversed(chain):
-            n = nodes[i]
-            parts.append(self.lattice.world_samples(nodes[n.parent].pose, n.prim))
-            d = self.lattice.directions[n.prim]
+    def _finish(self, state: SearchState, goal: FloatArray, t0: float) -> HybridAStarResult:
+        poses = state.nodes[0]
+        prims = state.nodes[3]
+        chain = state.chain(int(state.cnt[3]))
+        parts, dirs = [poses[0][None, :]], []
+        for i in chain:
+            parent = int(state.nodes[2][i])
+            parts.append(self.lattice.world_samples(poses[parent], int(prims[i])))
+            d = self.lattice.directions[int(prims[i])]
             dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
-            length += self.config.step
+        length = self.config.step * len(chain)
+        shot = shot_path(poses[int(state.cnt[3])], goal, self.config)
+        expansions = int(state.cnt[2])
         shot_poses, shot_dirs, shot_len = shot
         parts.append(shot_poses[1:])
         arrive = np.concatenate(dirs + [shot_dirs[:-1]])  # arrive[k]: motion from pose k to k+1

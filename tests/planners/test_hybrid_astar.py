@@ -115,3 +115,44 @@ def test_bad_input() -> None:
     for bad in ({"n_steer": 2}, {"step": 0.0}, {"reverse_penalty": 0.5}, {"yaw_bins": 2}):
         with pytest.raises(ValueError):
             HybridAStarConfig(**bad)  # type: ignore[arg-type]
+
+
+def test_numba_reeds_shepp_matches_ompl(rng: np.random.Generator) -> None:
+    from ompl import base as ob
+
+    from planners import _reeds_shepp as RS
+
+    space = ob.ReedsSheppStateSpace(R_FREE)
+    a, b, out = space.allocState(), space.allocState(), space.allocState()
+    n = 3000
+    q0 = np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5.2, n), rng.uniform(-3.1, 3.1, n)])
+    q1 = np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5.2, n), rng.uniform(-3.1, 3.1, n)])
+    q1[:500] = q0[:500] + rng.normal(0.0, 0.3, (500, 3))  # short, cusp-rich paths
+    seg = np.empty(5)
+    differ = 0
+    for i in range(n):
+        for state, q in ((a, q0[i]), (b, q1[i])):
+            state.setX(q[0])
+            state.setY(q[1])
+            state.setYaw((q[2] + np.pi) % (2 * np.pi) - np.pi)
+        ptype, length = RS.rs_between(*q0[i], *q1[i], R_FREE, seg)
+        assert abs(length - space.distance(a, b)) < 1e-9
+        end = RS.rs_point(q0[i], ptype, seg.copy(), R_FREE, length)
+        assert np.abs(end[:2] - q1[i, :2]).max() < 1e-9 and _ang(np.array(end[2] - q1[i, 2])) < 1e-9
+        space.interpolate(a, b, 0.3, out)
+        p = RS.rs_point(q0[i], ptype, seg.copy(), R_FREE, 0.3 * length)
+        # Some pairs have two distinct optimal words of exactly equal length (e.g. LRL and its
+        # time-flipped reflection); the 1-ulp difference that breaks the tie differs between
+        # OMPL's C++ and numba, so there the paths differ while both are optimal and exact.
+        differ += abs(p[0] - out.getX()) > 1e-9 or abs(p[1] - out.getY()) > 1e-9
+        if i < 500:
+            poses, dirs = RS.rs_sample(q0[i], ptype, seg, R_FREE, 0.05)
+            assert np.abs(poses[-1, :2] - q1[i, :2]).max() < 1e-9
+            chord = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+            assert chord.max() <= 0.05 + 1e-9
+            assert chord.sum() == pytest.approx(length, rel=1e-3)
+            d = np.diff(poses[:, :2], axis=0)
+            mid = poses[:-1, 2] + 0.5 * np.angle(np.exp(1j * np.diff(poses[:, 2])))
+            along = (d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid)) * dirs[:-1]
+            assert np.all(along > -1e-12)  # every step moves the way its direction says
+    assert differ < 0.05 * n
