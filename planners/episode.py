@@ -135,6 +135,10 @@ class Mover:
             return
         parts, start = [], state.robot
         world = self.world(state.boxes)
+        if state.tail is None and not world.poses_free(state.robot, self.car_fp)[0]:
+            # started touching a box (a mid-episode re-plan): back straight out first
+            state.tail = straight_poses(state.robot, -self.config.retreat,
+                                        self.config.sample_step)[::-1]
         if state.tail is not None:
             back = self._retreat(state)
             if len(back) > 1 and not world.path_free(back[1:], self.car_fp):

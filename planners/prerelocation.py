@@ -57,8 +57,16 @@ class PreRelocator:
     box_size: float
     extended: bool = False
     _cache: dict[int, Candidates] = field(default_factory=dict)
+    _rays: dict[tuple[int, float], FloatArray] = field(default_factory=dict)
 
     def _ray(self, n: int, heading: float) -> FloatArray:
+        """Free relocation distances [m] of box ``n`` along ``heading`` (cached per round)."""
+        key = (n, heading)
+        if key not in self._rays:
+            self._rays[key] = self._free_ray(n, heading)
+        return self._rays[key]
+
+    def _free_ray(self, n: int, heading: float) -> FloatArray:
         """Free relocation distances [m] of box ``n`` along ``heading`` (straight push)."""
         cfg, ws = self.config, self.world.workspace
         p = self.boxes[n]
@@ -154,6 +162,11 @@ class PreRelocator:
         edges = np.asarray(invalid, dtype=np.int64)
         if not self.extended and len(edges):
             edges = edges[~is_long_path(batch.q0[edges], batch.q1[edges], self.config.r_push)]
+        if len(edges):  # no candidate can help when the arrival pose itself is blocked
+            q1 = batch.q1[edges]
+            end_free, _ = edges_free(q1, q1, self.config.r_push, self.config.sample_step,
+                                     self.world, self.push_fp, batch.ignore[edges])
+            edges = edges[end_free]
         out: dict[int, EdgeMotion] = {}
         tries = self.config.max_prereloc_tries
         cap = 10**9 if tries == 0 else tries

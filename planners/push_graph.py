@@ -82,10 +82,12 @@ class PushGraph:
     motions: dict[tuple[int, int], EdgeMotion] = field(default_factory=dict)
     dist: FloatArray = field(init=False)
     nxt: IntArray = field(init=False)
+    approachable: NDArray[np.bool_] = field(init=False)
 
     def __post_init__(self) -> None:
         v = len(self.vertices)
         self.weight = np.full((v, v), np.inf)
+        self.approachable = np.ones(v, dtype=bool)
 
     @property
     def m(self) -> int:
@@ -120,11 +122,37 @@ class PushGraph:
             nxt = np.where(better, nxt[:, k:k + 1], nxt)
         self.dist, self.nxt = d, nxt
 
+    def _first_hops(self, u: int) -> tuple[IntArray, FloatArray]:
+        """Targets and weights of the edges that can START a delivery from vertex ``u``.
+
+        A plain first edge needs the car to stand ``standoff`` behind ``u``
+        (``approachable``); a prerelocation edge starts elsewhere, its start was checked.
+        """
+        targets = np.flatnonzero(np.isfinite(self.weight[u]))
+        ok = [bool(self.approachable[u]) or self.motions[(u, int(t))].prereloc is not None
+              for t in targets]
+        t = targets[np.asarray(ok, dtype=bool)] if len(targets) else targets
+        return t.astype(np.int64), self.weight[u, t]
+
     def cost_matrix(self, r: int) -> FloatArray:
-        """``(4, 4)`` shortest costs from the sides of ``remaining[r]`` to its goal's sides."""
-        rows = [self.box_vertex(r, k) for k in range(4)]
-        cols = [self.goal_vertex(r, k) for k in range(4)]
-        return self.dist[np.ix_(rows, cols)].copy()
+        """``(4, 4)`` delivery costs from the sides of ``remaining[r]`` to its goal's sides."""
+        cols = np.array([self.goal_vertex(r, k) for k in range(4)], dtype=np.int64)
+        out = np.full((4, 4), np.inf)
+        for i in range(4):
+            t, w = self._first_hops(self.box_vertex(r, i))
+            if len(t):
+                out[i] = (w[:, None] + self.dist[t[:, None], cols[None, :]]).min(axis=0)
+        return out
+
+    def delivery_path(self, r: int, i: int, j: int) -> list[int]:
+        """Vertices of the cheapest delivery from side ``i`` of ``remaining[r]`` to side ``j``."""
+        u, goal = self.box_vertex(r, i), self.goal_vertex(r, j)
+        t, w = self._first_hops(u)
+        if not len(t):
+            return []
+        total = w + self.dist[t, goal]
+        k = int(np.argmin(total))
+        return [u] + self.path(int(t[k]), goal) if np.isfinite(total[k]) else []
 
     def path(self, u: int, v: int) -> list[int]:
         """Vertex sequence of the shortest path ``u -> v`` (empty when unreachable)."""
@@ -181,7 +209,8 @@ def edge_batch(graph: PushGraph) -> EdgeBatch:
 
 def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
                 world: CollisionWorld, footprint: Footprint, r_push: float, step: float,
-                repair: Repair | None = None) -> PushGraph:
+                repair: Repair | None = None,
+                approach: tuple[Footprint, float] | None = None) -> PushGraph:
     """Build, check, repair and solve one round's PT graph.
 
     Args:
@@ -194,9 +223,14 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
         r_push: Push turning radius [m].
         step: Collision-check spacing [m].
         repair: Optional callback turning invalid edges into motions.
+        approach: ``(car footprint, standoff)``: mark box vertices whose approach pose
+            (``standoff`` behind contact) is blocked; they cannot start a plain delivery.
     """
     verts, owner, is_goal = round_vertices(boxes, goal_sides, remaining)
     graph = PushGraph(remaining, verts, owner, is_goal, offset)
+    if approach is not None:
+        graph.approachable = ~is_goal & world.poses_free(
+            axle_behind(verts, offset + approach[1]), approach[0])
     batch = edge_batch(graph)
     free, length = edges_free(batch.q0, batch.q1, r_push, step, world, footprint, batch.ignore)
     for e in np.flatnonzero(free):

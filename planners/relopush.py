@@ -24,7 +24,14 @@ from planners.episode import BudgetExceeded, EpisodeState, MotionFailed, Mover, 
 from planners.plan import FailureReason, Plan, PlanFailure, SegmentKind, compute_metrics
 from planners.prerelocation import PreRelocator
 from planners.push_graph import EdgeMotion, PushGraph, Repair, build_graph
-from planners.push_poses import box_ahead, delivered_mask, fit_arrivals, vertex_poses
+from planners.push_poses import (
+    axle_behind,
+    box_ahead,
+    delivered_mask,
+    fit_arrivals,
+    straight_poses,
+    vertex_poses,
+)
 from relopush_gym.geometry import square_corners
 from relopush_gym.scenario import Scenario
 
@@ -57,6 +64,13 @@ class GraphPlanner:
     def __init__(self, config: PlannerConfig | None = None) -> None:
         self.config = config or PlannerConfig()
         self._reach = reach_search(self.config)
+        # per-plan search state, reset by _setup / _search
+        self._goals = np.zeros((0, 3))
+        self._goal_sides = np.zeros((0, 3))
+        self._priority: list[int] = []
+        self._stuck: list[int] = []
+        self._graphs: dict[tuple[bytes, bytes, bool], PushGraph] = {}
+        self._backtracks = 0
 
     # --- subclass hooks -------------------------------------------------------------------
     def options(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
@@ -73,21 +87,9 @@ class GraphPlanner:
             detail = problem or f"time budget must be > 0, got {budget!r}"
             return PlanFailure(FailureReason.INVALID_SCENARIO, detail, time.perf_counter() - t0)
         mover = Mover(scenario, self.config, time.perf_counter() + budget, self._reach)
-        goals = scenario.goal_poses()
-        boxes = scenario.box_poses().astype(np.float64)
-        done = delivered_mask(boxes, goals, self.config.goal_tolerance, self.config.yaw_tolerance)
-        state = EpisodeState(boxes, np.asarray(scenario.robot, dtype=np.float64), done)
-        sc, cfg = scenario, self.config
-        self._goals, self._backtracks = goals, 0
-        # on the final arc the car's outer rear corner swings this much wider than when straight
-        hw = sc.car.half_width
-        swing = float(np.hypot(cfg.r_push + hw, sc.car.back) - (cfg.r_push + hw)) + 1e-3
-        self._goal_sides = fit_arrivals(vertex_poses(goals), sc.car, sc.box_spec,
-                                        sc.workspace.width, sc.workspace.height,
-                                        cfg.wall_margin + swing,
-                                        cfg.goal_tolerance - cfg.fit_safety)
+        state = self._setup(scenario)
         try:
-            final = self._solve(mover, state)
+            final = self._search(mover, state)
         except BudgetExceeded:
             return PlanFailure(FailureReason.TIME_BUDGET_EXCEEDED,
                                f"no plan within {budget:.3g} s", time.perf_counter() - t0)
@@ -96,6 +98,36 @@ class GraphPlanner:
         segs = tuple(final.segments)
         return Plan(segs, compute_metrics(segs, time.perf_counter() - t0), final.boxes,
                     tuple(final.order))
+
+    def _setup(self, scenario: Scenario) -> EpisodeState:
+        """Per-plan goal data and the initial state."""
+        sc, cfg = scenario, self.config
+        goals = sc.goal_poses()
+        boxes = sc.box_poses().astype(np.float64)
+        done = delivered_mask(boxes, goals, cfg.goal_tolerance, cfg.yaw_tolerance)
+        self._goals, self._priority, self._graphs = goals, [], {}
+        # on the final arc the car's outer rear corner swings this much wider than when straight
+        hw = sc.car.half_width
+        swing = float(np.hypot(cfg.r_push + hw, sc.car.back) - (cfg.r_push + hw)) + 1e-3
+        self._goal_sides = fit_arrivals(vertex_poses(goals), sc.car, sc.box_spec,
+                                        sc.workspace.width, sc.workspace.height,
+                                        cfg.wall_margin + swing,
+                                        cfg.goal_tolerance - cfg.fit_safety)
+        return EpisodeState(boxes, np.asarray(sc.robot, dtype=np.float64), done)
+
+    def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:
+        """Greedy search; with retries, restart with the stuck boxes delivered first."""
+        restarts = len(state.delivered) if self.config.use_retry_orders else 0
+        for attempt in range(restarts + 1):
+            self._backtracks, self._stuck = 0, []
+            try:
+                return self._solve(mover, state.copy())
+            except _DeadEnd:
+                new = [b for b in self._stuck if b not in self._priority]
+                if attempt == restarts or not new:
+                    raise
+                self._priority = new + self._priority
+        raise AssertionError("unreachable")
 
     def _solve(self, mover: Mover, state: EpisodeState) -> EpisodeState:
         if state.delivered.all():
@@ -115,8 +147,10 @@ class GraphPlanner:
             except _DeadEnd as e:
                 err = e
                 self._backtracks += 1
-                if self._backtracks > 4 * len(state.delivered):
+                if self._backtracks > len(state.delivered):
                     raise
+        if not self._stuck:
+            self._stuck = [int(b) for b in np.flatnonzero(~state.delivered)]
         if err is None:
             raise _DeadEnd(FailureReason.NO_PUSH_EDGE,
                            f"no push edge reaches a goal ({int((~state.delivered).sum())} left)")
@@ -148,20 +182,33 @@ class ReloPushPlanner(GraphPlanner):
                     tried.add(tuple(verts))
                     yield partial(self.deliver, mover, graph=graph, verts=verts)
 
-    def _round(self, mover: Mover, state: EpisodeState, extended: bool
-               ) -> Iterator[tuple[list[int], PushGraph]]:
-        mover.check_time()
+    def _graph(self, mover: Mover, state: EpisodeState, extended: bool) -> PushGraph:
+        """The round's graph, cached by world state (restarts and backtracks revisit states)."""
+        key = (state.boxes.tobytes(), state.delivered.tobytes(), extended)
+        if key in self._graphs:
+            return self._graphs[key]
         remaining = np.flatnonzero(~state.delivered).astype(np.int64)
         graph = build_graph(state.boxes, self._goal_sides, remaining, mover.offset,
                             mover.world(state.boxes), mover.push_fp, self.config.r_push,
-                            self.config.sample_step, self.repair(mover, state, extended))
+                            self.config.sample_step, self.repair(mover, state, extended),
+                            (mover.car_fp, self.config.standoff))
+        self._graphs[key] = graph
+        return graph
+
+    def _round(self, mover: Mover, state: EpisodeState, extended: bool
+               ) -> Iterator[tuple[list[int], PushGraph]]:
+        mover.check_time()
+        graph = self._graph(mover, state, extended)
         entries = []
         for r in range(graph.m):
             cost = graph.cost_matrix(r)
             entries += [(float(cost[i, j]), r, i, j) for j in range(4) for i in range(4)
                         if np.isfinite(cost[i, j])]
-        for _, r, i, j in sorted(entries, key=lambda e: e[0]):
-            yield graph.path(graph.box_vertex(r, i), graph.goal_vertex(r, j)), graph
+        rank = {b: k for k, b in enumerate(self._priority)}
+        order = sorted(entries, key=lambda e: (rank.get(int(graph.remaining[e[1]]), len(rank)),
+                                               e[0]))
+        for _, r, i, j in order:
+            yield graph.delivery_path(r, i, j), graph
 
     # --- executing one delivery --------------------------------------------------------
     def deliver(self, mover: Mover, state: EpisodeState, *, graph: PushGraph,
@@ -195,11 +242,23 @@ class ReloPushPlanner(GraphPlanner):
         mover.push(state, box, SegmentKind.DELIVER, self.edge_path(mo))
 
     def corridor(self, mover: Mover, motions: list[EdgeMotion]) -> FloatArray:
-        """``(P, 2)`` points swept by a delivery: box centres and rear axle along its pushes."""
-        pts = []
+        """``(P, 2)`` points a delivery sweeps (the blocker targets keep clear of them).
+
+        Box centres and rear axle along its pushes, plus where the car stands to start each
+        push and each prerelocation push.
+        """
+        pts, back = [], self.config.standoff
         for mo in motions:
             axle = self.edge_path(mo)[::2]
-            pts += [axle[:, :2], box_ahead(axle, mover.offset)[:, :2]]
+            pts += [axle[:, :2], box_ahead(axle, mover.offset)[:, :2],
+                    axle_behind(mo.q0, back)[:, :2]]
+            if mo.prereloc is not None:
+                pre = mo.prereloc
+                u = np.array([np.cos(pre.heading), np.sin(pre.heading)])
+                start = mover.contact(pre.centre - pre.distance * u, pre.heading)
+                line = straight_poses(axle_behind(start, back)[0], back + pre.distance
+                                      + mover.offset, 0.1)
+                pts.append(line[:, :2])
         return np.vstack(pts)
 
     def clear_blocker(self, mover: Mover, state: EpisodeState, b: int,

@@ -121,7 +121,9 @@ def _kinematic_problems(seg: Segment, radius: float, tol: ReplayTolerances) -> l
     mean_yaw = p[:-1, 2] + dyaw / 2.0
     along = dxy[:, 0] * np.cos(mean_yaw) + dxy[:, 1] * np.sin(mean_yaw)
     lateral = -dxy[:, 0] * np.sin(mean_yaw) + dxy[:, 1] * np.cos(mean_yaw)
-    if np.any(np.abs(lateral) > tol.lateral + 0.5 * np.abs(dyaw) * chord):
+    # a curve with curvature <= 1/r deviates at most chord^2 / (2 r) from any tangent
+    # direction between its ends (S-shaped chords included); more is a sideways jump
+    if np.any(np.abs(lateral) > tol.lateral + chord**2 / (2.0 * radius)):
         out.append(f"moves sideways by {np.abs(lateral).max():.4f} m")
     sign = seg.direction[:-1].astype(np.float64)
     if np.any(moving & (along * sign < -1e-9)):

@@ -1,0 +1,145 @@
+"""ReloPush end to end: paper cases, re-planning from arbitrary states, fuzzing, failures."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planners import FailureReason, Plan, PlanFailure, PlannerConfig, ReloPushPlanner
+from planners.benchmark import load_scenarios
+from planners.plan import SegmentKind
+from planners.validate import validate_plan
+from relopush_gym.scenario import Placement, Scenario, ScenarioError
+
+WS = (4.0, 5.2)
+
+
+@pytest.fixture(scope="module")
+def planner() -> ReloPushPlanner:
+    return ReloPushPlanner(PlannerConfig())
+
+
+def _valid_plan(planner: ReloPushPlanner, scenario: Scenario) -> Plan:
+    result = planner.plan(scenario, time_budget_s=20.0)
+    assert isinstance(result, Plan), result
+    report = validate_plan(scenario, result, planner.config)
+    assert report.ok, report.problems[:5]
+    return result
+
+
+def test_data_2o1r_needs_and_gets_a_blocker_removal(planner: ReloPushPlanner) -> None:
+    plan = _valid_plan(planner, load_scenarios("m2", WS)[0])
+    assert plan.metrics.n_blocker_removals >= 1
+    assert any(s.kind is SegmentKind.CLEAR_BLOCKER for s in plan.segments)
+
+
+def test_m3_needs_and_gets_a_prerelocation(planner: ReloPushPlanner) -> None:
+    scenario = load_scenarios("m3", WS)[0]
+    plan = _valid_plan(planner, scenario)
+    assert plan.metrics.n_prerelocations >= 1
+    without = ReloPushPlanner(PlannerConfig(prerelocation=False, blocker_removal=False))
+    assert not without.plan(scenario, time_budget_s=20.0).success
+
+
+@pytest.mark.parametrize("name", ["m3", "m4", "m5", "m6", "m8"])
+def test_paper_sample_plans_validate(planner: ReloPushPlanner, name: str) -> None:
+    for index in (1, 57):
+        plan = _valid_plan(planner, load_scenarios(name, WS)[index])
+        assert plan.metrics.total_length_m > plan.metrics.push_length_m > 0.0
+        assert len(plan.delivery_order) == len(load_scenarios(name, WS)[index].boxes)
+
+
+def test_wider_workspace_also_validates(planner: ReloPushPlanner) -> None:
+    _valid_plan(planner, load_scenarios("m5", (4.0, 5.4))[3])
+
+
+def test_replans_from_a_mid_plan_state(planner: ReloPushPlanner) -> None:
+    scenario = load_scenarios("m3", WS)[2]
+    plan = _valid_plan(planner, scenario)
+    first = plan.delivery_order[0]
+    names = [b.name for b in scenario.boxes]
+    boxes = scenario.box_poses()
+    cut = max(i for i, s in enumerate(plan.segments) if s.box == first and s.pushing)
+    for seg in plan.segments[: cut + 1]:
+        if seg.pushing and seg.box_path is not None:
+            boxes[names.index(seg.box)] = seg.box_path[-1]
+    mid = scenario.with_state(plan.segments[cut].path[-1], boxes)
+    again = _valid_plan(planner, mid)
+    assert first not in again.delivery_order
+    assert all(s.box != first for s in again.segments if s.pushing)
+
+
+def test_box_already_at_goal_is_not_pushed(planner: ReloPushPlanner) -> None:
+    scenario = load_scenarios("m3", WS)[4]
+    goals = scenario.goal_poses()
+    moved = scenario.box_poses()
+    moved[1] = goals[1] + [0.03, -0.02, np.deg2rad(5.0)]  # within the env's tolerance
+    try:
+        mid = scenario.with_state(np.array(scenario.robot), moved)
+    except ScenarioError:
+        pytest.skip("perturbed goal overlaps another box")
+    plan = _valid_plan(planner, mid)
+    name = scenario.boxes[1].name
+    assert name not in plan.delivery_order
+    assert all(s.box != name for s in plan.segments if s.pushing)
+
+
+def test_rotated_box_is_pushed_on_its_faces(planner: ReloPushPlanner) -> None:
+    scenario = load_scenarios("m3", WS)[5]
+    boxes = scenario.box_poses()
+    boxes[0, 2] = np.deg2rad(20.0)
+    plan = _valid_plan(planner, scenario.with_state(np.array(scenario.robot), boxes))
+    name = scenario.boxes[0].name
+    first = next(s for s in plan.segments if s.pushing and s.box == name)
+    assert first.box_path is not None
+    face = (first.box_path[0, 2] - boxes[0, 2]) % (np.pi / 2)
+    assert min(face, np.pi / 2 - face) < 1e-6
+
+
+def test_goal_crossing_a_wall_is_an_invalid_scenario(planner: ReloPushPlanner) -> None:
+    base = load_scenarios("m3", WS)[0]
+    goals = (replace(base.goals[0], x=0.02),) + base.goals[1:]
+    result = planner.plan(replace(base, goals=goals))
+    assert isinstance(result, PlanFailure)
+    assert result.reason is FailureReason.INVALID_SCENARIO
+
+
+def test_tiny_budget_is_reported_not_hung(planner: ReloPushPlanner) -> None:
+    result = planner.plan(load_scenarios("m8", WS)[0], time_budget_s=1e-3)
+    assert isinstance(result, PlanFailure)
+    assert result.reason is FailureReason.TIME_BUDGET_EXCEEDED
+    assert result.planning_time_s < 1.0
+
+
+def _random_scenario(rng: np.random.Generator, n: int) -> Scenario | None:
+    pts: list[np.ndarray] = []
+    while len(pts) < 2 * n + 1:
+        p = rng.uniform([0.4, 0.4], [3.6, 4.8])
+        if all(np.hypot(*(p - q)) > 0.75 for q in pts):
+            pts.append(p)
+    boxes = tuple(Placement(f"b{i}", *pts[i]) for i in range(n))
+    goals = tuple(Placement(f"d{i}", *pts[n + i]) for i in range(n))
+    robot = (float(pts[-1][0]), float(pts[-1][1]), float(rng.uniform(-np.pi, np.pi)))
+    try:
+        return Scenario(boxes, goals, tuple((f"b{i}", f"d{i}") for i in range(n)), robot)
+    except ScenarioError:
+        return None
+
+
+def test_fuzzed_scenarios_plan_or_fail_typed_within_budget(planner: ReloPushPlanner,
+                                                           rng: np.random.Generator) -> None:
+    done = 0
+    while done < 6:
+        scenario = _random_scenario(rng, int(rng.integers(1, 4)))
+        if scenario is None:
+            continue
+        done += 1
+        result = planner.plan(scenario, time_budget_s=3.0)
+        if isinstance(result, Plan):
+            report = validate_plan(scenario, result, planner.config)
+            assert report.ok, report.problems[:5]
+        else:
+            assert isinstance(result.reason, FailureReason)
+            assert result.planning_time_s < 3.0 + 1.5
