@@ -46,6 +46,11 @@ class TrackerConfig:
         max_accel: Speed rate limit of the command [m/s^2] (the car's 2.5).
         max_steer_rate: Steering rate limit of the command [rad/s] (the car's 3.2).
         control_dt: Time between commands [s]; must match the env's control period.
+        law: Steering law: ``"pure_pursuit"`` (default, see the module docstring) or
+            ``"rear_wheel"`` (rear-wheel feedback: path-curvature feed-forward plus heading
+            and cross-track feedback), kept for the comparison in docs/expert.md.
+        heading_gain: Heading-error gain of the rear-wheel law [1/m].
+        lateral_gain: Cross-track gain of the rear-wheel law [1/m^2].
     """
 
     push_max_steer: float = 0.22
@@ -61,9 +66,16 @@ class TrackerConfig:
     max_accel: float = 2.5
     max_steer_rate: float = 3.2
     control_dt: float = 0.1
+    law: str = "pure_pursuit"
+    heading_gain: float = 4.0
+    lateral_gain: float = 12.0
 
     def __post_init__(self) -> None:
+        if self.law not in ("pure_pursuit", "rear_wheel"):
+            raise ValueError(f"TrackerConfig.law must be pure_pursuit or rear_wheel: {self.law!r}")
         for name in self.__slots__:
+            if name == "law":
+                continue
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"TrackerConfig.{name} must be finite and > 0, got {value!r}")
@@ -221,6 +233,9 @@ class PathTracker:
 
     def _steer(self, p: FloatArray, speed: float) -> float:
         cfg = self.config
+        limit = cfg.push_max_steer if self._pushing else cfg.free_max_steer
+        if cfg.law == "rear_wheel":
+            return float(np.clip(self._rear_wheel_steer(p), -limit, limit))
         target = self._lookahead_point(cfg.lookahead_min + cfg.lookahead_time * speed)
         heading = p[2] if self._dir > 0 else p[2] + math.pi
         dx, dy = target[0] - p[0], target[1] - p[1]
@@ -228,8 +243,28 @@ class PathTracker:
         dist2 = max(dx * dx + dy * dy, 1e-9)
         curvature = 2.0 * lat / dist2
         steer = self._dir * math.atan(curvature * self.car.wheelbase)
-        limit = cfg.push_max_steer if self._pushing else cfg.free_max_steer
         return float(np.clip(steer, -limit, limit))
+
+    def _rear_wheel_steer(self, p: FloatArray) -> float:
+        """Rear-wheel feedback (Samson) on the nearest run pose.
+
+        With e the cross-track error (left of the path heading positive), e_th the heading
+        error and kappa the path curvature along the heading, the commanded curvature
+        ``kappa cos(e_th) / (1 - kappa e) - k_th sign(v) e_th - k_e sinc(e_th) e`` makes
+        ``k_e e^2 / 2 + e_th^2 / 2`` non-increasing in either driving direction.
+        """
+        cfg, i, d = self.config, self._index, self._dir
+        ref = self._poses[i]
+        j = min(max(i, 1), len(self._poses) - 1)
+        ds = max(self._s[j] - self._s[j - 1], 1e-9)
+        kappa = d * float(wrap_to_pi(self._poses[j, 2] - self._poses[j - 1, 2])) / ds
+        e_th = float(wrap_to_pi(p[2] - ref[2]))
+        dx, dy = p[0] - ref[0], p[1] - ref[1]
+        e = -math.sin(ref[2]) * dx + math.cos(ref[2]) * dy
+        sinc = math.sin(e_th) / e_th if abs(e_th) > 1e-6 else 1.0
+        k = (kappa * math.cos(e_th) / max(1.0 - kappa * e, 0.2)
+             - cfg.heading_gain * d * e_th - cfg.lateral_gain * sinc * e)
+        return math.atan(k * self.car.wheelbase)
 
     def _lookahead_point(self, distance: float) -> FloatArray:
         s_target = self._s[self._index] + distance
