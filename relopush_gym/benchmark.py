@@ -14,6 +14,7 @@ import platform
 import statistics
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -119,10 +120,25 @@ def pusht_rate(python: str, n_steps: int, seed: int = 0, timeout: float = 600.0)
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def repeated(name: str, measure: Any, repeats: int) -> Rate:
-    """Run ``measure()`` ``repeats`` times and keep the median (shared machines are noisy)."""
-    runs = tuple(float(measure()) for _ in range(repeats))
-    return Rate(name, statistics.median(runs), runs)
+def interleaved(cases: list[tuple[str, Callable[[], float]]], repeats: int,
+                progress: Callable[[str], None] | None = None) -> list[Rate]:
+    """Measure every case ``repeats`` times, round-robin, and keep each median.
+
+    Round-robin (case 1, 2, ..., then again) exposes every case to the same background load,
+    so same-run ratios (e.g. ReloPush-m8 / PushT) stay meaningful on a shared machine.
+
+    Args:
+        cases: ``(name, measure)`` pairs; ``measure()`` returns a rate [1/s].
+        repeats: Rounds.
+        progress: Called with the case name after each measurement (e.g. a progress bar).
+    """
+    runs: dict[str, list[float]] = {name: [] for name, _ in cases}
+    for _ in range(repeats):
+        for name, measure in cases:
+            runs[name].append(float(measure()))
+            if progress is not None:
+                progress(name)
+    return [Rate(name, statistics.median(v), tuple(v)) for name, v in runs.items()]
 
 
 def env_ids() -> list[str]:
@@ -130,4 +146,3 @@ def env_ids() -> list[str]:
     import relopush_gym
 
     return list(relopush_gym.EPISODE_STEPS)
-

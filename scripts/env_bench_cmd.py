@@ -11,18 +11,19 @@ median control steps/s (single process, no rendering) and, in the same run, Cart
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+from collections.abc import Callable
 from dataclasses import asdict
 
 from tqdm import tqdm
 
 from relopush_gym.benchmark import (
     Machine,
-    Rate,
     env_ids,
+    interleaved,
     pusht_rate,
     render_rate,
-    repeated,
     step_rate,
 )
 
@@ -31,17 +32,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the command's options."""
     parser.add_argument("--steps", type=int, default=3000, help="control steps per repeat")
     parser.add_argument("--frames", type=int, default=300, help="rendered frames per repeat")
-    parser.add_argument("--repeats", type=int, default=3, help="repeats; the median is kept")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="round-robin rounds over all cases; the median is kept")
     parser.add_argument("--ids", nargs="*", default=None, help="env ids (default: all)")
     parser.add_argument("--pusht-python", default=None,
                         help="interpreter of a venv with gym-pusht (it needs pymunk<7)")
     parser.add_argument("--json", default=None, help="also write the figures to this file")
 
 
-def _measurements(args: argparse.Namespace) -> list[tuple[str, object]]:
+def _measurements(args: argparse.Namespace) -> list[tuple[str, Callable[[], float]]]:
     ids = args.ids or env_ids()
-    jobs: list[tuple[str, object]] = [
-        (f"{i} steps/s", lambda i=i: step_rate(i, args.steps)) for i in ids]
+    jobs: list[tuple[str, Callable[[], float]]] = [
+        (f"{i} steps/s", functools.partial(step_rate, i, args.steps)) for i in ids]
     jobs += [("ReloPush-m8-v0 obs_mode=goal steps/s",
               lambda: step_rate("ReloPush-m8-v0", args.steps, obs_mode="goal")),
              ("ReloPush-m8-v0 obs_mode=pixels steps/s",
@@ -60,9 +62,9 @@ def main(args: argparse.Namespace) -> int:
     machine = Machine.current()
     print(f"machine: {machine.platform}, Python {machine.python}, {machine.cpu}, "
           f"{machine.cores} cores, loadavg {machine.loadavg}")
-    rates: list[Rate] = []
-    for name, measure in tqdm(_measurements(args), desc="env-bench", unit="case"):
-        rates.append(repeated(name, measure, args.repeats))
+    cases = _measurements(args)
+    with tqdm(total=len(cases) * args.repeats, desc="env-bench", unit="run") as bar:
+        rates = interleaved(cases, args.repeats, progress=lambda _: bar.update())
     width = max(len(r.name) for r in rates)
     for r in rates:
         runs = ", ".join(f"{v:.0f}" for v in r.runs)
