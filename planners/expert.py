@@ -116,6 +116,17 @@ class ExecutionStats:
     failure: PlanFailure | None = None
 
 
+def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
+                  planner_margin: float = 0.03, cruise_speed: float | None = None) -> ExpertConfig:
+    """An :class:`ExpertConfig` from the command-line knobs (one cruise speed if given)."""
+    tracker = TrackerConfig()
+    if cruise_speed is not None:
+        tracker = replace(tracker, push_speed=cruise_speed, free_speed=cruise_speed,
+                          reverse_speed=cruise_speed)
+    return ExpertConfig(tracker=tracker, planner_margin=planner_margin,
+                        time_budget_s=time_budget_s, max_replans=max_replans)
+
+
 def execution_planner(name: str, config: ExpertConfig) -> Planner:
     """The planner ``name`` set up for execution: obstacles inflated by the planner margin."""
     from planners import make_planner  # lazy: the planner pulls in numba kernels

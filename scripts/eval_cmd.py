@@ -21,7 +21,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from agents.evaluation import EpisodeMetrics, EvalSpec, EvalSummary, evaluate, summarize
-from planners.expert import ExpertConfig
+from planners.expert import expert_config
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="planning budget per plan call [s]")
     parser.add_argument("--margin", type=float, default=0.03,
                         help="planner obstacle inflation for execution [m]")
+    parser.add_argument("--cruise-speed", type=float, default=None,
+                        help="one cruise speed [m/s] for pushing, driving and reversing "
+                             "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
     parser.add_argument("--max-replans", type=int, default=8, help="re-plans per episode")
     parser.add_argument("--out", type=Path, required=True, help="results JSONL path")
 
@@ -106,9 +109,8 @@ def main(args: argparse.Namespace) -> int:
     instances = resolve_instances(args.instances)
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
                     instances=instances, planner=args.planner,
-                    expert=ExpertConfig(time_budget_s=args.time_budget,
-                                        max_replans=args.max_replans,
-                                        planner_margin=args.margin))
+                    expert=expert_config(args.time_budget, args.max_replans, args.margin,
+                                         args.cruise_speed))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     part = args.out.with_name(args.out.name + ".part")
     results: list[EpisodeMetrics] = []

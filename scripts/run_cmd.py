@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.evaluation import EpisodeTrace, run_episode
-from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
+from planners.expert import ReloPushExpert, execution_planner, expert_config
 from scripts.eval_cmd import machine, resolve_instances
 
 PUSH_RGB = (220, 60, 40)
@@ -39,6 +39,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="planning budget per plan call [s]")
     parser.add_argument("--margin", type=float, default=0.03,
                         help="planner obstacle inflation for execution [m]")
+    parser.add_argument("--cruise-speed", type=float, default=None,
+                        help="one cruise speed [m/s] for pushing, driving and reversing "
+                             "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
     parser.add_argument("--video", type=Path, default=None, help="write an mp4 here")
     parser.add_argument("--speedup", type=float, default=4.0,
                         help="video playback speed relative to simulated time")
@@ -124,7 +127,8 @@ def main(args: argparse.Namespace) -> int:
     """Plan, execute, report; write the video and plot when asked."""
     options = _options(args)
     env = gym.make(args.env, render_mode="rgb_array" if args.video else None)
-    config = ExpertConfig(time_budget_s=args.time_budget, planner_margin=args.margin)
+    config = expert_config(time_budget_s=args.time_budget, planner_margin=args.margin,
+                           cruise_speed=args.cruise_speed)
     expert = ReloPushExpert(env, execution_planner(args.planner, config), config)
     base: Any = env.unwrapped
     fps = args.speedup / float(base.config.control_dt)
