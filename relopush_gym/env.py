@@ -47,14 +47,7 @@ from relopush_gym.observation import (
 )
 from relopush_gym.physics import PhysicsParams, PushWorld
 from relopush_gym.render import Colour, Overlay, Palette, Renderer, normalize_overlays
-from relopush_gym.reward import (
-    boxes_at_goal,
-    goal_errors,
-    goal_reward,
-    goal_reward_terms,
-    robot_reward_terms,
-    total_reward,
-)
+from relopush_gym.reward import GoalStatus, goal_reward, goal_status, robot_reward_terms
 from relopush_gym.scenario import Scenario, fit_goals
 from relopush_gym.state import DriveCommand, WorldState, validate_action
 
@@ -93,6 +86,8 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._state: WorldState | None = None
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
         self._goal_flat = self._goal_feat.ravel()
+        self._status: GoalStatus | None = None
+        self._status_key = b""
         self._overlays: list[Overlay] = []
         self._renderers: dict[str, Renderer] = {}
 
@@ -153,6 +148,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._scenario = scenario
         self._goal_feat = box_features(scenario.goal_poses())
         self._goal_flat = self._goal_feat.ravel()
+        self._status = None
         self._overlays = []
         self._state = self._world.state()
         obs, _, _, info = self._evaluate(self._state, clipped=False)
@@ -171,29 +167,30 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._render_human()
         return obs, reward, success, False, info
 
+    def _goal_status(self, state: WorldState) -> GoalStatus:
+        key = state.boxes.tobytes()
+        if self._status is None or key != self._status_key:
+            self._status = goal_status(state.boxes, self._goal_flat, self.config)
+            self._status_key = key
+        return self._status
+
     def _evaluate(self, state: WorldState, clipped: bool
                   ) -> tuple[Any, float, bool, dict[str, Any]]:
         assert self._world is not None
-        cfg = self.config
-        boxes = box_features(state.boxes)
-        pos, yaw = goal_errors(boxes.ravel(), self._goal_flat)
-        at = boxes_at_goal(pos, yaw, cfg)
-        n_at = int(np.count_nonzero(at))
+        g = self._goal_status(state)
         contacts = self._world.contacts()
-        goal_terms = goal_reward_terms(pos, yaw, at, cfg)
-        reward = float(total_reward(goal_terms))
         x, y, heading = state.robot.tolist()
         front = self.car.front
         bumper = (x + front * math.cos(heading), y + front * math.sin(heading))
-        robot_terms = robot_reward_terms(bumper, state.boxes[:, :2], at, contacts.car_wall, cfg)
-        reward += robot_terms["reward_approach"] + robot_terms["reward_wall"]
-        success = n_at == self.n_boxes
-        info = {"is_success": success, "n_boxes_at_goal": n_at, "boxes_at_goal": at,
-                "box_position_errors": pos, "box_yaw_errors": yaw,
-                "car_wall_contact": contacts.car_wall, "bumper_contacts": contacts.bumper,
-                "action_clipped": clipped, **{k: float(v) for k, v in goal_terms.items()},
+        robot_terms = robot_reward_terms(bumper, g.todo_xy, contacts.car_wall, self.config)
+        reward = g.reward + robot_terms["reward_approach"] + robot_terms["reward_wall"]
+        success = g.n_at_goal == self.n_boxes
+        info = {"is_success": success, "n_boxes_at_goal": g.n_at_goal,
+                "boxes_at_goal": g.at_goal.copy(), "box_position_errors": g.pos_err.copy(),
+                "box_yaw_errors": g.yaw_err.copy(), "car_wall_contact": contacts.car_wall,
+                "bumper_contacts": contacts.bumper, "action_clipped": clipped, **g.terms,
                 **robot_terms}
-        return self._observe(state, boxes), reward, success, info
+        return self._observe(state, g.features), reward, success, info
 
     def _observe(self, state: WorldState, boxes: np.ndarray) -> Any:
         robot = robot_features(state, self.config)

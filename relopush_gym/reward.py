@@ -17,9 +17,12 @@ Reward types:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from relopush_gym.config import EnvConfig
+from relopush_gym.observation import box_features
 
 
 def goal_errors(achieved: np.ndarray, desired: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -84,24 +87,61 @@ def goal_reward(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig) -> np
     return total_reward(goal_reward_terms(pos, yaw, boxes_at_goal(pos, yaw, cfg), cfg))
 
 
+@dataclass(frozen=True, slots=True)
+class GoalStatus:
+    """Everything goal-related about one set of box poses.
+
+    The env caches it while the boxes rest (most steps: Coulomb floor friction stops them
+    exactly), since it is a pure function of the poses and the goals.
+
+    Attributes:
+        features: ``(N, 4)`` float32 box features (:func:`~.observation.box_features`).
+        pos_err: ``(N,)`` position errors [m].
+        yaw_err: ``(N,)`` yaw errors mod 90 degrees [rad].
+        at_goal: ``(N,)`` bool.
+        n_at_goal: Number of boxes at their goal.
+        terms: The goal reward terms as floats.
+        reward: Their sum (equal to ``compute_reward`` of the features).
+        todo_xy: ``(M, 2)`` centres [m] of the boxes not at their goal.
+    """
+
+    features: np.ndarray
+    pos_err: np.ndarray
+    yaw_err: np.ndarray
+    at_goal: np.ndarray
+    n_at_goal: int
+    terms: dict[str, float]
+    reward: float
+    todo_xy: np.ndarray
+
+
+def goal_status(box_poses: np.ndarray, goal_features: np.ndarray, cfg: EnvConfig
+                ) -> GoalStatus:
+    """Evaluate ``(N, 3)`` box poses against ``(4N,)`` float32 goal features."""
+    feats = box_features(box_poses)
+    pos, yaw = goal_errors(feats.ravel(), goal_features)
+    at = boxes_at_goal(pos, yaw, cfg)
+    terms = goal_reward_terms(pos, yaw, at, cfg)
+    return GoalStatus(feats, pos, yaw, at, int(np.count_nonzero(at)),
+                      {k: float(v) for k, v in terms.items()}, float(total_reward(terms)),
+                      box_poses[~at, :2])
+
+
 def robot_reward_terms(
-    bumper_xy: tuple[float, float], boxes_xy: np.ndarray, at_goal: np.ndarray, car_wall: bool,
-    cfg: EnvConfig,
+    bumper_xy: tuple[float, float], todo_xy: np.ndarray, car_wall: bool, cfg: EnvConfig,
 ) -> dict[str, float]:
     """The dense terms that depend on the robot (0 in sparse and in ``"goal"`` mode).
 
     Args:
         bumper_xy: Centre of the bumper face [m].
-        boxes_xy: ``(N, 2)`` box centres [m].
-        at_goal: ``(N,)`` bool.
+        todo_xy: ``(M, 2)`` centres of the boxes not at their goal [m].
         car_wall: Whether the car touches a wall.
         cfg: Weights.
     """
     if cfg.reward_type == "sparse" or cfg.obs_mode == "goal":
         return {"reward_approach": 0.0, "reward_wall": 0.0}
-    todo = boxes_xy[~at_goal]
-    near = float(np.hypot(todo[:, 0] - bumper_xy[0], todo[:, 1] - bumper_xy[1]).min()
-                 ) if len(todo) else 0.0
+    near = float(np.hypot(todo_xy[:, 0] - bumper_xy[0], todo_xy[:, 1] - bumper_xy[1]).min()
+                 ) if len(todo_xy) else 0.0
     return {
         "reward_approach": -cfg.approach_weight * near,
         "reward_wall": -cfg.wall_penalty if car_wall else 0.0,
