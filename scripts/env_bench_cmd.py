@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import statistics
 from collections.abc import Callable
 from dataclasses import asdict
 
@@ -26,6 +27,8 @@ from relopush_gym.benchmark import (
     render_rate,
     step_rate,
 )
+
+PUSHT = "PushT-v0 (gym-pusht, state) steps/s"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,7 +55,7 @@ def _measurements(args: argparse.Namespace) -> list[tuple[str, Callable[[], floa
              ("ReloPush-m8-v0 render frames/s", lambda: render_rate("ReloPush-m8-v0", args.frames)),
              ("CartPole-v1 steps/s", lambda: step_rate("CartPole-v1", args.steps * 10))]
     if args.pusht_python:
-        jobs.append(("PushT-v0 (gym-pusht, state) steps/s",
+        jobs.append((PUSHT,
                      lambda: pusht_rate(args.pusht_python, args.steps)))
     return jobs
 
@@ -69,12 +72,13 @@ def main(args: argparse.Namespace) -> int:
     for r in rates:
         runs = ", ".join(f"{v:.0f}" for v in r.runs)
         print(f"{r.name:<{width}}  {r.median:>9.0f}   (runs: {runs})")
-    by_name = {r.name: r.median for r in rates}
-    pusht = by_name.get("PushT-v0 (gym-pusht, state) steps/s")
-    if pusht:
-        m8 = by_name.get("ReloPush-m8-v0 steps/s")
-        if m8:
-            print(f"ReloPush-m8-v0 / PushT-v0 = {m8 / pusht:.2f}x (floor 1x, aim 2x)")
+    by_name = {r.name: r for r in rates}
+    m8, pusht = by_name.get("ReloPush-m8-v0 steps/s"), by_name.get(PUSHT)
+    if m8 and pusht:
+        per_round = sorted(a / b for a, b in zip(m8.runs, pusht.runs, strict=True))
+        print(f"ReloPush-m8-v0 / PushT-v0: {m8.median / pusht.median:.2f}x of the medians, "
+              f"per-round median {statistics.median(per_round):.2f}x "
+              f"(range {per_round[0]:.2f}-{per_round[-1]:.2f}; floor 1x, aim 2x)")
     print(f"loadavg after: {Machine.current().loadavg}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
