@@ -62,6 +62,8 @@ class ReloPushExpert:
 
     def __init__(self, env: Any, planner: Planner | None = None,
                  config: ExpertConfig | None = None) -> None:
+        if hasattr(env, "envs") and len(env.envs) != 1:
+            raise ValueError(f"the expert drives one env; got a VecEnv of {len(env.envs)}")
         self._env = env
         self.config = config or ExpertConfig()
         self.planner = planner or execution_planner("relopush", self.config)

@@ -95,6 +95,9 @@ def test_predict_works_with_sb3_evaluate_policy() -> None:
     obs = vec.reset()
     action, state = expert.predict(obs, episode_start=np.array([True]))
     assert action.shape == (1, 2) and state is None
+    two = DummyVecEnv([lambda: gym.make("ReloPush-m3-v0")] * 2)
+    with pytest.raises(ValueError, match="one env"):
+        ReloPushExpert(two)
 
 
 def test_failed_plan_makes_the_expert_stop() -> None:
