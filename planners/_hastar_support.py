@@ -174,4 +174,6 @@ def shot_path(pose: FloatArray, goal: FloatArray, cfg: HybridAStarConfig) -> Sho
         return poses, dirs, float(length)
     w, t, p, q = K.dubins_solve(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], r)
     poses = K.dubins_sample(pose, w, np.array([t, p, q]), r, cfg.check_step)
+    if t + p + q == 0.0:  # already at the goal: one pose, as for Reeds-Shepp
+        poses = poses[:1]
     return poses, np.ones(poses.shape[0], dtype=np.int8), float((t + p + q) * r)

@@ -136,8 +136,9 @@ class HybridAStarResult:
 def warm_up() -> None:
     """Load (or JIT-compile) every numba kernel once per process, outside any timed query.
 
-    Cold compilation takes ~2 s, loading the on-disk cache ~0.15 s; both would otherwise be
-    charged to the first query's time budget. :class:`HybridAStar` calls this on creation.
+    A cold compilation (once per checkout, cached on disk by numba) takes 15-30 s on the
+    2-core machines, loading the cache 0.2-1 s; either would otherwise be charged to the first
+    query's time budget. :class:`HybridAStar` calls this on creation.
     """
     world = CollisionWorld(Workspace(2.0, 2.0), np.array([[1.6, 1.6, 0.0]]))
     fp = Footprint(((-0.1, 0.1, -0.1, 0.1),))
@@ -244,7 +245,8 @@ class HybridAStar:
         shot_poses, shot_dirs, shot_len = shot
         parts.append(shot_poses[1:])
         arrive = np.concatenate(dirs + [shot_dirs[:-1]])  # arrive[k]: motion from pose k to k+1
-        directions = np.append(arrive, arrive[-1]).astype(np.int8)
+        last = arrive[-1] if arrive.size else 1  # start == goal: a single pose
+        directions = np.append(arrive, last).astype(np.int8)
         path = np.vstack(parts)
         path[:, 2] = (path[:, 2] + np.pi) % (2 * np.pi) - np.pi
         path.setflags(write=False)

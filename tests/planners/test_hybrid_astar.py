@@ -156,3 +156,32 @@ def test_numba_reeds_shepp_matches_ompl(rng: np.random.Generator) -> None:
             along = (d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid)) * dirs[:-1]
             assert np.all(along > -1e-12)  # every step moves the way its direction says
     assert differ < 0.05 * n
+
+
+@pytest.mark.parametrize("reverse", [True, False])
+def test_start_equals_goal(reverse: bool) -> None:
+    world = CollisionWorld(Workspace(4.0, 4.0))
+    pose = np.array([1.0, 1.0, 0.3])
+    res = HybridAStar(HybridAStarConfig(allow_reverse=reverse)).plan(pose, pose, world, FP)
+    assert res.found and res.length == 0.0 and res.path.shape == (1, 3)
+    assert res.directions.tolist() == [1]
+
+
+def test_fuzz_random_worlds_return_typed_results(rng: np.random.Generator) -> None:
+    cfg = HybridAStarConfig(max_expansions=400, time_budget_s=5.0)
+    ha = HybridAStar(cfg)
+    seen = set()
+    for _ in range(40):
+        boxes = np.column_stack([rng.uniform(0, 4, 8), rng.uniform(0, 5.2, 8),
+                                 rng.uniform(-np.pi, np.pi, 8)])
+        world = CollisionWorld(Workspace(), boxes)
+        start = np.array([rng.uniform(0, 4), rng.uniform(0, 5.2), rng.uniform(-4, 4)])
+        goal = np.array([rng.uniform(0, 4), rng.uniform(0, 5.2), rng.uniform(-4, 4)])
+        res = ha.plan(start, goal, world, FP)
+        seen.add(res.status)
+        assert res.expansions <= cfg.max_expansions
+        if res.found:
+            _assert_valid(res, start, goal, world, FP, cfg)
+        else:
+            assert res.path.shape == (0, 3) and res.length == 0.0
+    assert SearchStatus.FOUND in seen and SearchStatus.INVALID_START in seen
