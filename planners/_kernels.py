@@ -294,13 +294,30 @@ def edges_free_kernel(
         for j in range(ignore.shape[1]):
             if ignore[e, j] >= 0:
                 skip[ignore[e, j]] = True
-        n = max(1, int(math.ceil(total / step - 1e-9)))
-        ok = True
-        for k in range(n + 1):
-            x, y, th = dubins_point(x0, y0, th0, w, seg, rho, total * k / n)
-            if not pose_free(x, y, th, rects, radii, obs, skip, bounds):
-                ok = False
-                break
-        free[e] = ok
+        free[e] = _samples_free(x0, y0, th0, w, seg, rho, total, step, rects, radii, obs,
+                                skip, bounds)
         skip[:] = False
     return free, length
+
+
+@njit(cache=True)
+def _samples_free(
+    x0: float, y0: float, th0: float, w: int, seg: np.ndarray, rho: float, total: float,
+    step: float, rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+    bounds: np.ndarray,
+) -> bool:
+    """Check the samples ``k = 0..n`` of one edge, coarse to fine.
+
+    Every 4th sample and the end first, then the rest: the same sample set as a sequential
+    scan (identical results), but a collision (most edges have one) is met about 4x sooner.
+    """
+    n = max(1, int(math.ceil(total / step - 1e-9)))
+    for phase in range(2):
+        for k in range(n + 1):
+            coarse = k % 4 == 0 or k == n
+            if coarse != (phase == 0):
+                continue
+            x, y, th = dubins_point(x0, y0, th0, w, seg, rho, total * k / n)
+            if not pose_free(x, y, th, rects, radii, obs, skip, bounds):
+                return False
+    return True

@@ -98,6 +98,9 @@ class CollisionWorld:
     obstacle_margin: float = 0.0
     _obs: FloatArray = field(init=False, repr=False)
     _bounds: FloatArray = field(init=False, repr=False)
+    _none_skipped: NDArray[np.bool_] = field(init=False, repr=False)
+    _args: dict[Footprint, tuple[FloatArray, FloatArray]] = field(
+        init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
@@ -117,6 +120,7 @@ class CollisionWorld:
         object.__setattr__(self, "_obs", np.ascontiguousarray(packed))
         m, ws = self.wall_margin, self.workspace
         object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m]))
+        object.__setattr__(self, "_none_skipped", np.zeros(len(obs), dtype=np.bool_))
 
     @property
     def n_obstacles(self) -> int:
@@ -144,23 +148,31 @@ class CollisionWorld:
     def kernel_args(
         self, footprint: Footprint
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(rects, radii, obs, bounds)`` arrays in the layout of :mod:`planners._kernels`."""
-        rects = footprint.as_array()
-        hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
-        half = self.box_size / 2.0 + self.obstacle_margin
-        lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
-        radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
-                                 0.5 * (rects[:, 2] + rects[:, 3]), lim])
-        return rects, np.ascontiguousarray(radii), self._obs, self._bounds
+        """``(rects, radii, obs, bounds)`` arrays in the layout of :mod:`planners._kernels`.
+
+        Cached per footprint (the world is immutable), so repeated queries pay no setup.
+        """
+        hit = self._args.get(footprint)
+        if hit is None:
+            rects = footprint.as_array()
+            hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
+            half = self.box_size / 2.0 + self.obstacle_margin
+            lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
+            radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
+                                     0.5 * (rects[:, 2] + rects[:, 3]), lim])
+            hit = (rects, np.ascontiguousarray(radii))
+            self._args[footprint] = hit
+        return hit[0], hit[1], self._obs, self._bounds
 
     def _skip(self, ignore: ArrayLike | None) -> NDArray[np.bool_]:
+        if ignore is None:
+            return self._none_skipped
         skip = np.zeros(self.n_obstacles, dtype=np.bool_)
-        if ignore is not None:
-            idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
-            idx = idx[idx >= 0]
-            if idx.size and idx.max() >= self.n_obstacles:
-                raise ValueError(f"ignore index out of range 0..{self.n_obstacles - 1}: {idx}")
-            skip[idx] = True
+        idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
+        idx = idx[idx >= 0]
+        if idx.size and idx.max() >= self.n_obstacles:
+            raise ValueError(f"ignore index out of range 0..{self.n_obstacles - 1}: {idx}")
+        skip[idx] = True
         return skip
 
     def poses_free(
