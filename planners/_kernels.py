@@ -276,6 +276,23 @@ def first_collision_kernel(
 
 
 @njit(cache=True)
+def all_free_kernel(
+    poses: np.ndarray, rects: np.ndarray, radii: np.ndarray, obs: np.ndarray,
+    skip: np.ndarray, bounds: np.ndarray,
+) -> bool:
+    """Whether every pose is free, checking every 4th pose and the last first (early exit)."""
+    n = poses.shape[0]
+    for phase in range(2):
+        for i in range(n):
+            if (i % 4 == 0 or i == n - 1) != (phase == 0):
+                continue
+            if not pose_free(poses[i, 0], poses[i, 1], poses[i, 2], rects, radii, obs, skip,
+                             bounds):
+                return False
+    return True
+
+
+@njit(cache=True)
 def edges_free_kernel(
     q0s: np.ndarray, q1s: np.ndarray, rho: float, step: float, rects: np.ndarray,
     radii: np.ndarray, obs: np.ndarray, bounds: np.ndarray, ignore: np.ndarray,

@@ -205,5 +205,11 @@ class CollisionWorld:
     def path_free(
         self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
     ) -> bool:
-        """Whether every pose of ``poses`` is free (early exit on the first collision)."""
-        return self.first_collision(poses, footprint, ignore) < 0
+        """Whether every pose of ``poses`` is free.
+
+        Checks every 4th pose (and the last) before the others, so a collision along a densely
+        sampled path is found about 4x sooner than by :meth:`first_collision`.
+        """
+        p = check_poses(poses)
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))

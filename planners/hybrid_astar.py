@@ -150,6 +150,7 @@ def warm_up() -> None:
             HybridAStar(cfg, warm=False).plan(start, goal, world, fp)
     dubins.edges_free(start[None, :], goal[None, :], 0.3, 0.05, world, fp, np.array([[0]]))
     world.first_collision(start, fp)
+    world.path_free(start, fp)
 
 
 class HybridAStar:
