@@ -150,3 +150,19 @@ def test_bad_input_rejected() -> None:
         CollisionWorld(Workspace(), np.array([[np.inf, 0.0, 0.0]]))
     with pytest.raises(ValueError):
         CollisionWorld(Workspace(), wall_margin=-0.1)
+
+
+def test_path_free_agrees_with_first_collision(rng: np.random.Generator) -> None:
+    fp = Footprint.pushing(CarSpec(), BoxSpec())
+    world = CollisionWorld(Workspace(4.0, 5.2), np.column_stack(
+        [rng.uniform(0, 4, 6), rng.uniform(0, 5.2, 6), rng.uniform(-3, 3, 6)]))
+    outcomes = set()
+    for _ in range(300):
+        a, b = rng.uniform([0.3, 0.3, -3], [3.7, 4.9, 3], size=(2, 3))
+        n = int(rng.integers(1, 60))
+        path = a + (b - a) * np.linspace(0, 1, n)[:, None]
+        free = world.path_free(path, fp)
+        assert free == (world.first_collision(path, fp) < 0)
+        assert free == bool(world.poses_free(path, fp).all())
+        outcomes.add(free)
+    assert outcomes == {True, False}
