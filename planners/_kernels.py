@@ -178,6 +178,22 @@ def shortest_batch(q0: np.ndarray, q1: np.ndarray, rho: float) -> tuple[np.ndarr
     return words, segs
 
 
+@njit(cache=True)
+def long_path_batch(q0: np.ndarray, q1: np.ndarray, rho: float) -> np.ndarray:
+    """Shkel/Lim Long-path test per pair (see :func:`planners.dubins.is_long_path`)."""
+    n = q0.shape[0]
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        dx, dy = q1[i, 0] - q0[i, 0], q1[i, 1] - q0[i, 1]
+        d = math.sqrt(dx * dx + dy * dy) / rho
+        th = math.atan2(dy, dx)
+        a, b = (q0[i, 2] - th) % _TWO_PI, (q1[i, 2] - th) % _TWO_PI
+        c = math.cos(a) + math.cos(b)
+        thres = abs(math.sin(a)) + abs(math.sin(b)) + math.sqrt(max(4.0 - c * c, 0.0))
+        out[i] = thres - d < 0.0
+    return out
+
+
 # ----------------------------------------------------------------------------- collision
 
 

@@ -187,11 +187,5 @@ def is_long_path(q0: ArrayLike, q1: ArrayLike, rho: float) -> NDArray[np.bool_]:
         ``(N,)`` bool.
     """
     a, b = _pairs(q0, q1)
-    r = _check_rho(rho)
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    d = np.hypot(dx, dy) / r
-    th = np.arctan2(dy, dx)
-    al, be = np.mod(a[:, 2] - th, 2 * np.pi), np.mod(b[:, 2] - th, 2 * np.pi)
-    c = np.cos(al) + np.cos(be)
-    thres = np.abs(np.sin(al)) + np.abs(np.sin(be)) + np.sqrt(np.maximum(4.0 - c * c, 0.0))
-    return np.asarray(thres - d < 0.0)
+    out: NDArray[np.bool_] = K.long_path_batch(a, b, _check_rho(rho))
+    return out

@@ -151,6 +151,7 @@ def warm_up() -> None:
     dubins.edges_free(start[None, :], goal[None, :], 0.3, 0.05, world, fp, np.array([[0]]))
     world.first_collision(start, fp)
     world.path_free(start, fp)
+    dubins.is_long_path(start, goal, 0.3)
 
 
 class HybridAStar:

@@ -189,3 +189,16 @@ def test_reeds_shepp_path_cusps_and_ends() -> None:
     _, dirs_b, len_b = O.reeds_shepp_path(q0, np.array([-1.0, 0.0, 0.0]), 1.0, 0.1)
     assert (dirs_f == 1).all() and (dirs_b == -1).all()
     assert len_f == pytest.approx(1.0) and len_b == pytest.approx(1.0)
+
+
+def test_is_long_path_matches_numpy_formula(pairs: tuple[np.ndarray, np.ndarray]) -> None:
+    q0, q1 = pairs
+    d = np.hypot(*(q1[:, :2] - q0[:, :2]).T) / RHO
+    th = np.arctan2(q1[:, 1] - q0[:, 1], q1[:, 0] - q0[:, 0])
+    a, b = np.mod(q0[:, 2] - th, 2 * np.pi), np.mod(q1[:, 2] - th, 2 * np.pi)
+    c = np.cos(a) + np.cos(b)
+    thres = np.abs(np.sin(a)) + np.abs(np.sin(b)) + np.sqrt(np.maximum(4 - c * c, 0))
+    margin = np.abs(thres - d) > 1e-12
+    got = D.is_long_path(q0, q1, RHO)
+    np.testing.assert_array_equal(got[margin], (thres - d < 0)[margin])
+    assert 0.1 < got.mean() < 0.9
