@@ -171,8 +171,14 @@ def _geometry_problems(s: Scenario) -> list[Problem]:
         depth = float(outside_depth(poly[None], ws.width, ws.height)[0])
         if depth > s.overlap_tolerance:
             out.append(Problem(name, f"{depth:.4f} m", "sticks out of the workspace"))
+    polys = np.array([poly for _, poly in bodies])
+    centres = polys.mean(axis=1)
+    radii = np.linalg.norm(polys - centres[:, None], axis=-1).max(axis=1)
+    apart = np.linalg.norm(centres[:, None] - centres[None], axis=-1) > radii[:, None] + radii
     for i in range(len(bodies)):
         for j in range(i + 1, len(bodies)):
+            if apart[i, j]:  # bounding circles apart: the exact SAT test cannot find overlap
+                continue
             depth = polygons_overlap_depth(bodies[i][1], bodies[j][1])
             if depth > s.overlap_tolerance:
                 out.append(Problem(f"{bodies[i][0]}|{bodies[j][0]}", f"{depth:.4f} m", "overlap"))

@@ -207,3 +207,26 @@ def test_drive_command_is_the_action_mapping() -> None:
     assert a.dtype == np.float32 and a.tolist() == pytest.approx([0.5, -0.2 / 0.45])
     back = DriveCommand.from_action(a, car)
     assert back.speed == pytest.approx(0.5) and back.steer == pytest.approx(-0.2, abs=1e-7)
+
+
+def test_time_limit_truncates() -> None:
+    env = gym.make("ReloPush-m3-v0", max_episode_steps=5)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(2, dtype=np.float32))[3] for _ in range(5)]
+    assert flags == [False] * 4 + [True]
+
+
+def test_goal_mode_trains_with_sb3_her() -> None:
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import HerReplayBuffer
+
+    env = gym.make("ReloPush-m2-v0", obs_mode="goal", reward_type="sparse",
+                   max_episode_steps=20)
+    model = sb3.SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
+                    replay_buffer_kwargs={"n_sampled_goal": 4,
+                                          "goal_selection_strategy": "future"},
+                    learning_starts=40, batch_size=16, seed=0, device="cpu",
+                    policy_kwargs={"net_arch": [16, 16]})
+    model.learn(total_timesteps=50)  # 10 gradient steps on HER-relabelled batches
+    action, _ = model.predict(env.reset(seed=1)[0], deterministic=True)
+    assert env.action_space.contains(action)

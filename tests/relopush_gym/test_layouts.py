@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from relopush_gym.geometry import outside_depth, polygons_overlap_depth, square_corners
 from relopush_gym.instances import load_instances, paper_instance_path
 from relopush_gym.layouts import (
     NOMINAL,
@@ -14,7 +13,9 @@ from relopush_gym.layouts import (
     nominal_scenario,
     random_scenario,
 )
-from relopush_gym.scenario import Placement, Scenario, ScenarioError, robot_corners
+from relopush_gym.monitor import penetration
+from relopush_gym.scenario import Placement, Scenario, ScenarioError
+from relopush_gym.state import WorldState
 
 
 @pytest.mark.parametrize("name", sorted(NOMINAL))
@@ -53,16 +54,18 @@ def test_same_generator_state_gives_the_same_layout() -> None:
 
 
 def _check_valid(s: Scenario) -> None:
-    polys = [square_corners(b.pose, s.box_spec.size)[0] for b in s.boxes]
-    polys.append(robot_corners(np.array(s.robot), s.car)[0])
-    for i, p in enumerate(polys):
-        assert float(outside_depth(p[None], 4.0, 5.2)[0]) == 0.0
-        for q in polys[i + 1:]:
-            assert polygons_overlap_depth(p, q) == 0.0
+    start = WorldState(0.0, np.array(s.robot), 0.0, 0.0, s.box_poses())
+    pen = penetration(start, s)  # exact SAT depths, prefiltered by bounding circles
+    assert pen.body == 0.0 and pen.wall == 0.0, pen
+    goals = s.goal_poses()[:, :2]
+    gaps = np.linalg.norm(goals[:, None] - goals[None], axis=-1) + 10 * np.eye(len(goals))
+    assert gaps.min() >= 0.5
+    assert (np.abs(goals - [2.0, 2.6]) <= [2.0 - 0.35, 2.6 - 0.35]).all()
 
 
+@pytest.mark.slow
 def test_random_layouts_are_valid_or_raise(rng: np.random.Generator) -> None:
-    for k in range(2000):
+    for k in range(10_000):
         n = 1 + k % 9
         s = random_scenario(rng, RandomLayoutParams(n_boxes=n))
         assert s.n_boxes == n
