@@ -31,8 +31,8 @@ def push_search(config: PlannerConfig) -> HybridAStar:
     base = config.hybrid_astar or HybridAStarConfig()
     cfg = HybridAStarConfig(**{**{f: getattr(base, f) for f in base.__dataclass_fields__},
                                "turning_radius": config.r_push, "allow_reverse": False,
-                               "max_expansions": min(base.max_expansions, 4000),
-                               "time_budget_s": min(base.time_budget_s, 0.25)})
+                               "max_expansions": min(base.max_expansions, 1500),
+                               "time_budget_s": min(base.time_budget_s, 0.1)})
     return HybridAStar(cfg)
 
 

@@ -20,19 +20,26 @@ FloatArray = NDArray[np.float64]
 
 
 def path_blockers(graph: PushGraph, vertices: list[int]) -> list[int]:
-    """Boxes (scenario indices) owning intermediate vertices of ``vertices``, first seen first."""
+    """Boxes to move before a delivery along ``vertices``, first seen first.
+
+    The owners of intermediate vertices (the paper's rule) and the boxes the edges were
+    allowed to pass through (``EdgeMotion.blockers``).
+    """
     src = int(graph.owner[vertices[0]])
     out: list[int] = []
-    for v in vertices[1:-1]:
-        b = int(graph.owner[v])
-        if b != src and b not in out:
-            out.append(b)
+    for k, v in enumerate(vertices[1:], start=1):
+        motion = graph.motions[(vertices[k - 1], v)]
+        owners = [int(graph.owner[v])] if k < len(vertices) - 1 else []
+        for b in [*motion.blockers, *owners]:
+            if b != src and b not in out:
+                out.append(b)
     return out
 
 
 def blocker_targets(
     boxes: FloatArray, blocker: int, corridor: FloatArray, workspace: Workspace,
     box_size: float, clearance: float, step: float, wall_margin: float = 0.0,
+    spread: float = 0.4,
 ) -> list[tuple[float, float]]:
     """Candidate straight relocations ``(heading [rad], distance [m])`` of ``blocker``.
 
@@ -45,9 +52,11 @@ def blocker_targets(
         clearance: Minimum distance [m] of the new centre from other centres and the corridor.
         step: Search step along each direction [m].
         wall_margin: Extra distance the square keeps from the walls [m].
+        spread: A second candidate per direction is the first clear point at least this much
+            [m] beyond the first (an alternative for retries; the reference kept one).
 
     Returns:
-        At most one candidate per push direction, sorted by distance.
+        At most two candidates per push direction, sorted by distance.
     """
     p = boxes[blocker]
     half = box_size / 2.0 * (abs(np.cos(p[2])) + abs(np.sin(p[2]))) + wall_margin
@@ -68,4 +77,7 @@ def blocker_targets(
         ok = np.flatnonzero(gap >= clearance)
         if len(ok):
             out.append((h, float(s[ok[0]])))
+            far = ok[s[ok] >= s[ok[0]] + spread - 1e-9]
+            if len(far):
+                out.append((h, float(s[far[0]])))
     return sorted(out, key=lambda c: c[1])

@@ -37,6 +37,8 @@ class PlannerConfig:
             repairs only Short edges, with candidates that give Long paths).
         max_prereloc_tries: Nearest candidates examined per invalid edge (0 = no limit).
         blocker_removal: Relocate boxes sitting on intermediate graph vertices.
+        through_penalty: In the extended (dead-end) graph, an invalid edge that one more box
+            blocks becomes an edge with that box as a blocker, weighted length + this [m].
         blocker_step: Step of the blocker relocation search [m].
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
@@ -45,6 +47,8 @@ class PlannerConfig:
         yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
         fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so
             the car fits between the goal and a wall (see ``push_poses.fit_arrivals``).
+        fit_clearance: Extra clearance [m] a fitted arrival keeps from the walls beyond the
+            rear corner's swing on the final arc (the box corner swings too: measured 3 mm).
         time_budget_s: Default per-instance planning budget [s].
         reach_time_s: Wall-clock cap of one Hybrid A* reaching query [s] (when
             ``hybrid_astar`` is None); hard queries past it are crossed out like failures.
@@ -66,12 +70,14 @@ class PlannerConfig:
     extended_prereloc: bool = True
     max_prereloc_tries: int = 0
     blocker_removal: bool = True
+    through_penalty: float = 2.0
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
     goal_tolerance: float = 0.10
     yaw_tolerance: float = math.radians(15.0)
     fit_safety: float = 0.02
+    fit_clearance: float = 0.006
     time_budget_s: float = 10.0
     reach_time_s: float = 0.3
     reach_expansions: int = 6000

@@ -40,7 +40,8 @@ class EdgeMotion:
     """How an edge is driven: rear-axle ``q0 -> q1``, optionally after a prerelocation.
 
     ``path`` is an explicit rear-axle path (NPR's Hybrid A* push); ``None`` means the Dubins
-    curve at ``r_push`` from ``q0`` to ``q1``.
+    curve at ``r_push`` from ``q0`` to ``q1``. ``blockers`` are boxes (scenario indices) lying
+    across the curve that must be pushed aside first (see :func:`through_blockers`).
     """
 
     q0: FloatArray
@@ -48,6 +49,7 @@ class EdgeMotion:
     length: float
     prereloc: PreRelocation | None = None
     path: FloatArray | None = None
+    blockers: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,10 +209,35 @@ def edge_batch(graph: PushGraph) -> EdgeBatch:
     return EdgeBatch(src, dst, q0, q1, ignore)
 
 
+def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: CollisionWorld,
+                     footprint: Footprint, r_push: float, step: float, penalty: float
+                     ) -> dict[int, EdgeMotion]:
+    """Invalid ``edges`` that become free when ONE more box of ``boxes`` is moved away.
+
+    An improvement beyond the paper (whose blockers are only boxes ON graph vertices): the
+    box across the curve becomes a blocker of the edge, relocated before the delivery; the
+    weight adds ``penalty`` [m] for that extra work. One batched kernel call per box.
+    """
+    out: dict[int, EdgeMotion] = {}
+    for k in boxes:
+        todo = np.array([e for e in edges if e not in out and k not in batch.ignore[e]],
+                        dtype=np.int64)
+        if len(todo) == 0:
+            continue
+        ign = np.column_stack([batch.ignore[todo], np.full(len(todo), k)])
+        free, length = edges_free(batch.q0[todo], batch.q1[todo], r_push, step, world,
+                                  footprint, ign)
+        for e, ln in zip(todo[free], length[free], strict=True):
+            out[int(e)] = EdgeMotion(batch.q0[e], batch.q1[e], float(ln) + penalty,
+                                     blockers=(int(k),))
+    return out
+
+
 def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
                 world: CollisionWorld, footprint: Footprint, r_push: float, step: float,
                 repair: Repair | None = None,
-                approach: tuple[Footprint, float] | None = None) -> PushGraph:
+                approach: tuple[Footprint, float] | None = None,
+                through: float | None = None) -> PushGraph:
     """Build, check, repair and solve one round's PT graph.
 
     Args:
@@ -225,6 +252,8 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
         repair: Optional callback turning invalid edges into motions.
         approach: ``(car footprint, standoff)``: mark box vertices whose approach pose
             (``standoff`` behind contact) is blocked; they cannot start a plain delivery.
+        through: If given, the penalty [m] of edges that are free once one more remaining
+            box is moved away (:func:`through_blockers`).
     """
     verts, owner, is_goal = round_vertices(boxes, goal_sides, remaining)
     graph = PushGraph(remaining, verts, owner, is_goal, offset)
@@ -238,6 +267,13 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
                   EdgeMotion(batch.q0[e], batch.q1[e], float(length[e])))
     if repair is not None:
         for k, motion in repair(graph, batch, np.flatnonzero(~free)).items():
+            graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
+    if through is not None:
+        left = np.array([e for e in np.flatnonzero(~free)
+                         if (int(batch.src[e]), int(batch.dst[e])) not in graph.motions],
+                        dtype=np.int64)
+        for k, motion in through_blockers(batch, left, remaining, world, footprint, r_push,
+                                          step, through).items():
             graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
     graph.solve()
     return graph

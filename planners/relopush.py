@@ -108,7 +108,8 @@ class GraphPlanner:
         self._goals, self._priority, self._graphs = goals, [], {}
         # on the final arc the car's outer rear corner swings this much wider than when straight
         hw = sc.car.half_width
-        swing = float(np.hypot(cfg.r_push + hw, sc.car.back) - (cfg.r_push + hw)) + 1e-3
+        swing = float(np.hypot(cfg.r_push + hw, sc.car.back) - (cfg.r_push + hw))
+        swing += cfg.fit_clearance
         self._goal_sides = fit_arrivals(vertex_poses(goals), sc.car, sc.box_spec,
                                         sc.workspace.width, sc.workspace.height,
                                         cfg.wall_margin + swing,
@@ -147,7 +148,7 @@ class GraphPlanner:
             except _DeadEnd as e:
                 err = e
                 self._backtracks += 1
-                if self._backtracks > len(state.delivered):
+                if self._backtracks > len(state.delivered) + 1:
                     raise
         if not self._stuck:
             self._stuck = [int(b) for b in np.flatnonzero(~state.delivered)]
@@ -175,12 +176,19 @@ class ReloPushPlanner(GraphPlanner):
         With ``extended_prereloc``, once the paper's graph is exhausted the round rebuilds the
         graph with the extended prerelocation repair and offers its untried paths.
         """
-        tried: set[tuple[int, ...]] = set()
+        tried: dict[tuple[int, ...], PushGraph] = {}
         for extended in (False, True)[: 2 if self.config.use_extended_prereloc else 1]:
             for verts, graph in self._round(mover, state, extended):
                 if tuple(verts) not in tried:
-                    tried.add(tuple(verts))
+                    tried[tuple(verts)] = graph
                     yield partial(self.deliver, mover, graph=graph, verts=verts)
+        if not self.config.use_retry_orders:
+            return
+        for choice in (1, 2):  # the same paths with other blocker placements
+            for key, graph in tried.items():
+                if path_blockers(graph, list(key)):
+                    yield partial(self.deliver, mover, graph=graph, verts=list(key),
+                                  choice=choice)
 
     def _graph(self, mover: Mover, state: EpisodeState, extended: bool) -> PushGraph:
         """The round's graph, cached by world state (restarts and backtracks revisit states)."""
@@ -191,7 +199,8 @@ class ReloPushPlanner(GraphPlanner):
         graph = build_graph(state.boxes, self._goal_sides, remaining, mover.offset,
                             mover.world(state.boxes), mover.push_fp, self.config.r_push,
                             self.config.sample_step, self.repair(mover, state, extended),
-                            (mover.car_fp, self.config.standoff))
+                            (mover.car_fp, self.config.standoff),
+                            self.config.through_penalty if extended else None)
         self._graphs[key] = graph
         return graph
 
@@ -212,8 +221,11 @@ class ReloPushPlanner(GraphPlanner):
 
     # --- executing one delivery --------------------------------------------------------
     def deliver(self, mover: Mover, state: EpisodeState, *, graph: PushGraph,
-                verts: list[int]) -> None:
-        """Blockers aside, then drive every edge of ``verts``; marks the box delivered."""
+                verts: list[int], choice: int = 0) -> None:
+        """Blockers aside, then drive every edge of ``verts``; marks the box delivered.
+
+        ``choice`` skips that many of each blocker's nearest workable targets (retries).
+        """
         box = int(graph.owner[verts[0]])
         motions = [graph.motions[(u, v)] for u, v in zip(verts[:-1], verts[1:], strict=True)]
         blockers = path_blockers(graph, verts)
@@ -221,7 +233,7 @@ class ReloPushPlanner(GraphPlanner):
             raise MotionFailed(FailureReason.NO_SOLUTION, "path needs blocker removal")
         corridor = self.corridor(mover, motions)
         for b in blockers:
-            self.clear_blocker(mover, state, b, corridor)
+            self.clear_blocker(mover, state, b, corridor, choice)
         for mo in motions:
             self.drive_edge(mover, state, box, mo)
         state.delivered[box] = True
@@ -262,8 +274,11 @@ class ReloPushPlanner(GraphPlanner):
         return np.vstack(pts)
 
     def clear_blocker(self, mover: Mover, state: EpisodeState, b: int,
-                      corridor: FloatArray) -> None:
-        """Push blocker ``b`` straight to the nearest target whose motions all check out."""
+                      corridor: FloatArray, choice: int = 0) -> None:
+        """Push blocker ``b`` straight to the nearest target whose motions all check out.
+
+        With ``choice`` k > 0 the first k workable targets are passed over.
+        """
         cfg, sc = self.config, mover.scenario
         targets = blocker_targets(state.boxes, b, corridor, sc.workspace, sc.box_spec.size,
                                   cfg.blocker_clearance, cfg.blocker_step, cfg.wall_margin)
@@ -272,6 +287,9 @@ class ReloPushPlanner(GraphPlanner):
             try:
                 mover.straight_push(trial, b, SegmentKind.CLEAR_BLOCKER, heading, dist)
             except MotionFailed:
+                continue
+            if choice > 0:
+                choice -= 1
                 continue
             state.__dict__.update(trial.__dict__)
             return

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from planners import FailureReason, MPPlanner, NPRPlanner, Plan, make_planner
 from planners.benchmark import load_scenarios
 from planners.plan import SegmentKind
 from planners.validate import validate_plan
+from relopush_gym.scenario import Placement, Scenario
 
 
 @pytest.mark.parametrize("cls", [NPRPlanner, MPPlanner])
@@ -25,17 +27,21 @@ def test_baseline_returns_valid_plan_or_typed_failure(cls: type) -> None:
 
 
 def test_mp_backs_off_after_each_delivery() -> None:
-    scenario = load_scenarios("m2", (4.0, 5.2))[0]
-    scenario = scenario.with_state(scenario.robot, scenario.box_poses())
+    # two boxes in open space, each pushed straight up to its goal
+    scenario = Scenario((Placement("b1", 1.0, 1.5), Placement("b2", 3.0, 1.5)),
+                        (Placement("d1", 1.0, 3.0), Placement("d2", 3.0, 3.0)),
+                        (("b1", "d1"), ("b2", "d2")), (2.0, 0.8, np.pi / 2))
     planner = MPPlanner()
-    result = planner.plan(load_scenarios("m3", (4.0, 5.2))[0], time_budget_s=30.0)
-    if not isinstance(result, Plan):
-        pytest.skip(f"MP found no plan here ({result.reason})")
+    result = planner.plan(scenario, time_budget_s=30.0)
+    assert isinstance(result, Plan), result
+    assert validate_plan(scenario, result, planner.config).ok
     segs = result.segments
-    for before, after in zip(segs[:-1], segs[1:], strict=True):
-        if before.kind is SegmentKind.DELIVER:
-            assert after.kind is SegmentKind.APPROACH
-            assert after.direction[0] == -1  # reverses out first
+    after_delivery = [b for a, b in zip(segs[:-1], segs[1:], strict=True)
+                      if a.kind is SegmentKind.DELIVER]
+    assert after_delivery
+    for seg in after_delivery:
+        assert seg.kind is SegmentKind.APPROACH
+        assert seg.direction[0] == -1  # reverses out of the delivered box first
 
 
 def test_make_planner_names() -> None:

@@ -95,6 +95,7 @@ def test_sharp_turn_and_sideways_motion_are_rejected() -> None:
 def test_box_not_rigid_with_bumper_is_rejected() -> None:
     plan = _plan()
     push = plan.segments[1]
+    assert push.box_path is not None
     bp = push.box_path.copy()
     bp[5:, 0] += 0.02
     report = validate_plan(_scenario(), replace(plan, segments=(
