@@ -84,6 +84,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._world: PushWorld | None = None
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
+        self._goal_poses = np.zeros((self.n_boxes, 3))
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
         self._goal_flat = self._goal_feat.ravel()
         self._status: GoalStatus | None = None
@@ -146,7 +147,8 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         scenario = explicit if explicit is not None else self._draw_scenario()
         self._world = PushWorld(scenario, self._physics)
         self._scenario = scenario
-        self._goal_feat = box_features(scenario.goal_poses())
+        self._goal_poses = scenario.goal_poses()
+        self._goal_feat = box_features(self._goal_poses)
         self._goal_flat = self._goal_feat.ravel()
         self._status = None
         self._overlays = []
@@ -208,7 +210,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
 
     def _frame(self, key: str, scale: float, overlays: bool) -> np.ndarray:
         r = self._renderer(key, scale)
-        r.draw(self.world_state, self.scenario.goal_poses(), self._overlays if overlays else ())
+        r.draw(self.world_state, self._goal_poses, self._overlays if overlays else ())
         return r.rgb()
 
     def _render_human(self) -> None:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from relopush_gym.geometry import rect_corners, square_corners
+from relopush_gym.geometry import rect_corners
 from relopush_gym.specs import CarSpec, Workspace
 from relopush_gym.state import WorldState
 
@@ -93,9 +93,26 @@ class Renderer:
             self._pg = pygame
             self._surface = pygame.Surface(self.size)
 
-    def _px(self, xy: np.ndarray) -> list[tuple[float, float]]:
-        h = self.workspace.height
-        return [(float(x * self.scale), float((h - y) * self.scale)) for x, y in xy]
+    def _px(self, xy: np.ndarray) -> list[list[float]]:
+        """World points ``(..., 2)`` [m] to pixel coordinates (nested lists for pygame)."""
+        px = np.empty_like(xy, dtype=np.float64)
+        px[..., 0] = xy[..., 0] * self.scale
+        px[..., 1] = (self.workspace.height - xy[..., 1]) * self.scale
+        out: list[list[float]] = px.tolist()
+        return out
+
+    def _polygons(self, state: WorldState, goals: np.ndarray) -> list[list[float]]:
+        """Pixel corners of every goal, every box, the car body and the bumper, in one pass."""
+        c, h, n = self.car, self.box_size / 2.0, len(goals)
+        square = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
+        body = rect_corners(np.zeros(3), c.front, c.back, c.half_width)[0]
+        bumper = rect_corners(np.zeros(3), c.front, -(c.front - 0.02), c.half_width)[0]
+        local = np.concatenate([np.broadcast_to(square, (2 * n, 4, 2)), body[None], bumper[None]])
+        poses = np.concatenate([goals.reshape(-1, 3), state.boxes, np.tile(state.robot, (2, 1))])
+        cos, sin = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
+        world = np.stack([poses[:, 0:1] + cos * local[..., 0] - sin * local[..., 1],
+                          poses[:, 1:2] + sin * local[..., 0] + cos * local[..., 1]], axis=-1)
+        return self._px(world)
 
     def draw(self, state: WorldState, goals: np.ndarray, overlays: Sequence[Overlay] = ()
              ) -> None:
@@ -104,17 +121,15 @@ class Renderer:
         pg, surf, pal = self._pg, self._surface, self.palette
         surf.fill(pal.floor)
         line = max(1, round(self.scale * 0.01))
-        for corners in square_corners(goals, self.box_size):
-            pg.draw.polygon(surf, pal.goal, self._px(corners), line)
-        for corners in square_corners(state.boxes, self.box_size):
-            pts = self._px(corners)
-            pg.draw.polygon(surf, pal.box, pts)
-            pg.draw.polygon(surf, pal.box_edge, pts, 1)
-        c = self.car
-        body = rect_corners(state.robot, c.front, c.back, c.half_width)[0]
-        bumper = rect_corners(state.robot, c.front, -(c.front - 0.02), c.half_width)[0]
-        pg.draw.polygon(surf, pal.car, self._px(body))
-        pg.draw.polygon(surf, pal.bumper, self._px(bumper))
+        polys, n = self._polygons(state, goals), len(goals)
+        polygon = pg.draw.polygon
+        for pts in polys[:n]:
+            polygon(surf, pal.goal, pts, line)
+        for pts in polys[n:2 * n]:
+            polygon(surf, pal.box, pts)
+            polygon(surf, pal.box_edge, pts, 1)
+        polygon(surf, pal.car, polys[-2])
+        polygon(surf, pal.bumper, polys[-1])
         for path, colour in overlays:
             if len(path) >= 2:
                 pg.draw.lines(surf, colour, False, self._px(path), max(1, line // 2 + 1))
