@@ -113,10 +113,12 @@ def test_full_throttle_wall_crush_keeps_everything_inside(wall: str, max_speed: 
         sc = _scenario((x, y, yaw), box, car)
         world = PushWorld(sc)
         prev = world.state().boxes[0, :2]
+        depths = []
         for _ in range(30 * SUBSTEPS // 2):  # 3 s, checked every 10 ms
             world.step(DriveCommand(max_speed, 0.0), 2)
             s = world.state()
             pen = penetration(s, sc)
+            depths.append(pen.worst)
             assert pen.worst <= 0.01, (wall, offset, s.t, pen)
             assert (0 < s.boxes[:, 0]).all() and (s.boxes[:, 0] < 4.0).all()
             assert (0 < s.boxes[:, 1]).all() and (s.boxes[:, 1] < 5.2).all()
@@ -124,6 +126,7 @@ def test_full_throttle_wall_crush_keeps_everything_inside(wall: str, max_speed: 
             assert box_speed <= 1.2 * max_speed + 1e-6, (wall, offset, s.t, box_speed)
             prev = s.boxes[0, :2]
         assert abs(world.state().speed) < 0.05  # stalled against the wall, not through it
+        assert float(np.median(depths[-50:])) <= 0.0025  # sustained overlap, last 0.5 s
 
 
 def test_car_wall_and_bumper_contacts_are_reported() -> None:
