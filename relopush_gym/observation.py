@@ -23,7 +23,6 @@ from relopush_gym.state import WorldState
 
 #: Features per robot and per box or goal.
 ROBOT_DIM, BOX_DIM = 6, 4
-_MARGIN = 0.1
 
 
 def box_features(poses: np.ndarray) -> np.ndarray:
@@ -44,9 +43,13 @@ def robot_features(state: WorldState, cfg: EnvConfig) -> np.ndarray:
     return np.array([x, y, math.cos(yaw), math.sin(yaw), v, state.steer], dtype=np.float32)
 
 
-def _bounds(cfg: EnvConfig, n_boxes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Low/high of the robot features and of one box's features."""
-    w, h, m = cfg.workspace_width, cfg.workspace_height, _MARGIN
+def _bounds(cfg: EnvConfig, n_boxes: int, margin: float = 0.1
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Low/high of the robot features and of every box's features.
+
+    ``margin`` [m] beyond the walls only absorbs contact overlaps; centres cannot get there.
+    """
+    w, h, m = cfg.workspace_width, cfg.workspace_height, margin
     r_lo = [-m, -m, -1.0, -1.0, -2.0 * cfg.max_speed, -cfg.max_steer]
     r_hi = [w + m, h + m, 1.0, 1.0, 2.0 * cfg.max_speed, cfg.max_steer]
     b_lo, b_hi = np.array([-m, -m, -1.0, -1.0]), np.array([w + m, h + m, 1.0, 1.0])
