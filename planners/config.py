@@ -40,6 +40,8 @@ class PlannerConfig:
         through_penalty: In the extended (dead-end) graph, an invalid edge that one more box
             blocks becomes an edge with that box as a blocker, weighted length + this [m].
         blocker_step: Step of the blocker relocation search [m].
+        blocker_spread: A second target per direction lies at least this much [m] beyond the
+            first (an improvement; paper mode keeps one per direction).
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
         retry_orders: On a dead end, retry with another first delivery (an improvement).
@@ -50,9 +52,11 @@ class PlannerConfig:
         fit_clearance: Extra clearance [m] a fitted arrival keeps from the walls beyond the
             rear corner's swing on the final arc (the box corner swings too: measured 3 mm).
         time_budget_s: Default per-instance planning budget [s].
-        reach_time_s: Wall-clock cap of one Hybrid A* reaching query [s] (when
-            ``hybrid_astar`` is None); hard queries past it are crossed out like failures.
-        reach_expansions: Expansion cap of one reaching query (when ``hybrid_astar`` is None).
+        reach_time_s: Wall-clock safety cap of one Hybrid A* reaching query [s] (when
+            ``hybrid_astar`` is None). Set above the expansion cap's cost so that results do
+            not depend on machine load.
+        reach_expansions: Expansion cap of one reaching query (when ``hybrid_astar`` is None);
+            the binding, deterministic limit (99 % of successful queries need < 4500).
         hybrid_astar: Hybrid A* settings for free driving; ``None`` derives them from r_free,
             reach_time_s and reach_expansions.
         paper_mode: Disable improvements beyond the paper (extended_prereloc, retry_orders).
@@ -71,6 +75,7 @@ class PlannerConfig:
     max_prereloc_tries: int = 0
     blocker_removal: bool = True
     through_penalty: float = 2.0
+    blocker_spread: float = 0.4
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
@@ -79,7 +84,7 @@ class PlannerConfig:
     fit_safety: float = 0.02
     fit_clearance: float = 0.006
     time_budget_s: float = 10.0
-    reach_time_s: float = 0.3
+    reach_time_s: float = 1.0
     reach_expansions: int = 6000
     hybrid_astar: HybridAStarConfig | None = None
     paper_mode: bool = False

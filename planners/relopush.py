@@ -280,8 +280,10 @@ class ReloPushPlanner(GraphPlanner):
         With ``choice`` k > 0 the first k workable targets are passed over.
         """
         cfg, sc = self.config, mover.scenario
+        spread = np.inf if cfg.paper_mode else cfg.blocker_spread
         targets = blocker_targets(state.boxes, b, corridor, sc.workspace, sc.box_spec.size,
-                                  cfg.blocker_clearance, cfg.blocker_step, cfg.wall_margin)
+                                  cfg.blocker_clearance, cfg.blocker_step, cfg.wall_margin,
+                                  spread)
         for heading, dist in targets:
             trial = state.copy()
             try:
