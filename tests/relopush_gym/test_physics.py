@@ -164,3 +164,16 @@ def test_displace_box_moves_it_at_rest_and_validates() -> None:
     with pytest.raises(ValueError, match="index"):
         world.displace_box(1, np.array([1.0, 1.0, 0.0]))
     assert world.state().boxes[0].tolist() == pytest.approx([1.0, 4.5, 0.3], abs=1e-9)
+
+
+def test_a_sleeping_box_wakes_when_pushed() -> None:
+    world = PushWorld(_scenario((2.0, 1.0, math.pi / 2), (2.0, 2.0)))
+    world.step(DriveCommand(0.0, 0.0), 200)  # 1 s at rest: the box falls asleep
+    assert world._boxes[0].is_sleeping
+    for _ in range(60):  # 6 s at 0.3 m/s: 0.625 m to the box, then 1.1 m of pushing
+        world.step(DriveCommand(0.3, 0.0), SUBSTEPS)
+        pen = penetration(world.state(), world.scenario)
+        assert pen.body <= 0.002, pen
+    s = world.state()
+    assert not world._boxes[0].is_sleeping and world.contacts().bumper[0]
+    assert s.boxes[0, 1] - s.robot[1] == pytest.approx(0.30 + 0.075, abs=0.003)
