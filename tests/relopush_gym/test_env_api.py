@@ -230,3 +230,12 @@ def test_goal_mode_trains_with_sb3_her() -> None:
     model.learn(total_timesteps=50)  # 10 gradient steps on HER-relabelled batches
     action, _ = model.predict(env.reset(seed=1)[0], deterministic=True)
     assert env.action_space.contains(action)
+
+
+def test_human_mode_draws_to_a_window_headless() -> None:
+    env = gym.make("ReloPush-m2-v0", render_mode="human")  # SDL dummy driver in conftest
+    env.reset(seed=0)
+    env.step(np.array([0.5, 0.0], dtype=np.float32))
+    assert env.render() is None
+    env.close()
+    env.close()
