@@ -21,8 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planners._kernels import dubins_point, dubins_solve, pose_free
-from planners._reeds_shepp import RS_TYPES, _advance, rs_between
+from planners._kernels import _ccc, _csc, dubins_point, dubins_solve, mod2pi, pose_free
+from planners._reeds_shepp import RS_TYPES, _advance, rs_all, rs_between
 from planners._search_kernels import cheap_heuristic, expand_kernel, lattice_key
 
 
@@ -88,35 +88,96 @@ def curve_length(pose: np.ndarray, goal: np.ndarray, rho: float, reverse: bool) 
 
 
 @njit(cache=True)
-def shot_free(pose: np.ndarray, goal: np.ndarray, rho: float, reverse: bool, step: float,
-              rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
-              bounds: np.ndarray) -> bool:
-    """Whether the analytic RS/Dubins curve to the goal is collision free (early exit)."""
-    if reverse:
-        seg = np.empty(5)
-        ptype, _ = rs_between(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], rho, seg)
-        x, y, phi = 0.0, 0.0, pose[2]
+def dubins_word(
+    w: int, pose: np.ndarray, goal: np.ndarray, rho: float
+) -> tuple[float, float, float]:
+    """Unit segment lengths of Dubins word ``w`` from ``pose`` to ``goal`` (inf if infeasible)."""
+    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+    d = math.sqrt(dx * dx + dy * dy) / rho
+    th = math.atan2(dy, dx)
+    a, b = mod2pi(pose[2] - th), mod2pi(goal[2] - th)
+    if d < 1e-6 and abs(a - b) < 1e-6:
+        return (0.0, d, 0.0) if w == 0 else (math.inf, math.inf, math.inf)
+    return _csc(w, d, a, b) if w < 4 else _ccc(w, d, a, b)
+
+
+@njit(cache=True)
+def _rs_path_free(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, step: float,
+                  coll: tuple) -> bool:
+    """Whether one RS path is free, checking every 4th sample first (early exit)."""
+    rects, radii, obs, skip, bounds = coll
+    for phase in range(2):
+        x, y, phi, k = 0.0, 0.0, pose[2], 0
         for i in range(5):
             letter = RS_TYPES[ptype, i]
             if seg[i] == 0.0 or letter == 3:
                 continue
             n = max(1, int(math.ceil(abs(seg[i]) * rho / step - 1e-9)))
             for j in range(n):
+                k += 1
+                if (k % 4 == 0) != (phase == 0):
+                    continue
                 xs, ys, ps = _advance(x, y, phi, letter, seg[i] * (j + 1) / n)
                 if not pose_free(xs * rho + pose[0], ys * rho + pose[1], ps, rects, radii, obs,
                                  skip, bounds):
                     return False
             x, y, phi = _advance(x, y, phi, letter, seg[i])
-        return True
-    w, t, p, q = dubins_solve(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], rho)
-    dseg = np.array([t, p, q])
-    total = (t + p + q) * rho
-    n = max(1, int(math.ceil(total / step - 1e-9)))
-    for k in range(1, n + 1):
-        x, y, th = dubins_point(pose[0], pose[1], pose[2], w, dseg, rho, total * k / n)
-        if not pose_free(x, y, th, rects, radii, obs, skip, bounds):
-            return False
     return True
+
+
+@njit(cache=True)
+def _dubins_path_free(pose: np.ndarray, w: int, dseg: np.ndarray, rho: float, step: float,
+                      coll: tuple) -> bool:
+    """Whether one Dubins path is free, checking every 4th sample first (early exit)."""
+    rects, radii, obs, skip, bounds = coll
+    total = (dseg[0] + dseg[1] + dseg[2]) * rho
+    n = max(1, int(math.ceil(total / step - 1e-9)))
+    for phase in range(2):
+        for k in range(1, n + 1):
+            if (k % 4 == 0 or k == n) != (phase == 0):
+                continue
+            x, y, th = dubins_point(pose[0], pose[1], pose[2], w, dseg, rho, total * k / n)
+            if not pose_free(x, y, th, rects, radii, obs, skip, bounds):
+                return False
+    return True
+
+
+@njit(cache=True)
+def shot_choice(pose: np.ndarray, goal: np.ndarray, rho: float, reverse: bool, step: float,
+                tries: int, ratio: float, coll: tuple, seg_out: np.ndarray) -> int:
+    """The shortest collision-free analytic curve to the goal among the ``tries`` shortest.
+
+    Candidates are all feasible Reeds-Shepp words (reverse allowed) or the six Dubins words,
+    shortest first (stable order), up to ``ratio`` times the shortest length. Returns the RS
+    path type or Dubins word and writes its unit-radius segments into ``seg_out`` (5,), or
+    returns -1 when none is free.
+    """
+    dx, dy = goal[0] - pose[0], goal[1] - pose[1]
+    if reverse:
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        types, segs, lens = np.empty(44, np.int64), np.empty((44, 5)), np.empty(44)
+        n = rs_all((c * dx + s * dy) / rho, (-s * dx + c * dy) / rho, goal[2] - pose[2],
+                   types, segs, lens)
+        order = np.argsort(lens[:n], kind="mergesort")
+        for j in order[:tries]:
+            if lens[j] > ratio * lens[order[0]] + 1e-12:
+                break
+            if _rs_path_free(pose, types[j], segs[j], rho, step, coll):
+                seg_out[:] = segs[j]
+                return int(types[j])
+        return -1
+    lens6, segs6 = np.empty(6), np.empty((6, 3))
+    for w in range(6):
+        t, p, q = dubins_word(w, pose, goal, rho)
+        segs6[w, 0], segs6[w, 1], segs6[w, 2], lens6[w] = t, p, q, t + p + q
+    order = np.argsort(lens6, kind="mergesort")
+    for j in order[:tries]:
+        if math.isinf(lens6[j]) or lens6[j] > ratio * lens6[order[0]] + 1e-12:
+            break
+        if _dubins_path_free(pose, j, segs6[j], rho, step, coll):
+            seg_out[:3] = segs6[j]
+            return int(j)
+    return -1
 
 
 @njit(cache=True)
@@ -153,13 +214,16 @@ def search_chunk(nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
                  keyp: tuple, params: np.ndarray, max_steps: int) -> int:
     """Run up to ``max_steps`` expansions; see the module docstring for the return codes.
 
-    ``params`` = (rho, reverse, analytic_every, analytic_near, max_expansions, check_step).
+    ``params`` = (rho, reverse, analytic_every, analytic_near, max_expansions, check_step,
+    shot_candidates, shot_length_ratio).
     """
     pose, g, _, _, h, full, key = nodes
     rects, radii, obs, skip, bounds = coll
     goal = heur[3]
     rho, reverse, every = params[0], params[1] > 0.5, int(params[2])
-    near, cap, step = params[3], int(params[4]), params[5]
+    near, cap, step, tries = params[3], int(params[4]), params[5], int(params[6])
+    ratio = params[7]
+    seg_buf = np.empty(5)
     steps = 0
     while cnt[1] > 0:
         i = heap_pop(heap[0], heap[1], heap[2], cnt)
@@ -175,8 +239,8 @@ def search_chunk(nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
         if cnt[2] >= cap:
             return 3
         close = math.hypot(goal[0] - pose[i, 0], goal[1] - pose[i, 1]) < near
-        if (close or cnt[2] % every == 0) and shot_free(pose[i], goal, rho, reverse, step,
-                                                         rects, radii, obs, skip, bounds):
+        if (close or cnt[2] % every == 0) and shot_choice(
+                pose[i], goal, rho, reverse, step, tries, ratio, coll, seg_buf) >= 0:
             cnt[3] = i
             return 1
         cnt[2] += 1

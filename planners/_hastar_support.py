@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from planners import _astar_kernel as AK
 from planners import _kernels as K
 from planners import _reeds_shepp as RS
 from planners import _search_kernels as SK
@@ -160,20 +161,27 @@ class SearchState:
         return out[::-1]
 
 
-def shot_path(pose: FloatArray, goal: FloatArray, cfg: HybridAStarConfig) -> Shot:
-    """The analytic RS (or Dubins) curve to the goal, sampled every <= ``check_step``.
+def shot_path(
+    pose: FloatArray, goal: FloatArray, cfg: HybridAStarConfig, coll: KernelArgs
+) -> Shot:
+    """The analytic curve the search accepted, sampled every <= ``check_step``.
 
-    RS samples include every segment end, so each cusp is an exact pose.
+    Repeats :func:`planners._astar_kernel.shot_choice` (deterministic), so it is the same
+    collision-free RS or Dubins curve. RS samples include every segment end, so each cusp is
+    an exact pose.
+
+    Raises:
+        RuntimeError: if no candidate is free (cannot happen after the search accepted it).
     """
-    r = cfg.turning_radius
+    r, seg = cfg.turning_radius, np.zeros(5)
+    ptype = AK.shot_choice(pose, goal, r, cfg.allow_reverse, cfg.check_step,
+                           cfg.shot_candidates, cfg.shot_length_ratio, coll, seg)
+    if ptype < 0:
+        raise RuntimeError("the accepted analytic shot is not collision free on replay")
     if cfg.allow_reverse:
-        seg = np.empty(5)
-        ptype, length = RS.rs_between(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], r,
-                                      seg)
         poses, dirs = RS.rs_sample(pose, ptype, seg, r, cfg.check_step)
-        return poses, dirs, float(length)
-    w, t, p, q = K.dubins_solve(pose[0], pose[1], pose[2], goal[0], goal[1], goal[2], r)
-    poses = K.dubins_sample(pose, w, np.array([t, p, q]), r, cfg.check_step)
-    if t + p + q == 0.0:  # already at the goal: one pose, as for Reeds-Shepp
+        return poses, dirs, float(np.abs(seg).sum() * r)
+    poses = K.dubins_sample(pose, ptype, seg[:3].copy(), r, cfg.check_step)
+    if seg[:3].sum() == 0.0:  # already at the goal: one pose, as for Reeds-Shepp
         poses = poses[:1]
-    return poses, np.ones(poses.shape[0], dtype=np.int8), float((t + p + q) * r)
+    return poses, np.ones(poses.shape[0], dtype=np.int8), float(seg[:3].sum() * r)

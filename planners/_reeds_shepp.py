@@ -293,3 +293,37 @@ def rs_point(q0: np.ndarray, ptype: int, seg: np.ndarray, rho: float, s: float) 
         rem -= abs(v)
         x, y, phi = _advance(x, y, phi, RS_TYPES[ptype, i], v)
     return np.array([x * rho + q0[0], y * rho + q0[1], wrap_pi(phi)])
+
+
+@njit(cache=True)
+def rs_all(x: float, y: float, phi: float, types: np.ndarray, segs: np.ndarray,
+           lens: np.ndarray) -> int:
+    """Every feasible RS candidate to ``(x, y, phi)`` (unit radius), unsorted.
+
+    Fills ``types`` (44,), ``segs`` (44, 5) and ``lens`` (44,) (total unit lengths) and returns
+    the count, in the same evaluation order as :func:`rs_solve`.
+    """
+    n = 0
+    tmp = np.empty(5)
+    sphi, cphi = math.sin(phi), math.cos(phi)
+    xb, yb = x * cphi + y * sphi, x * sphi - y * cphi
+    for c in range(_CANDIDATES.shape[0]):
+        k, lay = _CANDIDATES[c, 0], _CANDIDATES[c, 4]
+        back = _CANDIDATES[c, 3] == 1
+        bx, by = (xb, yb) if back else (x, y)
+        for m in range(4):
+            sx, sy = (-1.0 if m % 2 == 1 else 1.0), (-1.0 if m >= 2 else 1.0)
+            ok, t, u, v = _formula(k, sx * bx, sy * by, sx * sy * phi, sx * sy * sphi, cphi)
+            if not ok:
+                continue
+            h = -0.5 * _PI
+            if m % 2 == 1:
+                t, u, v, h = -t, -u, -v, -h
+            if back and lay == 0:
+                t, v = v, t
+            _layout(lay, t, u, v, h, tmp)
+            types[n] = _CANDIDATES[c, 1] if m < 2 else _CANDIDATES[c, 2]
+            segs[n, :] = tmp
+            lens[n] = abs(tmp[0]) + abs(tmp[1]) + abs(tmp[2]) + abs(tmp[3]) + abs(tmp[4])
+            n += 1
+    return n

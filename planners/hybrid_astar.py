@@ -25,6 +25,7 @@ from planners import _search_kernels as SK
 from planners import dubins
 from planners._hastar_support import (
     HeuristicCache,
+    KernelArgs,
     Lattice,
     SearchState,
     kernel_args,
@@ -55,6 +56,10 @@ class HybridAStarConfig:
         steer_change_penalty: Cost added per change of curvature between primitives [m].
         analytic_every: Try the analytic shot every this many expansions (and at the start).
         analytic_near: Always try the shot when the node is closer than this to the goal.
+        shot_candidates: Analytic curves tried per shot, shortest first (all RS words / the
+            six Dubins words; 1 = only the shortest, as in the original).
+        shot_length_ratio: Alternatives longer than this times the shortest are not tried
+            (trades a little planning time for shorter paths).
         max_expansions: Expansion budget; exceeding it gives BUDGET_EXCEEDED.
         time_budget_s: Wall-clock budget of one query.
         check_step: Maximum spacing of footprint checks along primitives and shots.
@@ -72,6 +77,8 @@ class HybridAStarConfig:
     steer_change_penalty: float = 0.05
     analytic_every: int = 5
     analytic_near: float = 0.8
+    shot_candidates: int = 4
+    shot_length_ratio: float = 1.2
     max_expansions: int = 20000
     time_budget_s: float = 1.0
     check_step: float = 0.05
@@ -85,9 +92,12 @@ class HybridAStarConfig:
                 raise ValueError(f"HybridAStarConfig.{name} must be finite and > 0, got {v!r}")
         if self.n_steer < 1 or self.n_steer % 2 == 0:
             raise ValueError(f"HybridAStarConfig.n_steer must be odd and >= 1, got {self.n_steer}")
-        if self.yaw_bins < 4 or self.max_expansions < 1 or self.analytic_every < 1:
-            raise ValueError("HybridAStarConfig: yaw_bins >= 4, max_expansions >= 1 and "
-                             "analytic_every >= 1 are required")
+        if (self.yaw_bins < 4 or self.max_expansions < 1 or self.analytic_every < 1
+                or self.shot_candidates < 1):
+            raise ValueError("HybridAStarConfig: yaw_bins >= 4, max_expansions >= 1, "
+                             "analytic_every >= 1 and shot_candidates >= 1 are required")
+        if not self.shot_length_ratio >= 1.0:
+            raise ValueError("HybridAStarConfig.shot_length_ratio must be >= 1")
         if self.reverse_penalty < 1.0 or self.direction_switch_penalty < 0.0 \
                 or self.steer_change_penalty < 0.0:
             raise ValueError("HybridAStarConfig: reverse_penalty >= 1 and penalties >= 0 "
@@ -145,6 +155,7 @@ def warm_up() -> None:
     start, goal = np.array([0.4, 0.4, 0.0]), np.array([1.0, 1.2, 1.0])
     for reverse in (True, False):
         for near in (0.0, 10.0):  # both the plain expansion path and an immediate shot
+            # (the warm-up uses its own small configs; shot_choice, rs_all etc. compile here)
             cfg = HybridAStarConfig(turning_radius=0.3, allow_reverse=reverse,
                                     max_expansions=20, analytic_near=near, analytic_every=7)
             HybridAStar(cfg, warm=False).plan(start, goal, world, fp)
@@ -218,20 +229,23 @@ class HybridAStar:
         state = SearchState.start(s, h0, int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins)),
                                   n_keys, cfg.max_expansions * lat.prims.shape[0] + 1)
         params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
-                           cfg.analytic_near, cfg.max_expansions, cfg.check_step])
+                           cfg.analytic_near, cfg.max_expansions, cfg.check_step,
+                           cfg.shot_candidates, cfg.shot_length_ratio])
         coll = kernel_args(world, footprint)
         while True:
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
                                    self._costs, coll, heur, (inv_res, ny, bins), params,
                                    self._chunk)
             if code == 1:
-                return self._finish(state, g, t0)
+                return self._finish(state, g, coll, t0)
             if code == 2:
                 return self._fail(SearchStatus.NO_PATH, int(state.cnt[2]), t0)
             if code == 3 or time.perf_counter() > stop:
                 return self._fail(SearchStatus.BUDGET_EXCEEDED, int(state.cnt[2]), t0)
 
-    def _finish(self, state: SearchState, goal: FloatArray, t0: float) -> HybridAStarResult:
+    def _finish(
+        self, state: SearchState, goal: FloatArray, coll: KernelArgs, t0: float
+    ) -> HybridAStarResult:
         poses = state.nodes[0]
         prims = state.nodes[3]
         chain = state.chain(int(state.cnt[3]))
@@ -242,7 +256,7 @@ class HybridAStar:
             d = self.lattice.directions[int(prims[i])]
             dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
         length = self.config.step * len(chain)
-        shot = shot_path(poses[int(state.cnt[3])], goal, self.config)
+        shot = shot_path(poses[int(state.cnt[3])], goal, self.config, coll)
         expansions = int(state.cnt[2])
         shot_poses, shot_dirs, shot_len = shot
         parts.append(shot_poses[1:])

@@ -112,7 +112,8 @@ def test_bad_input() -> None:
     world = CollisionWorld(Workspace())
     with pytest.raises(ValueError, match="NaN"):
         HybridAStar().plan(np.array([np.nan, 1.0, 0.0]), np.zeros(3), world, FP)
-    for bad in ({"n_steer": 2}, {"step": 0.0}, {"reverse_penalty": 0.5}, {"yaw_bins": 2}):
+    for bad in ({"n_steer": 2}, {"step": 0.0}, {"reverse_penalty": 0.5}, {"yaw_bins": 2},
+                {"shot_candidates": 0}, {"shot_length_ratio": 0.9}):
         with pytest.raises(ValueError):
             HybridAStarConfig(**bad)  # type: ignore[arg-type]
 
@@ -185,3 +186,14 @@ def test_fuzz_random_worlds_return_typed_results(rng: np.random.Generator) -> No
         else:
             assert res.path.shape == (0, 3) and res.length == 0.0
     assert SearchStatus.FOUND in seen and SearchStatus.INVALID_START in seen
+
+
+@pytest.mark.parametrize("tries", [1, 4, 48])
+def test_shot_candidates_give_valid_paths(tries: int) -> None:
+    # a slot between a box and the wall: the goal is reached by reversing in
+    boxes = np.array([[2.0, 1.0, 0.0], [2.6, 0.3, 0.0], [1.4, 0.3, 0.0]])
+    world = CollisionWorld(Workspace(4.0, 4.0), boxes)
+    cfg = HybridAStarConfig(shot_candidates=tries, shot_length_ratio=3.0)
+    start, goal = np.array([1.0, 3.0, 0.0]), np.array([2.0, 0.45, np.pi / 2])
+    res = HybridAStar(cfg).plan(start, goal, world, FP)
+    _assert_valid(res, start, goal, world, FP, cfg)
