@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
 from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
+from relopush_gym.geometry import to_world
 
 #: The per-episode JSON fields the issue fixes (Table III plus planning); more follow them.
 REQUIRED_FIELDS = ("success", "execution_time_s", "n_contact_losses", "n_replans",
@@ -49,6 +50,7 @@ class EpisodeMetrics:
         episode: Episode number within the evaluation.
         seed: Seed given to ``env.reset``.
         replan_reasons: Why each re-plan happened.
+        disturbed: Whether a :class:`Disturbance` was applied.
     """
 
     success: bool
@@ -67,6 +69,7 @@ class EpisodeMetrics:
     episode: int = 0
     seed: int | None = None
     replan_reasons: tuple[str, ...] = ()
+    disturbed: bool = False
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict; the issue's fields come first."""
@@ -91,6 +94,59 @@ class EpisodeTrace:
     box_paths: NDArray[np.float64]
 
 
+@dataclass(frozen=True, slots=True)
+class Disturbance:
+    """Knock the pushed box off the bumper once per episode: a probe of the closed loop.
+
+    When the expert is ``at_fraction`` of the way through its ``push``-th push (counted from
+    0 over the episode), the box is moved to ``(ahead, +-lateral)`` in the car's rear-axle
+    frame, off the bumper; the side alternates with the episode number and falls back to the
+    other side when the first is outside the walls.
+
+    Attributes:
+        push: Which push to disturb.
+        at_fraction: Progress through that push's run when it happens.
+        ahead: Where the box goes, ahead of the rear axle [m] (contact is at 0.375).
+        lateral: Sideways offset [m] (the bumper's half width is 0.1425).
+    """
+
+    push: int = 0
+    at_fraction: float = 0.5
+    ahead: float = 0.48
+    lateral: float = 0.16
+
+
+@dataclass(slots=True)
+class _Knocker:
+    """Applies a :class:`Disturbance` from the step loop; remembers whether it happened."""
+
+    spec: Disturbance
+    side: float
+    seen: list[Any] = field(default_factory=list)
+    done: bool = False
+
+    def __call__(self, env: gym.Env, policy: ReloPushExpert) -> None:
+        progress = policy.push_progress
+        if self.done or progress is None:
+            return
+        segment, fraction = progress
+        if not any(s is segment for s in self.seen):
+            self.seen.append(segment)
+        if len(self.seen) - 1 != self.spec.push or fraction < self.spec.at_fraction:
+            return
+        base: Any = env.unwrapped
+        world = base.world_state
+        index = [b.name for b in base.scenario.boxes].index(str(segment.box))
+        for side in (self.side, -self.side):
+            xy = to_world(world.robot, [[self.spec.ahead, side * self.spec.lateral]])[0, 0]
+            try:
+                base.displace_box(index, np.array([xy[0], xy[1], world.boxes[index, 2]]))
+            except ValueError:
+                continue
+            self.done = True
+            return
+
+
 @dataclass(slots=True)
 class _Accumulator:
     robot: list[np.ndarray] = field(default_factory=list)
@@ -110,11 +166,13 @@ class _Accumulator:
 
 def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
                 options: dict[str, Any] | None = None, episode: int = 0,
-                on_step: Callable[[gym.Env, ReloPushExpert], None] | None = None) -> EpisodeTrace:
+                on_step: Callable[[gym.Env, ReloPushExpert], None] | None = None,
+                disturbance: Disturbance | None = None) -> EpisodeTrace:
     """Run one episode of ``policy`` in ``env`` and measure it.
 
     The episode ends when the env terminates (success) or truncates (time limit), or early
-    when the expert gives up (its plan failed), which counts as a failure.
+    when the expert gives up (its plan failed) or has nothing left to do (open loop, plan
+    used up); those end as failures unless the env reports success.
 
     Args:
         env: The env (``gym.make`` result); its unwrapped env provides ``world_state``.
@@ -123,6 +181,7 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
         options: Reset options, e.g. ``{"scenario": scenario}``.
         episode: Episode number stored in the metrics.
         on_step: Called after the reset and after every step (video frames, overlays).
+        disturbance: Knock a pushed box off the bumper once (see :class:`Disturbance`).
 
     Returns:
         The metrics and the trajectory.
@@ -133,13 +192,16 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
     acc = _Accumulator()
     acc.add(base.world_state, None)
     first, solved, n_steps = True, False, 0
+    knock = None if disturbance is None else _Knocker(disturbance, 1.0 if episode % 2 else -1.0)
     while True:
         action, _ = policy.predict(obs, episode_start=np.array([first]))
         if first:
             solved, first = not policy.failed, False
         if on_step is not None:
             on_step(env, policy)
-        if policy.failed:
+        if knock is not None:
+            knock(env, policy)
+        if policy.failed or policy.finished:
             break
         obs, _, terminated, truncated, info = env.step(action)
         n_steps += 1
@@ -149,13 +211,13 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
     if on_step is not None:
         on_step(env, policy)
     metrics = _metrics(base, policy, info, acc, n_steps, solved, time.perf_counter() - start,
-                       episode, seed)
+                       episode, seed, knock is not None and knock.done)
     return EpisodeTrace(metrics, np.asarray(acc.robot), np.asarray(acc.boxes))
 
 
 def _metrics(base: Any, policy: ReloPushExpert, info: dict[str, Any], acc: _Accumulator,
              n_steps: int, solved: bool, wall: float, episode: int,
-             seed: int | None) -> EpisodeMetrics:
+             seed: int | None, disturbed: bool) -> EpisodeMetrics:
     stats = policy.stats
     pos = np.asarray(info.get("box_position_errors", []), dtype=np.float64)
     yaw = np.asarray(info.get("box_yaw_errors", []), dtype=np.float64)
@@ -176,6 +238,7 @@ def _metrics(base: Any, policy: ReloPushExpert, info: dict[str, Any], acc: _Accu
         episode=episode,
         seed=seed,
         replan_reasons=tuple(stats.replan_reasons),
+        disturbed=disturbed,
     )
 
 
@@ -191,6 +254,7 @@ class EvalSpec:
         planner: Planner name for ``planners.make_planner``.
         planner_config: Planner settings (None: defaults with the expert's planner margin).
         expert: Expert settings.
+        disturbance: Knock a pushed box off the bumper once per episode, or None.
         env_kwargs: Extra ``gym.make`` keyword arguments.
     """
 
@@ -201,6 +265,7 @@ class EvalSpec:
     planner: str = "relopush"
     planner_config: PlannerConfig | None = None
     expert: ExpertConfig = field(default_factory=ExpertConfig)
+    disturbance: Disturbance | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
@@ -228,7 +293,8 @@ def _run_job(spec: EvalSpec, k: int) -> EpisodeMetrics:
         planner = (execution_planner(spec.planner, spec.expert) if spec.planner_config is None
                    else make_planner(spec.planner, spec.planner_config))
         expert = ReloPushExpert(env, planner, spec.expert)
-        return run_episode(env, expert, spec.seed + k, _options(spec, k), episode=k).metrics
+        return run_episode(env, expert, spec.seed + k, _options(spec, k), episode=k,
+                           disturbance=spec.disturbance).metrics
     finally:
         env.close()
 

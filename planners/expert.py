@@ -75,6 +75,7 @@ class ReloPushExpert:
         self._expected = np.zeros((0, 3))
         self._prev_boxes = np.zeros((0, 3))
         self._pending, self._pending_since = False, 0.0
+        self._lost_segment: Segment | None = None
         self._last_t = math.inf
         self._episode_start = True
 
@@ -83,6 +84,21 @@ class ReloPushExpert:
         """The unwrapped env."""
         env = self._env.envs[0] if hasattr(self._env, "envs") else self._env
         return env.unwrapped
+
+    @property
+    def push_progress(self) -> tuple[Segment, float] | None:
+        """The push segment being driven and the fraction [0, 1] of its current run done."""
+        run = self._runs[0] if self._runs and not self._pending else None
+        if run is None or not run.pushing or run.segment is None or self._tracker is None:
+            return None
+        return run.segment, self._tracker.index / max(len(run.poses) - 1, 1)
+
+    @property
+    def finished(self) -> bool:
+        """Whether the plan is used up and nothing is pending (open loop: the episode's end)."""
+        tracker = self._tracker
+        return (self.plan is not None and not self._runs and not self._pending
+                and tracker is not None and tracker.done)
 
     @property
     def failed(self) -> bool:
@@ -131,6 +147,7 @@ class ReloPushExpert:
         self._scenario = scenario
         self.stats = ExecutionStats()
         self.plan, self._runs, self._pending = None, [], False
+        self._lost_segment = None
         self._tracker = PathTracker(scenario.car, self._tracker_config())
         self._expected = scenario.box_poses()
         self._prev_boxes = self._expected.copy()
@@ -160,16 +177,25 @@ class ReloPushExpert:
             return _STOP
         if not self._pending:
             reason = self._monitor(world)
-            if reason is not None:
+            if reason is not None and self.config.closed_loop:
                 self._trigger(world, reason)
+            elif reason == "contact":
+                self._count_open_loop_loss()
         return self._while_pending(world) if self._pending else self._track(world)
+
+    def _count_open_loop_loss(self) -> None:
+        """Open loop: count a lost box once per push segment and carry on with the plan."""
+        seg = self._runs[0].segment if self._runs else None
+        if seg is not None and seg is not self._lost_segment:
+            self._lost_segment = seg
+            self.stats.n_contact_losses += 1
 
     def _track(self, world: WorldState) -> DriveCommand:
         tracker = self._tracker
         assert tracker is not None
         for _ in range(len(self._runs) + 2):
             cmd = tracker.command(world.robot)
-            if not tracker.done:
+            if not tracker.done or not self._runs:
                 return cmd
             reason = self._finish_run(world)
             if reason is not None:
@@ -213,6 +239,8 @@ class ReloPushExpert:
         """Book-keeping when the tracker ends a run; returns a re-plan reason or None."""
         run = self._runs.pop(0)
         seg = run.segment
+        if not self.config.closed_loop:
+            return None
         if seg is not None and seg.pushing and run.last_of_segment:
             i = self._box_index(seg.box)
             self._expected[i] = world.boxes[i]

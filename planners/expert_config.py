@@ -39,6 +39,8 @@ class ExpertConfig:
         settle_step: Boxes count as at rest when none moved more than this in a step [m].
         settle_time_s: Longest wait for the boxes to come to rest before a re-plan [s].
         max_replans: Give up (stop the car) after this many re-plans in one episode.
+        closed_loop: Re-plan on the triggers above. False runs the first plan open loop, as
+            the paper's robot did; contact losses are still counted (once per push).
     """
 
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -53,6 +55,7 @@ class ExpertConfig:
     settle_step: float = 5e-4
     settle_time_s: float = 2.0
     max_replans: int = 8
+    closed_loop: bool = True
 
     def __post_init__(self) -> None:
         for name in ("time_budget_s", "contact_gap", "contact_lateral", "drift_tolerance",
@@ -89,14 +92,16 @@ class ExecutionStats:
 
 
 def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
-                  planner_margin: float = 0.03, cruise_speed: float | None = None) -> ExpertConfig:
+                  planner_margin: float = 0.03, cruise_speed: float | None = None,
+                  closed_loop: bool = True) -> ExpertConfig:
     """An :class:`ExpertConfig` from the command-line knobs (one cruise speed if given)."""
     tracker = TrackerConfig()
     if cruise_speed is not None:
         tracker = replace(tracker, push_speed=cruise_speed, free_speed=cruise_speed,
                           reverse_speed=cruise_speed)
     return ExpertConfig(tracker=tracker, planner_margin=planner_margin,
-                        time_budget_s=time_budget_s, max_replans=max_replans)
+                        time_budget_s=time_budget_s, max_replans=max_replans,
+                        closed_loop=closed_loop)
 
 
 def execution_planner(name: str, config: ExpertConfig) -> Planner:

@@ -20,7 +20,14 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from agents.evaluation import EpisodeMetrics, EvalSpec, EvalSummary, evaluate, summarize
+from agents.evaluation import (
+    Disturbance,
+    EpisodeMetrics,
+    EvalSpec,
+    EvalSummary,
+    evaluate,
+    summarize,
+)
 from planners.expert import expert_config
 
 
@@ -44,6 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="one cruise speed [m/s] for pushing, driving and reversing "
                              "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
     parser.add_argument("--max-replans", type=int, default=8, help="re-plans per episode")
+    parser.add_argument("--open-loop", action="store_true",
+                        help="run the first plan without re-planning (as the paper's robot)")
+    parser.add_argument("--disturb", action="store_true",
+                        help="knock the first pushed box off the bumper halfway (robustness)")
     parser.add_argument("--out", type=Path, required=True, help="results JSONL path")
 
 
@@ -110,7 +121,8 @@ def main(args: argparse.Namespace) -> int:
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
                     instances=instances, planner=args.planner,
                     expert=expert_config(args.time_budget, args.max_replans, args.margin,
-                                         args.cruise_speed))
+                                         args.cruise_speed, not args.open_loop),
+                    disturbance=Disturbance() if args.disturb else None)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     part = args.out.with_name(args.out.name + ".part")
     results: list[EpisodeMetrics] = []

@@ -79,3 +79,20 @@ def test_bad_evaluation_requests_are_rejected() -> None:
         next(evaluate(spec))
     with pytest.raises(ValueError):
         next(evaluate(EvalSpec("ReloPush-m3-v0", 1), workers=0))
+
+
+def test_knocked_box_closed_loop_recovers_open_loop_does_not() -> None:
+    from agents.evaluation import Disturbance
+    from planners.expert import ExpertConfig
+
+    env = gym.make("ReloPush-m3-v0")
+    closed = run_episode(env, ReloPushExpert(env), seed=0, disturbance=Disturbance()).metrics
+    assert closed.disturbed and closed.success
+    assert closed.n_contact_losses == 1 and closed.replan_reasons[0] == "contact"
+    open_loop = ReloPushExpert(env, config=ExpertConfig(closed_loop=False))
+    m = run_episode(env, open_loop, seed=0, disturbance=Disturbance()).metrics
+    assert m.disturbed and not m.success
+    assert m.n_contact_losses == 1 and m.n_replans == 0
+    assert m.n_steps < env.spec.max_episode_steps  # ends when the plan is used up
+    undisturbed = run_episode(env, open_loop, seed=0).metrics
+    assert undisturbed.success and undisturbed.n_contact_losses == 0
