@@ -20,9 +20,12 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from agents.disturbance import Disturbance, Knocker
 from planners.config import PlannerConfig
 from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
-from relopush_gym.geometry import to_world
+
+__all__ = ["REQUIRED_FIELDS", "Disturbance", "EpisodeMetrics", "EpisodeTrace", "EvalSpec",
+           "EvalSummary", "evaluate", "load_results", "run_episode", "summarize"]
 
 #: The per-episode JSON fields the issue fixes (Table III plus planning); more follow them.
 REQUIRED_FIELDS = ("success", "execution_time_s", "n_contact_losses", "n_replans",
@@ -94,59 +97,6 @@ class EpisodeTrace:
     box_paths: NDArray[np.float64]
 
 
-@dataclass(frozen=True, slots=True)
-class Disturbance:
-    """Knock the pushed box off the bumper once per episode: a probe of the closed loop.
-
-    When the expert is ``at_fraction`` of the way through its ``push``-th push (counted from
-    0 over the episode), the box is moved to ``(ahead, +-lateral)`` in the car's rear-axle
-    frame, off the bumper; the side alternates with the episode number and falls back to the
-    other side when the first is outside the walls.
-
-    Attributes:
-        push: Which push to disturb.
-        at_fraction: Progress through that push's run when it happens.
-        ahead: Where the box goes, ahead of the rear axle [m] (contact is at 0.375).
-        lateral: Sideways offset [m] (the bumper's half width is 0.1425).
-    """
-
-    push: int = 0
-    at_fraction: float = 0.5
-    ahead: float = 0.48
-    lateral: float = 0.16
-
-
-@dataclass(slots=True)
-class _Knocker:
-    """Applies a :class:`Disturbance` from the step loop; remembers whether it happened."""
-
-    spec: Disturbance
-    side: float
-    seen: list[Any] = field(default_factory=list)
-    done: bool = False
-
-    def __call__(self, env: gym.Env, policy: ReloPushExpert) -> None:
-        progress = policy.push_progress
-        if self.done or progress is None:
-            return
-        segment, fraction = progress
-        if not any(s is segment for s in self.seen):
-            self.seen.append(segment)
-        if len(self.seen) - 1 != self.spec.push or fraction < self.spec.at_fraction:
-            return
-        base: Any = env.unwrapped
-        world = base.world_state
-        index = [b.name for b in base.scenario.boxes].index(str(segment.box))
-        for side in (self.side, -self.side):
-            xy = to_world(world.robot, [[self.spec.ahead, side * self.spec.lateral]])[0, 0]
-            try:
-                base.displace_box(index, np.array([xy[0], xy[1], world.boxes[index, 2]]))
-            except ValueError:
-                continue
-            self.done = True
-            return
-
-
 @dataclass(slots=True)
 class _Accumulator:
     robot: list[np.ndarray] = field(default_factory=list)
@@ -192,7 +142,7 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
     acc = _Accumulator()
     acc.add(base.world_state, None)
     first, solved, n_steps = True, False, 0
-    knock = None if disturbance is None else _Knocker(disturbance, 1.0 if episode % 2 else -1.0)
+    knock = None if disturbance is None else Knocker(disturbance, 1.0 if episode % 2 else -1.0)
     while True:
         action, _ = policy.predict(obs, episode_start=np.array([first]))
         if first:
