@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
@@ -63,7 +62,8 @@ def blocked_cells(
     A cell is blocked only when even its most favourable point lies within ``r_free`` (the
     radius of the largest disk about the rear axle inside the footprint) of an obstacle
     square or outside ``bounds`` shrunk by ``r_free``, so blocking never removes a feasible
-    rear-axle position: the grid distance stays a (near-)admissible heuristic.
+    rear-axle position: the grid distance stays a (near-)admissible heuristic. Each obstacle
+    only visits the cells of its own bounding window.
     """
     out = np.zeros((nx, ny), dtype=np.bool_)
     slack = r_free - 0.5 * math.sqrt(2.0) * res
@@ -71,19 +71,53 @@ def blocked_cells(
         cx = (i + 0.5) * res
         for j in range(ny):
             cy = (j + 0.5) * res
-            if (cx < bounds[0] + slack or cx > bounds[1] - slack
-                    or cy < bounds[2] + slack or cy > bounds[3] - slack):
-                out[i, j] = True
-                continue
-            for m in range(obs.shape[0]):
-                dx, dy = cx - obs[m, 0], cy - obs[m, 1]
+            out[i, j] = (cx < bounds[0] + slack or cx > bounds[1] - slack
+                         or cy < bounds[2] + slack or cy > bounds[3] - slack)
+    if slack <= 0.0:
+        return out
+    for m in range(obs.shape[0]):
+        reach = obs[m, 4] * math.sqrt(2.0) + slack
+        i0, i1 = max(0, int((obs[m, 0] - reach) / res)), min(nx - 1, int((obs[m, 0] + reach) / res))
+        j0, j1 = max(0, int((obs[m, 1] - reach) / res)), min(ny - 1, int((obs[m, 1] + reach) / res))
+        for i in range(i0, i1 + 1):
+            dx = (i + 0.5) * res - obs[m, 0]
+            for j in range(j0, j1 + 1):
+                dy = (j + 0.5) * res - obs[m, 1]
                 lx = abs(obs[m, 2] * dx + obs[m, 3] * dy) - obs[m, 4]
                 ly = abs(-obs[m, 3] * dx + obs[m, 2] * dy) - obs[m, 4]
-                d = math.hypot(max(lx, 0.0), max(ly, 0.0))
-                if d < slack:
+                if math.hypot(max(lx, 0.0), max(ly, 0.0)) < slack:
                     out[i, j] = True
-                    break
     return out
+
+
+@njit(cache=True)
+def _push(hd: np.ndarray, hi: np.ndarray, n: int, d: float, idx: int) -> int:
+    k = n
+    hd[k], hi[k] = d, idx
+    while k > 0:
+        p = (k - 1) // 2
+        if hd[p] < hd[k] or (hd[p] == hd[k] and hi[p] <= hi[k]):
+            break
+        hd[p], hd[k], hi[p], hi[k] = hd[k], hd[p], hi[k], hi[p]
+        k = p
+    return n + 1
+
+
+@njit(cache=True)
+def _pop(hd: np.ndarray, hi: np.ndarray, n: int) -> int:
+    n -= 1
+    hd[0], hi[0] = hd[n], hi[n]
+    k = 0
+    while True:
+        a, b, m = 2 * k + 1, 2 * k + 2, k
+        if a < n and (hd[a] < hd[m] or (hd[a] == hd[m] and hi[a] < hi[m])):
+            m = a
+        if b < n and (hd[b] < hd[m] or (hd[b] == hd[m] and hi[b] < hi[m])):
+            m = b
+        if m == k:
+            return n
+        hd[m], hd[k], hi[m], hi[k] = hd[k], hd[m], hi[k], hi[m]
+        k = m
 
 
 @njit(cache=True)
@@ -92,24 +126,26 @@ def grid_dijkstra(blocked: np.ndarray, gi: int, gj: int, res: float) -> np.ndarr
     nx, ny = blocked.shape
     dist = np.full((nx, ny), np.inf)
     dist[gi, gj] = 0.0
-    heap = [(0.0, gi * ny + gj)]
+    cap = 8 * nx * ny + 1
+    hd, hi = np.empty(cap), np.empty(cap, dtype=np.int64)
+    n = _push(hd, hi, 0, 0.0, gi * ny + gj)
     diag = res * math.sqrt(2.0)
-    while len(heap) > 0:
-        d, idx = heapq.heappop(heap)
+    while n > 0:
+        d, idx = hd[0], hi[0]
+        n = _pop(hd, hi, n)
         i, j = idx // ny, idx % ny
         if d > dist[i, j]:
             continue
         for di in range(-1, 2):
             for dj in range(-1, 2):
-                if di == 0 and dj == 0:
-                    continue
                 a, b = i + di, j + dj
-                if a < 0 or b < 0 or a >= nx or b >= ny or blocked[a, b]:
+                if (di == 0 and dj == 0) or a < 0 or b < 0 or a >= nx or b >= ny \
+                        or blocked[a, b]:
                     continue
                 nd = d + (diag if di != 0 and dj != 0 else res)
                 if nd < dist[a, b]:
                     dist[a, b] = nd
-                    heapq.heappush(heap, (nd, a * ny + b))
+                    n = _push(hd, hi, n, nd, a * ny + b)
     return dist
 
 
