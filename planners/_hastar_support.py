@@ -30,14 +30,23 @@ class Lattice:
     prims: FloatArray  # (P, S, 3) samples after the start, the end last
     directions: NDArray[np.int8]  # (P,)
     steer: NDArray[np.int64]  # (P,) curvature index
+    step: float  # arc length of every primitive [m]
 
     @classmethod
-    def build(cls, cfg: HybridAStarConfig) -> Lattice:
-        """Arcs of length ``cfg.step`` at ``n_steer`` curvatures, forward (and reverse)."""
+    def build(
+        cls, cfg: HybridAStarConfig, dirs: tuple[int, ...] | None = None,
+        step: float | None = None,
+    ) -> Lattice:
+        """Arcs of length ``step`` (default ``cfg.step``) at ``n_steer`` curvatures.
+
+        ``dirs`` defaults to forward (and reverse when ``cfg.allow_reverse``).
+        """
         kappas = np.linspace(-1.0, 1.0, cfg.n_steer) / cfg.turning_radius
-        dirs = [1, -1] if cfg.allow_reverse else [1]
-        n_sub = max(1, math.ceil(cfg.step / cfg.check_step - 1e-9))
-        s_frac = np.arange(1, n_sub + 1) / n_sub * cfg.step
+        if dirs is None:
+            dirs = (1, -1) if cfg.allow_reverse else (1,)
+        step = cfg.step if step is None else step
+        n_sub = max(1, math.ceil(step / cfg.check_step - 1e-9))
+        s_frac = np.arange(1, n_sub + 1) / n_sub * step
         prims, d_out, k_out = [], [], []
         for d in dirs:
             for ki, k in enumerate(kappas):
@@ -49,7 +58,7 @@ class Lattice:
                 d_out.append(d)
                 k_out.append(ki)
         return cls(cfg, np.ascontiguousarray(np.array(prims)), np.array(d_out, dtype=np.int8),
-                   np.array(k_out, dtype=np.int64))
+                   np.array(k_out, dtype=np.int64), float(step))
 
     def key_args(self, height: float) -> tuple[float, int, int]:
         """``(1 / xy_resolution, y cells, yaw bins)`` for :func:`_search_kernels.lattice_key`."""
@@ -64,7 +73,7 @@ class Lattice:
     def step_cost(self, prev: int, p: int) -> float:
         """Cost [m] of primitive ``p`` after primitive ``prev`` (-1 at the start)."""
         cfg = self.config
-        cost = cfg.step * (cfg.reverse_penalty if self.directions[p] < 0 else 1.0)
+        cost = self.step * (cfg.reverse_penalty if self.directions[p] < 0 else 1.0)
         if prev >= 0:
             if self.directions[p] != self.directions[prev]:
                 cost += cfg.direction_switch_penalty

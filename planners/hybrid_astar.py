@@ -217,31 +217,44 @@ class HybridAStar:
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
         stop: float, t0: float,
     ) -> HybridAStarResult:
-        cfg, lat = self.config, self.lattice
+        code, state = self._run(s, g, world, footprint, stop)
+        n_exp = 0 if state is None else int(state.cnt[2])
+        if code == 2:
+            return self._fail(SearchStatus.NO_PATH, n_exp, t0)
+        if code != 1 or state is None:
+            return self._fail(SearchStatus.BUDGET_EXCEEDED, n_exp, t0)
+        return self._finish(state, g, kernel_args(world, footprint), t0)
+
+    def _run(
+        self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
+        stop: float,
+    ) -> tuple[int, SearchState | None]:
+        """The lattice search from ``s`` to ``g``: ``(kernel code, final state)``.
+
+        Codes as in :mod:`planners._astar_kernel`, plus 4 = deadline passed.
+        """
+        cfg, lat, costs, cap = self.config, self.lattice, self._costs, self.config.max_expansions
         grid = self.heuristics.grid(g, world, footprint)
         res = cfg.heuristic_resolution
         heur = (grid, res, math.sqrt(2.0) * res, g)
         inv_res, ny, bins = lat.key_args(world.workspace.height)
-        n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
         h0 = float(SK.cheap_heuristic(s[0], s[1], grid, res, heur[2], g[0], g[1]))
         if math.isinf(h0):  # the grid heuristic proves the goal unreachable
-            return self._fail(SearchStatus.NO_PATH, 0, t0)
+            return 2, None
+        n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
         state = SearchState.start(s, h0, int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins)),
-                                  n_keys, cfg.max_expansions * lat.prims.shape[0] + 1)
+                                  n_keys, cap * lat.prims.shape[0] + 1)
         params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
-                           cfg.analytic_near, cfg.max_expansions, cfg.check_step,
-                           cfg.shot_candidates, cfg.shot_length_ratio])
+                           cfg.analytic_near, cap, cfg.check_step, cfg.shot_candidates,
+                           cfg.shot_length_ratio])
         coll = kernel_args(world, footprint)
         while True:
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
-                                   self._costs, coll, heur, (inv_res, ny, bins), params,
-                                   self._chunk)
-            if code == 1:
-                return self._finish(state, g, coll, t0)
-            if code == 2:
-                return self._fail(SearchStatus.NO_PATH, int(state.cnt[2]), t0)
-            if code == 3 or time.perf_counter() > stop:
-                return self._fail(SearchStatus.BUDGET_EXCEEDED, int(state.cnt[2]), t0)
+                                   costs, coll, heur, (inv_res, ny, bins), params, self._chunk)
+            if code != 0:
+                return code, state
+            if time.perf_counter() > stop:
+                return 4, state
 
     def _finish(
         self, state: SearchState, goal: FloatArray, coll: KernelArgs, t0: float
@@ -255,7 +268,7 @@ class HybridAStar:
             parts.append(self.lattice.world_samples(poses[parent], int(prims[i])))
             d = self.lattice.directions[int(prims[i])]
             dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
-        length = self.config.step * len(chain)
+        length = self.lattice.step * len(chain)
         shot = shot_path(poses[int(state.cnt[3])], goal, self.config, coll)
         expansions = int(state.cnt[2])
         shot_poses, shot_dirs, shot_len = shot
