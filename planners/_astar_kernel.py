@@ -21,7 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planners._kernels import _ccc, _csc, dubins_point, dubins_solve, mod2pi, pose_free
+from planners._collision_kernels import pose_free
+from planners._dubins_kernels import _ccc, _csc, dubins_point, dubins_solve, mod2pi
 from planners._reeds_shepp import RS_TYPES, _advance, rs_all, rs_between
 from planners._search_kernels import cheap_heuristic, expand_kernel, lattice_key
 

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners import _astar_kernel as AK
-from planners import _kernels as K
+from planners import _dubins_kernels as K
 from planners import _reeds_shepp as RS
 from planners import _search_kernels as SK
 from planners.collision import CollisionWorld, Footprint

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners._kernels import wrap_pi
+from planners._dubins_kernels import wrap_pi
 
 # Segment letters per path type (0 = L, 1 = S, 2 = R, 3 = none), OMPL's reedsSheppPathType.
 RS_TYPES = np.array([

@@ -7,7 +7,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planners._kernels import pose_free, wrap_pi
+from planners._collision_kernels import pose_free
+from planners._dubins_kernels import wrap_pi
 
 
 @njit(cache=True)

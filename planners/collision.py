@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planners import _kernels as K
+from planners import _collision_kernels as K
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
 
 FloatArray = NDArray[np.float64]
@@ -148,7 +148,7 @@ class CollisionWorld:
     def kernel_args(
         self, footprint: Footprint
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(rects, radii, obs, bounds)`` arrays in the layout of :mod:`planners._kernels`.
+        """``(rects, radii, obs, bounds)`` arrays in the layout of :mod:`planners._collision_kernels`.
 
         Cached per footprint (the world is immutable), so repeated queries pay no setup.
         """

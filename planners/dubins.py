@@ -15,7 +15,7 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planners import _kernels as K
+from planners import _dubins_kernels as K
 from planners.collision import CollisionWorld, Footprint, check_poses
 
 FloatArray = NDArray[np.float64]
