@@ -34,6 +34,11 @@ def _assert_valid(res, start, goal, world, fp, cfg) -> None:  # type: ignore[no-
     assert np.all(dyaw[~moving] < 1e-5)  # cusps: no turning on the spot
     assert res.length == pytest.approx(chord.sum(), rel=2e-3)
     assert set(np.unique(res.directions)) <= {-1, 1}
+    # directions[k] is the way the car drives from pose k to k + 1
+    d = np.diff(path[:, :2], axis=0)
+    mid = path[:-1, 2] + 0.5 * np.angle(np.exp(1j * np.diff(path[:, 2])))
+    along = (d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid)) * res.directions[:-1]
+    assert np.all(along > -1e-9)
 
 
 def test_found_around_boxes_is_valid() -> None:
