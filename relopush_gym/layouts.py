@@ -116,12 +116,18 @@ def nominal_scenario(
     dx, dy = rng.uniform(-jitter, jitter, size=2)
     robot = (lay.robot[0] + float(dx), lay.robot[1] + float(dy), lay.robot[2])
     ws, spec = workspace or Workspace(), box_spec or BoxSpec()
+    # Goals within a cube's reach of a wall are fitted (as scenario.fit_goals does) before
+    # validation: the jitter can put the centre of m2's corner goal d1 just outside the room.
+    # Goals further out (a too small workspace) are left for validation to reject.
     lo = spec.size / 2.0 + 0.01
-    # Goals are fitted (as scenario.fit_goals does) before validation: the jitter can put
-    # the centre of m2's corner goal d1 outside the workspace.
-    goals = tuple(Placement(g.name, float(np.clip(g.x, lo, ws.width - lo)),
-                            float(np.clip(g.y, lo, ws.height - lo)), g.th) for g in goals)
+    goals = tuple(Placement(g.name, _fit(g.x, lo, ws.width), _fit(g.y, lo, ws.height), g.th)
+                  for g in goals)
     return Scenario(boxes, goals, lay.assignment, robot, ws, car or CarSpec(), spec)
+
+
+def _fit(v: float, lo: float, size: float) -> float:
+    """``v`` clipped to ``[lo, size - lo]`` if it is at most ``lo`` outside ``[0, size]``."""
+    return float(np.clip(v, lo, size - lo)) if -lo <= v <= size + lo else v
 
 
 @dataclass(frozen=True, slots=True)

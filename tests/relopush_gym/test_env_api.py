@@ -239,3 +239,14 @@ def test_human_mode_draws_to_a_window_headless() -> None:
     assert env.render() is None
     env.close()
     env.close()
+
+
+def test_workspace_size_kwargs() -> None:
+    env = gym.make("ReloPush-Random-v0", n_boxes=4, workspace_width=6.0, workspace_height=3.0)
+    obs, _ = env.reset(seed=0)
+    assert env.unwrapped.scenario.workspace.width == 6.0
+    assert env.observation_space.high[0] == pytest.approx(6.1)
+    assert env.observation_space.contains(obs)
+    small = gym.make("ReloPush-m3-v0", workspace_width=3.0)
+    with pytest.raises(ValueError):  # the paper layout's goals would not fit
+        small.reset(seed=0)
