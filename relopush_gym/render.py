@@ -46,11 +46,17 @@ def normalize_overlays(
     out = []
     for k, item in enumerate(paths):
         arr, colour = (item if isinstance(item, tuple) else (item, default))
-        pts = np.asarray(arr, dtype=np.float64)
+        try:
+            pts = np.asarray(arr, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"overlay {k}: not a numeric array") from None
         if pts.ndim != 2 or pts.shape[1] not in (2, 3) or not np.isfinite(pts).all():
             raise ValueError(f"overlay {k}: expected a finite (N, 2) or (N, 3) array, "
                              f"got shape {pts.shape}")
-        rgb = tuple(int(c) for c in colour)
+        try:
+            rgb = tuple(int(c) for c in colour)
+        except (TypeError, ValueError):
+            rgb = ()
         if len(rgb) != 3 or not all(0 <= c <= 255 for c in rgb):
             raise ValueError(f"overlay {k}: colour must be 3 ints in 0..255, got {colour!r}")
         out.append((pts[:, :2].copy(), (rgb[0], rgb[1], rgb[2])))

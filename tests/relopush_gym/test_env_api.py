@@ -101,7 +101,7 @@ def test_pixels_render_and_overlays() -> None:
     env.unwrapped.set_overlays([])
     assert (env.render() == frame).all()
     for bad in ([np.zeros((3, 4))], [np.array([[0.0, np.nan]] * 2)],
-                [(path, (300, 0, 0))]):
+                [(path, (300, 0, 0))], [(path, path)], ["abc"], [(path, "red")]):
         with pytest.raises(ValueError):
             env.unwrapped.set_overlays(bad)
     env.close()
