@@ -58,6 +58,7 @@ class PreRelocator:
     extended: bool = False
     _cache: dict[int, Candidates] = field(default_factory=dict)
     _rays: dict[tuple[int, float], FloatArray] = field(default_factory=dict)
+    _all: tuple[Candidates, IntArray, IntArray] | None = None
 
     def _ray(self, n: int, heading: float) -> FloatArray:
         """Free relocation distances [m] of box ``n`` along ``heading`` (cached per round)."""
@@ -113,47 +114,50 @@ class PreRelocator:
         self._cache[vertex] = c
         return c
 
+    def _table(self, graph: PushGraph) -> tuple[Candidates, IntArray, IntArray]:
+        """Every box vertex's candidates concatenated, with per-vertex start and count."""
+        if self._all is None:
+            parts = [self.candidates(graph, v) for v in range(4 * graph.m)]
+            count = np.array([len(c.distance) for c in parts], dtype=np.int64)
+            start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
+            table = Candidates(np.concatenate([c.heading for c in parts]),
+                               np.concatenate([c.distance for c in parts]),
+                               np.vstack([c.centre.reshape(-1, 2) for c in parts]),
+                               np.vstack([c.q0.reshape(-1, 3) for c in parts]))
+            self._all = (table, start, count)
+        return self._all
+
     def _rows(self, graph: PushGraph, batch: EdgeBatch, edges: IntArray, lo: int, hi: int
-              ) -> tuple[IntArray, IntArray, IntArray]:
-        """(edge, source vertex, candidate rank) rows of one window, edge-major, nearest first."""
-        ee, vv, cc = [], [], []
-        srcs = batch.src[edges]
-        for v in np.unique(srcs):
-            ev = edges[srcs == v]
-            idx = np.arange(lo, min(hi, len(self.candidates(graph, int(v)).distance)))
-            if len(idx):
-                ee.append(np.repeat(ev, len(idx)))
-                cc.append(np.tile(idx, len(ev)))
-                vv.append(np.full(len(ev) * len(idx), v))
-        if not ee:
-            z = np.zeros(0, dtype=np.int64)
-            return z, z, z
-        return np.concatenate(ee), np.concatenate(vv), np.concatenate(cc)
+              ) -> tuple[IntArray, IntArray]:
+        """(edge, global candidate index) rows of one rank window, edge-major, nearest first."""
+        _, start, count = self._table(graph)
+        v = batch.src[edges]
+        n = np.clip(count[v] - lo, 0, hi - lo)
+        ee = np.repeat(edges, n)
+        rank = lo + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        return ee, np.repeat(start[v], n) + rank
 
     def _window(self, graph: PushGraph, batch: EdgeBatch, edges: IntArray, lo: int, hi: int
                 ) -> dict[int, EdgeMotion]:
-        ee, vv, cc = self._rows(graph, batch, edges, lo, hi)
+        table = self._table(graph)[0]
+        ee, ci = self._rows(graph, batch, edges, lo, hi)
+        if not self.extended and len(ee):
+            keep = is_long_path(table.q0[ci], batch.q1[ee], self.config.r_push)
+            ee, ci = ee[keep], ci[keep]
         if len(ee) == 0:
             return {}
-        q0 = np.empty((len(ee), 3))
-        for v in np.unique(vv):
-            sel = vv == v
-            q0[sel] = self.candidates(graph, int(v)).q0[cc[sel]]
-        if not self.extended:
-            keep = is_long_path(q0, batch.q1[ee], self.config.r_push)
-            ee, vv, cc, q0 = ee[keep], vv[keep], cc[keep], q0[keep]
-            if len(ee) == 0:
-                return {}
-        free, length = edges_free(q0, batch.q1[ee], self.config.r_push, self.config.sample_step,
-                                  self.world, self.push_fp, batch.ignore[ee])
+        free, length = edges_free(table.q0[ci], batch.q1[ee], self.config.r_push,
+                                  self.config.sample_step, self.world, self.push_fp,
+                                  batch.ignore[ee])
         hit = np.flatnonzero(free)
         _, first = np.unique(ee[hit], return_index=True)
         out: dict[int, EdgeMotion] = {}
         for row in hit[first]:
-            e, i = int(ee[row]), int(cc[row])
-            c = self.candidates(graph, int(vv[row]))
-            pre = PreRelocation(float(c.heading[i]), float(c.distance[i]), c.centre[i])
-            out[e] = EdgeMotion(c.q0[i], batch.q1[e], float(length[row] + c.distance[i]), pre)
+            e, i = int(ee[row]), int(ci[row])
+            pre = PreRelocation(float(table.heading[i]), float(table.distance[i]),
+                                table.centre[i])
+            out[e] = EdgeMotion(table.q0[i], batch.q1[e],
+                                float(length[row] + table.distance[i]), pre)
         return out
 
     def __call__(self, graph: PushGraph, batch: EdgeBatch, invalid: IntArray
