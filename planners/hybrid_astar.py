@@ -242,8 +242,10 @@ class HybridAStar:
         if math.isinf(h0):  # the grid heuristic proves the goal unreachable
             return 2, None
         n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
-        state = SearchState.start(s, h0, int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins)),
-                                  n_keys, cap * lat.prims.shape[0] + 1)
+        key0 = int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins))
+        if not 0 <= key0 < n_keys:  # rear axle off the lattice (footprint without the axle)
+            return 2, None
+        state = SearchState.start(s, h0, key0, n_keys, cap * lat.prims.shape[0] + 1)
         params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
                            cfg.analytic_near, cap, cfg.check_step, cfg.shot_candidates,
                            cfg.shot_length_ratio])
