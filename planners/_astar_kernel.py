@@ -184,7 +184,7 @@ def shot_choice(pose: np.ndarray, goal: np.ndarray, rho: float, reverse: bool, s
 @njit(cache=True)
 def _expand(i: int, nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
             prims: np.ndarray, costs: np.ndarray, coll: tuple, heur: tuple,
-            keyp: tuple) -> None:
+            keyp: tuple, rho: float) -> None:
     """Push every free, unclosed, grid-reachable child of node ``i``."""
     pose, g, parent, prim, h, full, key = nodes
     rects, radii, obs, skip, bounds = coll
@@ -198,7 +198,7 @@ def _expand(i: int, nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarr
         k = lattice_key(ends[p, 0], ends[p, 1], ends[p, 2], inv_res, ny, bins)
         if k < 0 or k >= closed.shape[0] or closed[k]:
             continue
-        hc = cheap_heuristic(ends[p, 0], ends[p, 1], grid, hres, slack, goal[0], goal[1])
+        hc = cheap_heuristic(ends[p, 0], ends[p, 1], ends[p, 2], grid, hres, slack, goal, rho)
         if math.isinf(hc):
             continue
         n = cnt[0]
@@ -245,7 +245,7 @@ def search_chunk(nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
             cnt[3] = i
             return 1
         cnt[2] += 1
-        _expand(i, nodes, heap, closed, cnt, prims, costs, coll, heur, keyp)
+        _expand(i, nodes, heap, closed, cnt, prims, costs, coll, heur, keyp, rho)
         steps += 1
         if steps >= max_steps:
             return 0

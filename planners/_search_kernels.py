@@ -165,13 +165,19 @@ def lattice_key(x: float, y: float, yaw: float, inv_res: float, ny: int, bins: i
 
 @njit(cache=True)
 def cheap_heuristic(
-    x: float, y: float, grid: np.ndarray, hres: float, slack: float, gx: float, gy: float
+    x: float, y: float, yaw: float, grid: np.ndarray, hres: float, slack: float,
+    goal: np.ndarray, rho: float,
 ) -> float:
-    """max(Euclidean distance, deflated grid distance) [m]; inf where the grid is unreachable."""
+    """max(Euclidean, heading-change arc, deflated grid distance) [m]; inf if unreachable.
+
+    The heading term ``rho |wrap(goal yaw - yaw)|`` is admissible because no motion turns
+    faster than ``1 / rho`` per metre, forward or reverse.
+    """
     nx, ny = grid.shape
     i = min(max(int(x / hres), 0), nx - 1)
     j = min(max(int(y / hres), 0), ny - 1)
     d = grid[i, j]
     if math.isinf(d):
         return math.inf
-    return max(math.hypot(x - gx, y - gy), d / _OCTILE - slack)
+    turn = rho * abs(wrap_pi(goal[2] - yaw))
+    return max(math.hypot(x - goal[0], y - goal[1]), d / _OCTILE - slack, turn)

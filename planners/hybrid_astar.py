@@ -238,7 +238,8 @@ class HybridAStar:
         res = cfg.heuristic_resolution
         heur = (grid, res, math.sqrt(2.0) * res, g)
         inv_res, ny, bins = lat.key_args(world.workspace.height)
-        h0 = float(SK.cheap_heuristic(s[0], s[1], grid, res, heur[2], g[0], g[1]))
+        h0 = float(SK.cheap_heuristic(s[0], s[1], s[2], grid, res, heur[2], g,
+                                      cfg.turning_radius))
         if math.isinf(h0):  # the grid heuristic proves the goal unreachable
             return 2, None
         n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
