@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from planners import dubins, ompl_adapter
 from planners.collision import CollisionWorld, Footprint
+from planners.config import PlannerConfig
 from planners.hybrid_astar import HybridAStar, HybridAStarConfig, warm_up
 from relopush_gym.benchmark import Machine
 from relopush_gym.geometry import offset_poses
@@ -27,8 +28,10 @@ from relopush_gym.instances import load_instances, paper_instance_path
 from relopush_gym.specs import BoxSpec, CarSpec
 
 Query = tuple[np.ndarray, np.ndarray, CollisionWorld]
-R_PUSH = 0.29 / np.tan(0.185)
-CONTACT = 0.375  # rear axle -> box centre while pushing [m]
+_PLANNER = PlannerConfig()
+R_PUSH = _PLANNER.r_push
+CONTACT = CarSpec().front + BoxSpec().size / 2.0  # rear axle -> box centre while pushing [m]
+STANDOFF = _PLANNER.standoff  # bumper -> box face at the approach goal [m]
 
 
 def _median_time(fn: Callable[[], object], repeats: int) -> float:
@@ -121,7 +124,7 @@ def _reach_queries(names: tuple[str, ...], n_inst: int) -> list[Query]:
                 for k in range(4):
                     face = b.copy()
                     face[2] += k * np.pi / 2
-                    goal = offset_poses(face, -(CONTACT + 0.25))[0]
+                    goal = offset_poses(face, -(CONTACT + STANDOFF))[0]
                     out.append((np.asarray(sc.robot, float), goal, world.without([i])))
     return out
 
