@@ -92,6 +92,7 @@ class Mover:
         self.push_fp = Footprint.pushing(scenario.car, scenario.box_spec)
         self.reach = reach or reach_search(config)
         self.n_astar = 0
+        self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
 
     def check_time(self) -> None:
         """Raise :class:`BudgetExceeded` once the deadline has passed."""
@@ -120,13 +121,20 @@ class Mover:
     def plan_reach(self, start: FloatArray, goal: FloatArray, boxes: FloatArray,
                    fp: Footprint | None = None, planner: HybridAStar | None = None
                    ) -> HybridAStarResult:
-        """One Hybrid A* query; a budget stop after the deadline raises BudgetExceeded."""
+        """One Hybrid A* query; a budget stop after the deadline raises BudgetExceeded.
+
+        Results are memoised per plan: restarts and backtracks re-ask the same queries.
+        """
         self.check_time()
+        search, body = planner or self.reach, fp or self.car_fp
+        key = (start.tobytes(), goal.tobytes(), boxes.tobytes(), id(search), body.rects)
+        if key in self._memo:
+            return self._memo[key]
         self.n_astar += 1
-        res = (planner or self.reach).plan(start, goal, self.world(boxes), fp or self.car_fp,
-                                           deadline=self.deadline)
+        res = search.plan(start, goal, self.world(boxes), body, deadline=self.deadline)
         if res.status is SearchStatus.BUDGET_EXCEEDED and time.perf_counter() > self.deadline:
             raise BudgetExceeded
+        self._memo[key] = res
         return res
 
     def approach(self, state: EpisodeState, box: int, contact: FloatArray) -> None:
