@@ -66,20 +66,20 @@ def _formula(
         return t >= -_ZERO and v >= -_ZERO, t, u, v
     if k == 1:  # LpSpRp
         xi, eta = x + sp, y - 1.0 - cp
-        u1, t1 = xi * xi + eta * eta, math.atan2(eta, xi)
+        u1 = xi * xi + eta * eta
         if u1 < 4.0:
             return False, 0.0, 0.0, 0.0
         u = math.sqrt(u1 - 4.0)
-        t = _mod2pi(t1 + math.atan2(2.0, u))
+        t = _mod2pi(math.atan2(eta, xi) + math.atan2(2.0, u))
         v = _mod2pi(t - phi)
         return t >= -_ZERO and v >= -_ZERO, t, u, v
     if k == 2:  # LpRmL
         xi, eta = x - sp, y - 1.0 + cp
-        u1, theta = math.hypot(xi, eta), math.atan2(eta, xi)
+        u1 = math.hypot(xi, eta)
         if u1 > 4.0:
             return False, 0.0, 0.0, 0.0
         u = -2.0 * math.asin(0.25 * u1)
-        t = _mod2pi(theta + 0.5 * u + _PI)
+        t = _mod2pi(math.atan2(eta, xi) + 0.5 * u + _PI)
         v = _mod2pi(phi - t + u)
         return t >= -_ZERO and u <= _ZERO, t, u, v
     return _formula_b(k, x, y, phi, sp, cp)
@@ -109,20 +109,20 @@ def _formula_b(
         return t >= -_ZERO and v >= -_ZERO, t, u, v
     if k == 5:  # LpRmSmLm
         xi, eta = x - sp, y - 1.0 + cp
-        rho, theta = math.hypot(xi, eta), math.atan2(eta, xi)
+        rho = math.hypot(xi, eta)
         if rho < 2.0:
             return False, 0.0, 0.0, 0.0
         r = math.sqrt(rho * rho - 4.0)
         u = 2.0 - r
-        t = _mod2pi(theta + math.atan2(r, -2.0))
+        t = _mod2pi(math.atan2(eta, xi) + math.atan2(r, -2.0))
         v = _mod2pi(phi - 0.5 * _PI - t)
         return t >= -_ZERO and u <= _ZERO and v <= _ZERO, t, u, v
     if k == 6:  # LpRmSmRm
         xi, eta = x + sp, y - 1.0 - cp
-        rho, theta = math.hypot(-eta, xi), math.atan2(xi, -eta)
+        rho = math.hypot(-eta, xi)
         if rho < 2.0:
             return False, 0.0, 0.0, 0.0
-        t, u = theta, 2.0 - rho
+        t, u = math.atan2(xi, -eta), 2.0 - rho
         v = _mod2pi(t + 0.5 * _PI - phi)
         return t >= -_ZERO and u <= _ZERO and v <= _ZERO, t, u, v
     xi, eta = x + sp, y - 1.0 - cp  # k == 7: LpRmSLmRp
