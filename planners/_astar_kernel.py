@@ -11,7 +11,7 @@ of :class:`SearchState`-like tuples built by :mod:`planners._hastar_support`:
 
 Return codes of :func:`search_chunk`: 0 = budget of this chunk used (call again), 1 = found
 (``cnt[3]`` is the node whose analytic shot reaches the goal), 2 = open set empty, 3 =
-expansion cap reached.
+expansion cap reached, 5 = the node or heap arrays are nearly full (grow them, call again).
 """
 
 from __future__ import annotations
@@ -226,7 +226,10 @@ def search_chunk(nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
     ratio = params[7]
     seg_buf = np.empty(5)
     steps = 0
+    n_p = prims.shape[0]
     while cnt[1] > 0:
+        if cnt[0] + n_p > pose.shape[0] or cnt[1] + n_p + 1 > heap[0].shape[0]:
+            return 5
         i = heap_pop(heap[0], heap[1], heap[2], cnt)
         if closed[key[i]]:
             continue

@@ -161,6 +161,16 @@ class SearchState:
         heap[0][0], heap[1][0], heap[2][0] = h0, 0.0, 0
         return cls(nodes, heap, np.zeros(n_keys, np.bool_), np.array([1, 1, 0, -1], np.int64))
 
+    def grow(self) -> None:
+        """Double the node and heap arrays (the kernel asks when they are nearly full)."""
+        def bigger(a: np.ndarray) -> np.ndarray:
+            out = np.empty((2 * a.shape[0],) + a.shape[1:], dtype=a.dtype)
+            out[: a.shape[0]] = a
+            return out
+
+        self.nodes = tuple(bigger(a) for a in self.nodes)  # type: ignore[assignment]
+        self.heap = tuple(bigger(a) for a in self.heap)  # type: ignore[assignment]
+
     def chain(self, node: int) -> list[int]:
         """Node indices from the start's first child to ``node``."""
         out = []

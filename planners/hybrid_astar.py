@@ -176,6 +176,7 @@ class HybridAStar:
         self.heuristics = HeuristicCache(self.config)
         self._costs = self.lattice.cost_table()
         self._chunk = 256  # expansions between deadline checks (~1 ms)
+        self._initial_nodes = 4096  # node arrays start this big and double when nearly full
 
     def plan(
         self,
@@ -246,7 +247,8 @@ class HybridAStar:
         key0 = int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins))
         if not 0 <= key0 < n_keys:  # rear axle off the lattice (footprint without the axle)
             return 2, None
-        state = SearchState.start(s, h0, key0, n_keys, cap * lat.prims.shape[0] + 1)
+        state = SearchState.start(s, h0, key0, n_keys,
+                                  min(cap * lat.prims.shape[0] + 1, self._initial_nodes))
         params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
                            cfg.analytic_near, cap, cfg.check_step, cfg.shot_candidates,
                            cfg.shot_length_ratio])
@@ -254,6 +256,9 @@ class HybridAStar:
         while True:
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
                                    costs, coll, heur, (inv_res, ny, bins), params, self._chunk)
+            if code == 5:
+                state.grow()
+                continue
             if code != 0:
                 return code, state
             if time.perf_counter() > stop:

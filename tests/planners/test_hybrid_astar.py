@@ -202,3 +202,15 @@ def test_shot_candidates_give_valid_paths(tries: int) -> None:
     start, goal = np.array([1.0, 3.0, 0.0]), np.array([2.0, 0.45, np.pi / 2])
     res = HybridAStar(cfg).plan(start, goal, world, FP)
     _assert_valid(res, start, goal, world, FP, cfg)
+
+
+def test_growing_node_arrays_changes_nothing() -> None:
+    boxes = np.array([[2.0, y, 0.0] for y in np.arange(0.5, 3.6, 0.15)])
+    world = CollisionWorld(Workspace(4.0, 4.0), boxes)
+    start, goal = np.array([1.0, 2.0, 0.0]), np.array([3.0, 2.0, np.pi])
+    cfg = HybridAStarConfig()
+    big, small = HybridAStar(cfg), HybridAStar(cfg)
+    small._initial_nodes = 11  # forces many doublings of the node and heap arrays
+    a, b = big.plan(start, goal, world, FP), small.plan(start, goal, world, FP)
+    assert a.status == b.status and a.expansions == b.expansions > 5
+    np.testing.assert_array_equal(a.path, b.path)
