@@ -148,7 +148,7 @@ class CollisionWorld:
     def kernel_args(
         self, footprint: Footprint
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(rects, radii, obs, bounds)`` arrays in the layout of :mod:`planners._collision_kernels`.
+        """``(rects, radii, obs, bounds)`` in the layout of :mod:`planners._collision_kernels`.
 
         Cached per footprint (the world is immutable), so repeated queries pay no setup.
         """
