@@ -26,13 +26,17 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
-def push_search(config: PlannerConfig) -> HybridAStar:
-    """Forward-only Hybrid A* at the push radius (the baselines' push planner)."""
+def push_search(config: PlannerConfig, max_expansions: int) -> HybridAStar:
+    """Forward-only Hybrid A* at the push radius (the baselines' push planner).
+
+    Capped at ``max_expansions`` (the original had no cap): MP runs 16 queries per box per
+    round and gets the reaching cap; NPR runs one per invalid edge (hundreds per round) and
+    gets a quarter of it, so that one instance fits the benchmark's budget.
+    """
     base = config.hybrid_astar or HybridAStarConfig()
     cfg = HybridAStarConfig(**{**{f: getattr(base, f) for f in base.__dataclass_fields__},
                                "turning_radius": config.r_push, "allow_reverse": False,
-                               "max_expansions": min(base.max_expansions, 1500),
-                               "time_budget_s": min(base.time_budget_s, 0.1)})
+                               "max_expansions": max_expansions, "time_budget_s": 1.0})
     return HybridAStar(cfg)
 
 
@@ -43,7 +47,7 @@ class NPRPlanner(ReloPushPlanner):
 
     def __init__(self, config: PlannerConfig | None = None) -> None:
         super().__init__((config or PlannerConfig()).with_(paper_mode=True, prerelocation=False))
-        self._push = push_search(self.config)
+        self._push = push_search(self.config, self.config.reach_expansions // 4)
 
     def repair(self, mover: Mover, state: EpisodeState, extended: bool) -> Repair | None:
         """Invalid edges (Short or Long) become forward Hybrid A* pushes where one exists."""
@@ -74,7 +78,7 @@ class MPPlanner(GraphPlanner):
 
     def __init__(self, config: PlannerConfig | None = None) -> None:
         super().__init__((config or PlannerConfig()).with_(paper_mode=True))
-        self._push = push_search(self.config)
+        self._push = push_search(self.config, self.config.reach_expansions)
 
     def options(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
         """All 16 pushes of every remaining box, shortest first (no graph, no blockers)."""
