@@ -163,3 +163,14 @@ def test_expert_config_rejects_bad_values() -> None:
         ExpertConfig(max_replans=-1)
     with pytest.raises(ValueError):
         ExpertConfig(planner_margin=math.nan)
+
+
+def test_predict_reads_dict_observations_only_for_their_batch_shape() -> None:
+    env = gym.make("ReloPush-m3-v0", obs_mode="goal")
+    obs, _ = env.reset(seed=2)
+    expert = ReloPushExpert(env)
+    action, _ = expert.predict(obs, episode_start=np.array([True]))
+    assert action.shape == (2,)
+    batched = {k: np.asarray(v)[None] for k, v in obs.items()}
+    action, _ = expert.predict(batched)
+    assert action.shape == (1, 2)

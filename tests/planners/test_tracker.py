@@ -177,3 +177,20 @@ def test_push_arc_in_physics_keeps_the_box_on_the_bumper(left: bool) -> None:
     s = world.state()
     assert worst_lateral < 0.01 and worst_gap < 0.01
     assert np.hypot(*(s.robot[:2] - run[-1, :2])) < 0.03
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_rear_wheel_law_also_converges_on_a_straight(direction: int) -> None:
+    run = straight(2.0) if direction > 0 else straight(2.0)[::-1].copy()
+    tracker = PathTracker(CAR, TrackerConfig(control_dt=DT, law="rear_wheel"))
+    tracker.reset(run, direction, pushing=False)
+    pose, state = run[0] + [0.0, 0.06, 0.05], [0.0, 0.0]
+    for _ in range(2000):
+        cmd = tracker.command(pose)
+        if tracker.done:
+            break
+        pose = bicycle_step(pose, state, cmd)
+    assert tracker.done
+    assert_arrived(pose, run[-1], 0.02, math.radians(2))
+    with pytest.raises(ValueError):
+        TrackerConfig(law="mpc")
