@@ -7,10 +7,10 @@ of :class:`SearchState`-like tuples built by :mod:`planners._hastar_support`:
     nodes: pose (N, 3), g (N,), parent (N,), prim (N,), h (N,), full (N,), key (N,)
     heap: f (H,), g (H,), idx (H,)  (binary min-heap on f, ties to larger g, then smaller idx)
     closed: (n_keys,) bool
-    cnt: int64 [n_nodes, heap_size, expansions, result_node]
+    cnt: int64 [n_nodes, heap_size, expansions, result_node, result_target]
 
 Return codes of :func:`search_chunk`: 0 = budget of this chunk used (call again), 1 = found
-(``cnt[3]`` is the node whose analytic shot reaches the goal), 2 = open set empty, 3 =
+(``cnt[3]`` is the node whose analytic shot reaches target ``cnt[4]``), 2 = open set empty, 3 =
 expansion cap reached, 5 = the node or heap arrays are nearly full (grow them, call again).
 """
 
@@ -212,11 +212,13 @@ def _expand(i: int, nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarr
 @njit(cache=True)
 def search_chunk(nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
                  prims: np.ndarray, costs: np.ndarray, coll: tuple, heur: tuple,
-                 keyp: tuple, params: np.ndarray, max_steps: int) -> int:
+                 keyp: tuple, params: np.ndarray, targets: np.ndarray, max_steps: int) -> int:
     """Run up to ``max_steps`` expansions; see the module docstring for the return codes.
 
     ``params`` = (rho, reverse, analytic_every, analytic_near, max_expansions, check_step,
-    shot_candidates, shot_length_ratio).
+    shot_candidates, shot_length_ratio). ``targets`` ``(T, 3)``: the goal first, then
+    approach poses from which a checked straight segment reaches the goal; a shot may end at
+    any of them (``cnt[4]`` is the one used).
     """
     pose, g, _, _, h, full, key = nodes
     rects, radii, obs, skip, bounds = coll
@@ -243,10 +245,12 @@ def search_chunk(nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
         if cnt[2] >= cap:
             return 3
         close = math.hypot(goal[0] - pose[i, 0], goal[1] - pose[i, 1]) < near
-        if (close or cnt[2] % every == 0) and shot_choice(
-                pose[i], goal, rho, reverse, step, tries, ratio, coll, seg_buf) >= 0:
-            cnt[3] = i
-            return 1
+        if close or cnt[2] % every == 0:
+            for t in range(targets.shape[0]):
+                if shot_choice(pose[i], targets[t], rho, reverse, step, tries, ratio, coll,
+                               seg_buf) >= 0:
+                    cnt[3], cnt[4] = i, t
+                    return 1
         cnt[2] += 1
         _expand(i, nodes, heap, closed, cnt, prims, costs, coll, heur, keyp, rho)
         steps += 1

@@ -159,7 +159,7 @@ class SearchState:
         nodes[4][0], nodes[5][0], nodes[6][0] = h0, False, key0
         heap = (np.empty(2 * capacity), np.empty(2 * capacity), np.empty(2 * capacity, np.int64))
         heap[0][0], heap[1][0], heap[2][0] = h0, 0.0, 0
-        return cls(nodes, heap, np.zeros(n_keys, np.bool_), np.array([1, 1, 0, -1], np.int64))
+        return cls(nodes, heap, np.zeros(n_keys, np.bool_), np.array([1, 1, 0, -1, 0], np.int64))
 
     def grow(self) -> None:
         """Double the node and heap arrays (the kernel asks when they are nearly full)."""

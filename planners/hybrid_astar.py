@@ -60,6 +60,11 @@ class HybridAStarConfig:
             six Dubins words; 1 = only the shortest, as in the original).
         shot_length_ratio: Alternatives longer than this times the shortest are not tried
             (trades a little planning time for shorter paths).
+        goal_approach: Distances [m] behind and ahead of the goal along its heading of extra
+            shot targets, used when reversing is allowed: a shot may end there and finish
+            with a checked straight run (forward or backing in) into the goal. Helps tight
+            goals (a box ahead, a wall behind); forward-only searches do not use them (it
+            only cost time there).
         max_expansions: Expansion budget; exceeding it gives BUDGET_EXCEEDED.
         time_budget_s: Wall-clock budget of one query.
         check_step: Maximum spacing of footprint checks along primitives and shots.
@@ -79,6 +84,7 @@ class HybridAStarConfig:
     analytic_near: float = 0.8
     shot_candidates: int = 4
     shot_length_ratio: float = 1.2
+    goal_approach: tuple[float, ...] = (0.1, 0.2)
     max_expansions: int = 20000
     time_budget_s: float = 1.0
     check_step: float = 0.05
@@ -96,6 +102,8 @@ class HybridAStarConfig:
                 or self.shot_candidates < 1):
             raise ValueError("HybridAStarConfig: yaw_bins >= 4, max_expansions >= 1, "
                              "analytic_every >= 1 and shot_candidates >= 1 are required")
+        if not all(math.isfinite(d) and d > 0.0 for d in self.goal_approach):
+            raise ValueError("HybridAStarConfig.goal_approach distances must be finite and > 0")
         if not self.shot_length_ratio >= 1.0:
             raise ValueError("HybridAStarConfig.shot_length_ratio must be >= 1")
         if self.reverse_penalty < 1.0 or self.direction_switch_penalty < 0.0 \
@@ -218,17 +226,42 @@ class HybridAStar:
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
         stop: float, t0: float,
     ) -> HybridAStarResult:
-        code, state = self._run(s, g, world, footprint, stop)
+        targets, ends = self._targets(g, world, footprint)
+        code, state = self._run(s, g, world, footprint, stop, targets)
         n_exp = 0 if state is None else int(state.cnt[2])
         if code == 2:
             return self._fail(SearchStatus.NO_PATH, n_exp, t0)
         if code != 1 or state is None:
             return self._fail(SearchStatus.BUDGET_EXCEEDED, n_exp, t0)
-        return self._finish(state, g, kernel_args(world, footprint), t0)
+        t = int(state.cnt[4])
+        return self._finish(state, targets[t], ends[t], kernel_args(world, footprint), t0)
+
+    def _targets(
+        self, g: FloatArray, world: CollisionWorld, footprint: Footprint
+    ) -> tuple[FloatArray, list[tuple[FloatArray, NDArray[np.int8]] | None]]:
+        """Shot targets (the goal, then approach poses) and each one's final straight run.
+
+        With reversing allowed, an approach pose lies ``d`` behind the goal (driven in
+        forward) or ``d`` ahead (backed in); it is kept only if the straight run is free.
+        """
+        cfg = self.config
+        targets = [g]
+        ends: list[tuple[FloatArray, NDArray[np.int8]] | None] = [None]
+        u = np.array([math.cos(g[2]), math.sin(g[2]), 0.0])
+        for d in sorted(cfg.goal_approach) if cfg.allow_reverse else ():
+            for side in (-1, 1):
+                q = g + side * d * u
+                n = max(1, math.ceil(d / cfg.check_step - 1e-9))
+                run = q + (g - q) * (np.arange(n + 1) / n)[:, None]
+                run[-1] = g
+                if world.path_free(run, footprint):
+                    targets.append(q)
+                    ends.append((run, np.full(n + 1, -side, dtype=np.int8)))
+        return np.ascontiguousarray(np.array(targets)), ends
 
     def _run(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
-        stop: float,
+        stop: float, targets: FloatArray,
     ) -> tuple[int, SearchState | None]:
         """The lattice search from ``s`` to ``g``: ``(kernel code, final state)``.
 
@@ -255,7 +288,8 @@ class HybridAStar:
         coll = kernel_args(world, footprint)
         while True:
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
-                                   costs, coll, heur, (inv_res, ny, bins), params, self._chunk)
+                                   costs, coll, heur, (inv_res, ny, bins), params, targets,
+                                   self._chunk)
             if code == 5:
                 state.grow()
                 continue
@@ -265,7 +299,8 @@ class HybridAStar:
                 return 4, state
 
     def _finish(
-        self, state: SearchState, goal: FloatArray, coll: KernelArgs, t0: float
+        self, state: SearchState, target: FloatArray,
+        end: tuple[FloatArray, NDArray[np.int8]] | None, coll: KernelArgs, t0: float,
     ) -> HybridAStarResult:
         poses = state.nodes[0]
         prims = state.nodes[3]
@@ -277,11 +312,16 @@ class HybridAStar:
             d = self.lattice.directions[int(prims[i])]
             dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
         length = self.lattice.step * len(chain)
-        shot = shot_path(poses[int(state.cnt[3])], goal, self.config, coll)
+        shot_poses, shot_dirs, shot_len = shot_path(poses[int(state.cnt[3])], target, self.config,
+                                                    coll)
         expansions = int(state.cnt[2])
-        shot_poses, shot_dirs, shot_len = shot
         parts.append(shot_poses[1:])
-        arrive = np.concatenate(dirs + [shot_dirs[:-1]])  # arrive[k]: motion from pose k to k+1
+        dirs.append(shot_dirs[:-1])
+        if end is not None:  # the straight run from the approach pose into the goal
+            parts.append(end[0][1:])
+            dirs.append(end[1][:-1])
+            shot_len += float(np.hypot(*(end[0][-1, :2] - end[0][0, :2])))
+        arrive = np.concatenate(dirs)  # arrive[k]: motion from pose k to k+1
         last = arrive[-1] if arrive.size else 1  # start == goal: a single pose
         directions = np.append(arrive, last).astype(np.int8)
         path = np.vstack(parts)

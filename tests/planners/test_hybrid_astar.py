@@ -214,3 +214,19 @@ def test_growing_node_arrays_changes_nothing() -> None:
     a, b = big.plan(start, goal, world, FP), small.plan(start, goal, world, FP)
     assert a.status == b.status and a.expansions == b.expansions > 5
     np.testing.assert_array_equal(a.path, b.path)
+
+
+def test_goal_approach_targets_end_with_a_straight_run_into_the_goal() -> None:
+    # a slot of boxes on both sides, the wall behind: the car backs straight in
+    boxes = [[x, y, 0.0] for x in (2.0 - 0.2375, 2.0 + 0.2375) for y in (0.1, 0.25, 0.4, 0.55)]
+    world = CollisionWorld(Workspace(4.0, 4.0), np.array(boxes))
+    start, goal = np.array([1.0, 2.5, 0.0]), np.array([2.0, 0.14, np.pi / 2])
+    plain = HybridAStar(HybridAStarConfig(goal_approach=()))
+    approach = HybridAStar(HybridAStarConfig(goal_approach=(0.1, 0.2, 0.3, 0.4)))
+    a, b = plain.plan(start, goal, world, FP), approach.plan(start, goal, world, FP)
+    _assert_valid(a, start, goal, world, FP, plain.config)
+    _assert_valid(b, start, goal, world, FP, approach.config)
+    assert b.expansions < a.expansions and b.length < a.length
+    tail = b.path[-4:]  # every approach target is >= 0.1 m out: the last 0.1 m is straight
+    assert np.allclose(tail[:, 0], 2.0) and np.allclose(tail[:, 2], np.pi / 2)
+    assert (b.directions[-3:] == -1).all()
