@@ -28,6 +28,9 @@ class ExpertConfig:
         planner_margin: Obstacle inflation [m] of the planner the expert builds by default.
             Plans with zero clearance brush boxes when executed; 3 cm removed every such
             incident on the paper instances (docs/expert.md).
+        planner_wall_margin: Wall clearance [m] asked of the first plan; when that plan
+            fails (a goal fitted just inside a wall cannot meet it), the expert re-plans
+            without it. 0 disables the first attempt.
         time_budget_s: Planning budget per plan call [s].
         contact_gap: The box counts as off the bumper when it is this far ahead of contact [m].
         contact_lateral: ... or this far sideways from the bumper's centre [m].
@@ -45,6 +48,7 @@ class ExpertConfig:
 
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     planner_margin: float = 0.03
+    planner_wall_margin: float = 0.02
     time_budget_s: float = 10.0
     contact_gap: float = 0.03
     contact_lateral: float = 0.06
@@ -64,8 +68,10 @@ class ExpertConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"ExpertConfig.{name} must be finite and > 0, got {value!r}")
-        if not (math.isfinite(self.planner_margin) and self.planner_margin >= 0.0):
-            raise ValueError(f"ExpertConfig.planner_margin must be >= 0, got {self.planner_margin}")
+        for name in ("planner_margin", "planner_wall_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"ExpertConfig.{name} must be finite and >= 0, got {value!r}")
         if self.max_replans < 0:
             raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
 
@@ -104,9 +110,43 @@ def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
                         closed_loop=closed_loop)
 
 
+@dataclass(frozen=True, slots=True)
+class FallbackPlanner:
+    """Try planners in order; the first success wins. Failed attempts' time is added on.
+
+    Attributes:
+        planners: The planners, strictest first.
+    """
+
+    planners: tuple[Planner, ...]
+
+    def plan(self, scenario: Scenario, time_budget_s: float = 10.0) -> Plan | PlanFailure:
+        """The first successful plan, or the last failure (planning times summed)."""
+        spent, result = 0.0, None
+        for planner in self.planners:
+            result = planner.plan(scenario, time_budget_s=time_budget_s)
+            if isinstance(result, PlanFailure):
+                spent += result.planning_time_s
+                continue
+            metrics = replace(result.metrics,
+                              planning_time_s=result.metrics.planning_time_s + spent)
+            return replace(result, metrics=metrics)
+        assert isinstance(result, PlanFailure)
+        return replace(result, planning_time_s=spent)
+
+
 def execution_planner(name: str, config: ExpertConfig) -> Planner:
-    """The planner ``name`` set up for execution: obstacles inflated by the planner margin."""
+    """The planner ``name`` set up for execution.
+
+    Obstacles are inflated by ``planner_margin``; the walls keep ``planner_wall_margin``
+    when that can be planned, else the plain walls are used.
+    """
     from planners import make_planner  # lazy: the planner pulls in numba kernels
     from planners.config import PlannerConfig
 
-    return make_planner(name, PlannerConfig(obstacle_margin=config.planner_margin))
+    plain = make_planner(name, PlannerConfig(obstacle_margin=config.planner_margin))
+    if config.planner_wall_margin <= 0.0:
+        return plain
+    strict = make_planner(name, PlannerConfig(obstacle_margin=config.planner_margin,
+                                              wall_margin=config.planner_wall_margin))
+    return FallbackPlanner((strict, plain))

@@ -174,3 +174,21 @@ def test_predict_reads_dict_observations_only_for_their_batch_shape() -> None:
     batched = {k: np.asarray(v)[None] for k, v in obs.items()}
     action, _ = expert.predict(batched)
     assert action.shape == (1, 2)
+
+
+def test_fallback_planner_uses_the_first_success_and_adds_up_time() -> None:
+    from planners.expert_config import FallbackPlanner
+    from planners.plan import FailureReason, PlanFailure
+
+    class Fails:
+        def plan(self, scenario: Scenario, time_budget_s: float = 1.0) -> Any:
+            return PlanFailure(FailureReason.NO_PUSH_EDGE, "too strict", 0.25)
+
+    env = gym.make("ReloPush-m3-v0")
+    env.reset(seed=0)
+    real = ReloPushExpert(env).planner
+    scenario = env.unwrapped.scenario
+    plan = FallbackPlanner((Fails(), real)).plan(scenario, time_budget_s=5.0)
+    assert plan.success and plan.metrics.planning_time_s > 0.25
+    failure = FallbackPlanner((Fails(), Fails())).plan(scenario)
+    assert not failure.success and failure.planning_time_s == pytest.approx(0.5)
