@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 Shot = tuple[FloatArray, NDArray[np.int8], float]
+StraightRun = tuple[FloatArray, NDArray[np.int8]]  # (poses (n+1, 3), directions (n+1,))
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,3 +205,26 @@ def shot_path(
     if seg[:3].sum() == 0.0:  # already at the goal: one pose, as for Reeds-Shepp
         poses = poses[:1]
     return poses, np.ones(poses.shape[0], dtype=np.int8), float(seg[:3].sum() * r)
+
+
+def approach_targets(
+    g: FloatArray, cfg: HybridAStarConfig, world: CollisionWorld, footprint: Footprint
+) -> tuple[FloatArray, list[StraightRun | None]]:
+    """Shot targets (the goal, then approach poses) and each one's final straight run.
+
+    With reversing allowed, an approach pose lies ``d`` behind the goal (driven in
+    forward) or ``d`` ahead (backed in); it is kept only if the straight run is free.
+    """
+    targets = [g]
+    ends: list[StraightRun | None] = [None]
+    u = np.array([math.cos(g[2]), math.sin(g[2]), 0.0])
+    for d in sorted(cfg.goal_approach) if cfg.allow_reverse else ():
+        for side in (-1, 1):
+            q = g + side * d * u
+            n = max(1, math.ceil(d / cfg.check_step - 1e-9))
+            run = q + (g - q) * (np.arange(n + 1) / n)[:, None]
+            run[-1] = g
+            if world.path_free(run, footprint):
+                targets.append(q)
+                ends.append((run, np.full(n + 1, -side, dtype=np.int8)))
+    return np.ascontiguousarray(np.array(targets)), ends

@@ -28,6 +28,8 @@ from planners._hastar_support import (
     KernelArgs,
     Lattice,
     SearchState,
+    StraightRun,
+    approach_targets,
     kernel_args,
     shot_path,
 )
@@ -226,7 +228,7 @@ class HybridAStar:
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
         stop: float, t0: float,
     ) -> HybridAStarResult:
-        targets, ends = self._targets(g, world, footprint)
+        targets, ends = approach_targets(g, self.config, world, footprint)
         code, state = self._run(s, g, world, footprint, stop, targets)
         n_exp = 0 if state is None else int(state.cnt[2])
         if code == 2:
@@ -235,29 +237,6 @@ class HybridAStar:
             return self._fail(SearchStatus.BUDGET_EXCEEDED, n_exp, t0)
         t = int(state.cnt[4])
         return self._finish(state, targets[t], ends[t], kernel_args(world, footprint), t0)
-
-    def _targets(
-        self, g: FloatArray, world: CollisionWorld, footprint: Footprint
-    ) -> tuple[FloatArray, list[tuple[FloatArray, NDArray[np.int8]] | None]]:
-        """Shot targets (the goal, then approach poses) and each one's final straight run.
-
-        With reversing allowed, an approach pose lies ``d`` behind the goal (driven in
-        forward) or ``d`` ahead (backed in); it is kept only if the straight run is free.
-        """
-        cfg = self.config
-        targets = [g]
-        ends: list[tuple[FloatArray, NDArray[np.int8]] | None] = [None]
-        u = np.array([math.cos(g[2]), math.sin(g[2]), 0.0])
-        for d in sorted(cfg.goal_approach) if cfg.allow_reverse else ():
-            for side in (-1, 1):
-                q = g + side * d * u
-                n = max(1, math.ceil(d / cfg.check_step - 1e-9))
-                run = q + (g - q) * (np.arange(n + 1) / n)[:, None]
-                run[-1] = g
-                if world.path_free(run, footprint):
-                    targets.append(q)
-                    ends.append((run, np.full(n + 1, -side, dtype=np.int8)))
-        return np.ascontiguousarray(np.array(targets)), ends
 
     def _run(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
@@ -300,7 +279,7 @@ class HybridAStar:
 
     def _finish(
         self, state: SearchState, target: FloatArray,
-        end: tuple[FloatArray, NDArray[np.int8]] | None, coll: KernelArgs, t0: float,
+        end: StraightRun | None, coll: KernelArgs, t0: float,
     ) -> HybridAStarResult:
         poses = state.nodes[0]
         prims = state.nodes[3]
