@@ -69,6 +69,14 @@ def box_in_car_frame(robot: FloatArray, box: FloatArray) -> FloatArray:
     return to_local(robot, np.asarray(box, dtype=np.float64)[None, :2])[0, 0]
 
 
+def box_near_bumper(robot: FloatArray, boxes: FloatArray, scenario: Scenario) -> bool:
+    """Whether any box is in front of the bumper, within 5 cm (a retreat is needed first)."""
+    car, size = scenario.car, scenario.box_spec.size
+    local = to_local(robot, boxes[:, :2])[0]
+    near = (local[:, 0] > 0.0) & (local[:, 0] < car.front + size + 0.05)
+    return bool((near & (np.abs(local[:, 1]) < car.half_width + size / 2 + 0.02)).any())
+
+
 def drift_from_path(box: FloatArray, box_path: FloatArray, index: int) -> float:
     """Distance [m] from the box centre to the planned box path near ``index``.
 

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from planners.execution import (
     Run,
     box_in_car_frame,
+    box_near_bumper,
     drift_from_path,
     goal_errors,
     retreat_poses,
@@ -38,7 +39,7 @@ from planners.expert_config import (
 )
 from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
 from planners.tracker import PathTracker, TrackerConfig
-from relopush_gym.geometry import to_local, yaw_error_mod
+from relopush_gym.geometry import yaw_error_mod
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 
@@ -303,20 +304,13 @@ class ReloPushExpert:
             self.stats.failure = PlanFailure(FailureReason.NO_SOLUTION, "too many re-plans", 0.0)
             return
         self._tracker.stop()
-        if self._box_at_bumper(world):
+        if box_near_bumper(world.robot, world.boxes, self._scenario):
             for dist in (self.config.retreat, self.config.retreat / 2.0):
                 poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
                 if poses is not None:
                     self._tracker.reset(poses, -1, False)
                     break
         self._pending, self._pending_since = True, world.t
-
-    def _box_at_bumper(self, world: WorldState) -> bool:
-        assert self._scenario is not None
-        car, size = self._scenario.car, self._scenario.box_spec.size
-        local = to_local(world.robot, world.boxes[:, :2])[0]
-        near = (local[:, 0] > 0.0) & (local[:, 0] < car.front + size + 0.05)
-        return bool((near & (np.abs(local[:, 1]) < car.half_width + size / 2 + 0.02)).any())
 
     def _boxes_moving(self, world: WorldState) -> bool:
         prev = self._prev_boxes

@@ -20,14 +20,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from agents.evaluation import (
-    Disturbance,
-    EpisodeMetrics,
-    EvalSpec,
-    EvalSummary,
-    evaluate,
-    summarize,
-)
+from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec, evaluate
+from agents.summary import EvalSummary, summarize
 from planners.expert import expert_config
 
 

@@ -16,8 +16,8 @@ from agents.evaluation import (
     EvalSpec,
     evaluate,
     run_episode,
-    summarize,
 )
+from agents.summary import summarize
 from planners.expert import ReloPushExpert
 from relopush_gym.instances import paper_instance_path
 

@@ -1,0 +1,79 @@
+"""Table III style reduction of many executed episodes, and reading results back."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.evaluation import EpisodeMetrics
+
+
+@dataclass(frozen=True, slots=True)
+class EvalSummary:
+    """Table III style figures of many episodes (means and population standard deviations).
+
+    Attributes:
+        n_episodes: Episodes run.
+        n_planner_solved: Episodes whose first plan succeeded.
+        n_success: Episodes that ended with every box at its goal.
+        contact_losses: (mean, std) contact losses per episode, over planner-solved episodes.
+        execution_time_s: (mean, std) execution time of successful episodes [s].
+        replans: (mean, std) re-plans per planner-solved episode.
+        driven_length_m: (mean, std) driven length of successful episodes [m].
+        planning_time_s: (mean, std) planning time per episode [s].
+        wall_time_s: Total wall-clock time of the episodes [s].
+        sim_time_s: Total simulated time of the episodes [s].
+    """
+
+    n_episodes: int
+    n_planner_solved: int
+    n_success: int
+    contact_losses: tuple[float, float]
+    execution_time_s: tuple[float, float]
+    replans: tuple[float, float]
+    driven_length_m: tuple[float, float]
+    planning_time_s: tuple[float, float]
+    wall_time_s: float
+    sim_time_s: float
+
+    @property
+    def execution_success(self) -> float:
+        """Successes as a fraction of the planner-solved episodes (nan if none)."""
+        return self.n_success / self.n_planner_solved if self.n_planner_solved else math.nan
+
+
+def _mean_std(values: list[float]) -> tuple[float, float]:
+    if not values:
+        return (math.nan, math.nan)
+    a = np.asarray(values, dtype=np.float64)
+    return (float(a.mean()), float(a.std()))
+
+
+def summarize(metrics: list[EpisodeMetrics]) -> EvalSummary:
+    """Reduce episodes to the Table III figures (see :class:`EvalSummary`)."""
+    solved = [m for m in metrics if m.planner_solved]
+    ok = [m for m in metrics if m.success]
+    return EvalSummary(
+        n_episodes=len(metrics),
+        n_planner_solved=len(solved),
+        n_success=len(ok),
+        contact_losses=_mean_std([m.n_contact_losses for m in solved]),
+        execution_time_s=_mean_std([m.execution_time_s for m in ok]),
+        replans=_mean_std([m.n_replans for m in solved]),
+        driven_length_m=_mean_std([m.driven_length_m for m in ok]),
+        planning_time_s=_mean_std([m.planning_time_s for m in metrics]),
+        wall_time_s=float(sum(m.wall_time_s for m in metrics)),
+        sim_time_s=float(sum(m.execution_time_s for m in metrics)),
+    )
+
+
+def load_results(path: str | Path) -> list[dict[str, Any]]:
+    """Read a results JSONL file written by ``relopush eval``."""
+    import json
+
+    with open(path, encoding="utf-8") as f:
+        return [json.loads(line) for line in f if line.strip()]
