@@ -20,7 +20,7 @@ from planners.config import PlannerConfig
 from planners.hybrid_astar import HybridAStar, HybridAStarConfig, HybridAStarResult, SearchStatus
 from planners.plan import FailureReason, Segment, SegmentKind
 from planners.push_poses import axle_behind, box_ahead, contact_offset, straight_poses
-from relopush_gym.geometry import wrap_to_pi
+from relopush_gym.geometry import to_local, wrap_to_pi
 from relopush_gym.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -94,6 +94,30 @@ class Mover:
         self.n_astar = 0
         self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
 
+    def _released(self, state: EpisodeState, world: CollisionWorld) -> list[int]:
+        """Boxes the car backs away from; the retreat check ignores them.
+
+        They may be inflated by ``obstacle_margin``, and reversing away from them cannot hit
+        them. After a push that is the pushed box. At the start of a plan (a mid-episode re-plan)
+        the car may touch boxes ahead of it; it then backs straight out first.
+        """
+        last = state.segments[-1] if state.segments else None
+        if last is not None and last.pushing:
+            return [self._index(last.box)]
+        if state.tail is not None or world.poses_free(state.robot, self.car_fp)[0]:
+            return []
+        local = to_local(state.robot, state.boxes[:, :2])[0]
+        ahead = [k for k in range(len(state.boxes)) if local[k, 0] > 0.0
+                 and not world.poses_free(state.robot, self.car_fp,
+                                          ignore=np.delete(np.arange(len(state.boxes)), k))[0]]
+        state.tail = straight_poses(state.robot, -self.config.retreat,
+                                    self.config.sample_step)[::-1]
+        return ahead
+
+    def _index(self, name: str | None) -> int:
+        """Scenario index of the box called ``name``."""
+        return [b.name for b in self.scenario.boxes].index(str(name))
+
     def check_time(self) -> None:
         """Raise :class:`BudgetExceeded` once the deadline has passed."""
         if time.perf_counter() > self.deadline:
@@ -143,13 +167,10 @@ class Mover:
             return
         parts, start = [], state.robot
         world = self.world(state.boxes)
-        if state.tail is None and not world.poses_free(state.robot, self.car_fp)[0]:
-            # started touching a box (a mid-episode re-plan): back straight out first
-            state.tail = straight_poses(state.robot, -self.config.retreat,
-                                        self.config.sample_step)[::-1]
+        released = self._released(state, world)
         if state.tail is not None:
             back = self._retreat(state)
-            if len(back) > 1 and not world.path_free(back[1:], self.car_fp):
+            if len(back) > 1 and not world.path_free(back[1:], self.car_fp, ignore=released):
                 raise MotionFailed(FailureReason.APPROACH_FAILED, "retreat blocked")
             parts.append(back)
             start = back[-1]
@@ -161,8 +182,8 @@ class Mover:
         reach = np.asarray(res.path, dtype=np.float64).copy()
         reach[0], reach[-1] = start, pre
         push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
-        if not (world.path_free(push_in[:-1], self.car_fp)
-                and world.path_free(push_in[-1:], self.car_fp, ignore=[box])):
+        # driving straight at the target face cannot hit the target (it may be inflated)
+        if not world.path_free(push_in, self.car_fp, ignore=[box]):
             raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
         parts += [reach, push_in]
         path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])

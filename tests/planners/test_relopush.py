@@ -143,3 +143,25 @@ def test_fuzzed_scenarios_plan_or_fail_typed_within_budget(planner: ReloPushPlan
         else:
             assert isinstance(result.reason, FailureReason)
             assert result.planning_time_s < 3.0 + 1.5
+
+
+def test_inflated_obstacles_and_wall_margin_still_plan() -> None:
+    # the expert asks for a margin around boxes and walls; push-in and retreat stay possible
+    planner = ReloPushPlanner(PlannerConfig(obstacle_margin=0.03, wall_margin=0.02))
+    scenario = load_scenarios("m4", WS)[0]
+    plan = _valid_plan(planner, scenario)
+    assert plan.metrics.n_prerelocations >= 1
+
+
+def test_replan_starting_in_contact_backs_out_first(planner: ReloPushPlanner) -> None:
+    scenario = load_scenarios("m3", WS)[3]
+    plan = _valid_plan(planner, scenario)
+    push = next(i for i, s in enumerate(plan.segments) if s.pushing)
+    boxes = scenario.box_poses()
+    names = [b.name for b in scenario.boxes]
+    seg = plan.segments[push]
+    assert seg.box_path is not None
+    boxes[names.index(str(seg.box))] = seg.box_path[-1]
+    mid = scenario.with_state(seg.path[-1], boxes)  # the car touches the box it pushed
+    again = _valid_plan(ReloPushPlanner(PlannerConfig(obstacle_margin=0.03)), mid)
+    assert again.segments[0].direction[0] == -1
