@@ -18,6 +18,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
 
 from agents.evaluation import EpisodeTrace, run_episode
 from planners.expert import ReloPushExpert, execution_planner, expert_config
@@ -62,11 +63,12 @@ def _options(args: argparse.Namespace) -> dict[str, Any] | None:
 
 
 class _Recorder:
-    """Per-step callback: keeps the plan overlay current and streams frames to a video."""
+    """Per-step callback: progress bar, plan overlay and video frames."""
 
-    def __init__(self, path: Path | None, fps: float) -> None:
+    def __init__(self, path: Path | None, fps: float, max_steps: int | None) -> None:
         self._plan: Any = None
         self._writer: Any = None
+        self._bar = tqdm(total=max_steps, unit="step", desc="episode", leave=False)
         self.part: Path | None = None
         if path is not None:
             import imageio.v2 as imageio
@@ -77,6 +79,7 @@ class _Recorder:
                                               macro_block_size=8, quality=6)
 
     def __call__(self, env: gym.Env, expert: ReloPushExpert) -> None:
+        self._bar.update(1)
         if self._writer is None:
             return
         if expert.plan is not self._plan:
@@ -86,6 +89,7 @@ class _Recorder:
         self._writer.append_data(np.asarray(env.render()))
 
     def close(self, path: Path | None) -> None:
+        self._bar.close()
         if self._writer is not None and self.part is not None and path is not None:
             self._writer.close()
             os.replace(self.part, path)
@@ -132,7 +136,7 @@ def main(args: argparse.Namespace) -> int:
     expert = ReloPushExpert(env, execution_planner(args.planner, config), config)
     base: Any = env.unwrapped
     fps = args.speedup / float(base.config.control_dt)
-    recorder = _Recorder(args.video, fps)
+    recorder = _Recorder(args.video, fps, env.spec.max_episode_steps if env.spec else None)
     try:
         trace = run_episode(env, expert, seed=args.seed, options=options, on_step=recorder)
     finally:
