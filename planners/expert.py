@@ -152,12 +152,12 @@ class ReloPushExpert:
         self._tracker = PathTracker(scenario.car, self._tracker_config())
         self._expected = scenario.box_poses()
         self._prev_boxes = self._expected.copy()
-        self._plan_from(scenario, [])
+        self._plan_from(scenario)
 
     def _tracker_config(self) -> TrackerConfig:
         return replace(self.config.tracker, control_dt=float(self.base.config.control_dt))
 
-    def _plan_from(self, scenario: Scenario, prefix: list[Run]) -> bool:
+    def _plan_from(self, scenario: Scenario) -> bool:
         result = self.planner.plan(scenario, time_budget_s=self.config.time_budget_s)
         if isinstance(result, PlanFailure):
             self.stats.planning_time_s += result.planning_time_s
@@ -167,7 +167,7 @@ class ReloPushExpert:
             return False
         self.stats.planning_time_s += result.metrics.planning_time_s
         self.plan = result
-        self._runs = prefix + [r for s in result.segments for r in runs_of(s)]
+        self._runs = [r for s in result.segments for r in runs_of(s)]
         self._next_run(None)
         return True
 
@@ -219,7 +219,7 @@ class ReloPushExpert:
             return tracker.command(world.robot)  # a rate-limited stop
         self._pending = False
         self._expected = world.boxes.copy()
-        if not self._plan_from(self._scenario.with_state(world.robot, world.boxes), []):
+        if not self._plan_from(self._scenario.with_state(world.robot, world.boxes)):
             return _STOP
         return self._track(world)
 
