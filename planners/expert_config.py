@@ -30,7 +30,7 @@ class ExpertConfig:
             incident on the paper instances (docs/expert.md).
         planner_wall_margin: Wall clearance [m] asked of the first plan; when that plan
             fails (a goal fitted just inside a wall cannot meet it), the expert re-plans
-            without it. 0 disables the first attempt.
+            without it, and at last without any margin (see :func:`execution_planner`).
         time_budget_s: Planning budget per plan call [s].
         contact_gap: The box counts as off the bumper when it is this far ahead of contact [m].
         contact_lateral: ... or this far sideways from the bumper's centre [m].
@@ -136,17 +136,18 @@ class FallbackPlanner:
 
 
 def execution_planner(name: str, config: ExpertConfig) -> Planner:
-    """The planner ``name`` set up for execution.
+    """The planner ``name`` set up for execution: clearance first, the plain planner last.
 
-    Obstacles are inflated by ``planner_margin``; the walls keep ``planner_wall_margin``
-    when that can be planned, else the plain walls are used.
+    Tries, in order: obstacles inflated by ``planner_margin`` with walls ``planner_wall_margin``
+    away; the same without the wall margin; the planner's own defaults (no margins), so the
+    expert never solves fewer instances than the planner does.
     """
     from planners import make_planner  # lazy: the planner pulls in numba kernels
     from planners.config import PlannerConfig
 
-    plain = make_planner(name, PlannerConfig(obstacle_margin=config.planner_margin))
-    if config.planner_wall_margin <= 0.0:
-        return plain
-    strict = make_planner(name, PlannerConfig(obstacle_margin=config.planner_margin,
-                                              wall_margin=config.planner_wall_margin))
-    return FallbackPlanner((strict, plain))
+    margins = [(config.planner_margin, config.planner_wall_margin),
+               (config.planner_margin, 0.0), (0.0, 0.0)]
+    unique = list(dict.fromkeys(margins))
+    planners = tuple(make_planner(name, PlannerConfig(obstacle_margin=o, wall_margin=w))
+                     for o, w in unique)
+    return planners[0] if len(planners) == 1 else FallbackPlanner(planners)
