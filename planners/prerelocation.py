@@ -56,19 +56,11 @@ class PreRelocator:
     offset: float
     box_size: float
     extended: bool = False
-    _cache: dict[int, Candidates] = field(default_factory=dict)
-    _rays: dict[tuple[int, float], FloatArray] = field(default_factory=dict)
+    _ray_cache: dict[int, list[FloatArray]] = field(default_factory=dict)
     _all: tuple[Candidates, IntArray, IntArray] | None = None
 
-    def _ray(self, n: int, heading: float) -> FloatArray:
-        """Free relocation distances [m] of box ``n`` along ``heading`` (cached per round)."""
-        key = (n, heading)
-        if key not in self._rays:
-            self._rays[key] = self._free_ray(n, heading)
-        return self._rays[key]
-
-    def _free_ray(self, n: int, heading: float) -> FloatArray:
-        """Free relocation distances [m] of box ``n`` along ``heading`` (straight push)."""
+    def _reach(self, n: int, heading: float) -> FloatArray:
+        """Candidate distances [m] of box ``n`` along ``heading`` that keep it inside."""
         cfg, ws = self.config, self.world.workspace
         p = self.boxes[n]
         u = np.array([np.cos(heading), np.sin(heading)])
@@ -78,46 +70,70 @@ class PreRelocator:
                    ((ws.height - half - p[1]) if u[1] > 0 else (p[1] - half)) / abs(u[1])]
         reach = min(v for v in lim if np.isfinite(v))
         steps = np.arange(1, int(np.floor(reach / cfg.prereloc_step + 1e-9)) + 1)
-        if len(steps) == 0:
-            return np.zeros(0)
-        start = axle_behind(np.array([p[0], p[1], heading]), self.offset)[0]
-        stand = axle_behind(start, cfg.standoff)
-        if not self.world.path_free(stand, self.car_fp, ignore=[n]):
-            return np.zeros(0)
-        dists = steps * cfg.prereloc_step
-        line = straight_poses(start, float(dists[-1]), cfg.sample_step)
-        hit = self.world.first_collision(line, self.push_fp, ignore=[n])
-        if hit < 0:
-            return np.asarray(dists, dtype=np.float64)
-        free_len = float(np.hypot(*(line[max(hit - 1, 0), :2] - start[:2])))
-        return np.asarray(dists[dists <= free_len + 1e-9], dtype=np.float64)
+        return np.asarray(steps * cfg.prereloc_step, dtype=np.float64)
 
-    def candidates(self, graph: PushGraph, vertex: int) -> Candidates:
-        """Nearest-first candidates for pushes leaving ``vertex`` (cached per round)."""
-        if vertex in self._cache:
-            return self._cache[vertex]
-        n, r = int(graph.owner[vertex]), vertex // 4
-        psi = float(graph.vertices[vertex, 2])
-        parts = []
-        for k in range(4):
-            h = float(graph.vertices[4 * r + k, 2])
-            d = self._ray(n, h)
-            parts.append(np.column_stack([np.full(len(d), h), d]))
+    def _rays(self, n: int, headings: FloatArray) -> list[FloatArray]:
+        """Free relocation distances [m] of box ``n`` along each heading (straight pushes).
+
+        A distance is free when the car can stand behind the box to start the push and the
+        whole straight push up to it is clear; all 4 rays are checked in one kernel call.
+        """
+        if n in self._ray_cache:
+            return self._ray_cache[n]
+        cfg = self.config
+        dists = [self._reach(n, float(h)) for h in headings]
+        starts = axle_behind(np.column_stack([np.repeat(self.boxes[n:n + 1, :2], 4, axis=0),
+                                              headings]), self.offset)
+        stand = self.world.poses_free(axle_behind(starts, cfg.standoff), self.car_fp,
+                                      ignore=[n])
+        lines = [straight_poses(s0, float(d[-1]) if len(d) else 0.0, cfg.sample_step)
+                 for s0, d in zip(starts, dists, strict=True)]
+        free = self.world.poses_free(np.vstack(lines), self.push_fp, ignore=[n])
+        out, at = [], 0
+        for k, (line, d) in enumerate(zip(lines, dists, strict=True)):
+            ok = free[at:at + len(line)]
+            at += len(line)
+            if not stand[k] or len(d) == 0:
+                out.append(np.zeros(0))
+                continue
+            bad = np.flatnonzero(~ok)
+            if len(bad) == 0:
+                out.append(d)
+                continue
+            free_len = float(np.hypot(*(line[max(bad[0] - 1, 0), :2] - line[0, :2])))
+            out.append(np.asarray(d[d <= free_len + 1e-9], dtype=np.float64))
+        self._ray_cache[n] = out
+        return out
+
+    def box_candidates(self, graph: PushGraph, r: int) -> list[Candidates]:
+        """Nearest-first candidates for pushes leaving each side of ``remaining[r]``.
+
+        The 4 sides share the rays and candidate centres; only the final heading, hence the
+        contact pose and the re-approach check, differs (one batched check for all 4).
+        """
+        n = int(graph.remaining[r])
+        heads = graph.vertices[4 * r: 4 * r + 4, 2]
+        parts = [np.column_stack([np.full(len(d), h), d])
+                 for h, d in zip(heads, self._rays(n, heads), strict=True)]
         hd = np.vstack(parts)
         hd = hd[np.argsort(hd[:, 1], kind="stable")]
         centre = self.boxes[n, :2][None] + hd[:, 1:2] * np.column_stack(
             [np.cos(hd[:, 0]), np.sin(hd[:, 0])])
-        q0 = axle_behind(np.column_stack([centre, np.full(len(hd), psi)]), self.offset)
-        ok = self.world.poses_free(axle_behind(q0, self.config.standoff), self.car_fp,
-                                   ignore=[n]) | (np.cos(hd[:, 0] - psi) > 1.0 - 1e-9)
-        c = Candidates(hd[ok, 0], hd[ok, 1], centre[ok], q0[ok])
-        self._cache[vertex] = c
-        return c
+        c = len(hd)
+        q0 = axle_behind(np.column_stack([np.tile(centre, (4, 1)), np.repeat(heads, c)]),
+                         self.offset)
+        stand = self.world.poses_free(axle_behind(q0, self.config.standoff), self.car_fp,
+                                      ignore=[n]).reshape(4, c)
+        along = np.cos(hd[None, :, 0] - heads[:, None]) > 1.0 - 1e-9
+        ok = stand | along
+        q0 = q0.reshape(4, c, 3)
+        return [Candidates(hd[ok[k], 0], hd[ok[k], 1], centre[ok[k]], q0[k][ok[k]])
+                for k in range(4)]
 
     def _table(self, graph: PushGraph) -> tuple[Candidates, IntArray, IntArray]:
         """Every box vertex's candidates concatenated, with per-vertex start and count."""
         if self._all is None:
-            parts = [self.candidates(graph, v) for v in range(4 * graph.m)]
+            parts = [c for r in range(graph.m) for c in self.box_candidates(graph, r)]
             count = np.array([len(c.distance) for c in parts], dtype=np.int64)
             start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
             table = Candidates(np.concatenate([c.heading for c in parts]),
