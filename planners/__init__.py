@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from planners.baselines import MPPlanner, NPRPlanner
     from planners.config import PlannerConfig
+    from planners.expert import ReloPushExpert
+    from planners.expert_config import ExpertConfig
     from planners.plan import FailureReason, Plan, PlanFailure, PlanMetrics, Segment, SegmentKind
     from planners.relopush import GraphPlanner, ReloPushPlanner
     from planners.validate import ValidationReport, validate_plan
@@ -29,13 +31,15 @@ _EXPORTS = {
     "MPPlanner": "planners.baselines",
     "validate_plan": "planners.validate",
     "ValidationReport": "planners.validate",
+    "ReloPushExpert": "planners.expert",
+    "ExpertConfig": "planners.expert_config",
 }
 PLANNER_NAMES = ("relopush", "npr", "mp")
 
 __all__ = [
-    "FailureReason", "MPPlanner", "NPRPlanner", "PLANNER_NAMES", "Plan", "PlanFailure",
-    "PlanMetrics", "PlannerConfig", "ReloPushPlanner", "Segment", "SegmentKind",
-    "ValidationReport", "make_planner", "validate_plan",
+    "ExpertConfig", "FailureReason", "MPPlanner", "NPRPlanner", "PLANNER_NAMES", "Plan",
+    "PlanFailure", "PlanMetrics", "PlannerConfig", "ReloPushExpert", "ReloPushPlanner", "Segment",
+    "SegmentKind", "ValidationReport", "make_planner", "validate_plan",
 ]
 
 

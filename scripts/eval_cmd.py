@@ -22,7 +22,21 @@ from tqdm import tqdm
 
 from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec, evaluate
 from agents.summary import EvalSummary, summarize
+from planners import PLANNER_NAMES
 from planners.expert import expert_config
+
+
+def add_expert_arguments(parser: argparse.ArgumentParser) -> None:
+    """The planner and expert settings shared by ``relopush run`` and ``relopush eval``."""
+    parser.add_argument("--planner", default="relopush", choices=PLANNER_NAMES,
+                        help="planner the expert uses")
+    parser.add_argument("--time-budget", type=float, default=10.0,
+                        help="planning budget per plan call [s]")
+    parser.add_argument("--margin", type=float, default=0.03,
+                        help="planner obstacle inflation for execution [m]")
+    parser.add_argument("--cruise-speed", type=float, default=None,
+                        help="one cruise speed [m/s] for pushing, driving and reversing "
+                             "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,14 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="instance file or m2..m8 for the bundled paper files")
     parser.add_argument("--seed", type=int, default=0, help="episode k resets with seed+k")
     parser.add_argument("--workers", type=int, default=1, help="worker processes")
-    parser.add_argument("--planner", default="relopush", help="relopush | npr | mp")
-    parser.add_argument("--time-budget", type=float, default=10.0,
-                        help="planning budget per plan call [s]")
-    parser.add_argument("--margin", type=float, default=0.03,
-                        help="planner obstacle inflation for execution [m]")
-    parser.add_argument("--cruise-speed", type=float, default=None,
-                        help="one cruise speed [m/s] for pushing, driving and reversing "
-                             "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
+    add_expert_arguments(parser)
     parser.add_argument("--max-replans", type=int, default=8, help="re-plans per episode")
     parser.add_argument("--open-loop", action="store_true",
                         help="run the first plan without re-planning (as the paper's robot)")

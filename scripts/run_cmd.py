@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 from agents.evaluation import EpisodeTrace, run_episode
 from planners.expert import ReloPushExpert, execution_planner, expert_config
-from scripts.eval_cmd import machine, resolve_instances
+from scripts.eval_cmd import add_expert_arguments, machine, resolve_instances
 
 PUSH_RGB = (220, 60, 40)
 FREE_RGB = (40, 90, 220)
@@ -35,14 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--instances", default=None,
                         help="instance file or m2..m8 for the bundled paper files")
     parser.add_argument("--index", type=int, default=0, help="instance line (0-based)")
-    parser.add_argument("--planner", default="relopush", help="relopush | npr | mp")
-    parser.add_argument("--time-budget", type=float, default=10.0,
-                        help="planning budget per plan call [s]")
-    parser.add_argument("--margin", type=float, default=0.03,
-                        help="planner obstacle inflation for execution [m]")
-    parser.add_argument("--cruise-speed", type=float, default=None,
-                        help="one cruise speed [m/s] for pushing, driving and reversing "
-                             "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
+    add_expert_arguments(parser)
     parser.add_argument("--video", type=Path, default=None, help="write an mp4 here")
     parser.add_argument("--speedup", type=float, default=4.0,
                         help="video playback speed relative to simulated time")
@@ -145,7 +138,7 @@ def main(args: argparse.Namespace) -> int:
     env.close()
     _print_metrics(trace, args.json)
     if args.plot is not None:
-        from scripts.run_plot import plot_execution
+        from scripts.plotting import plot_execution
 
         plot_execution(scenario, expert.plan, trace, args.plot)
     if args.video is not None:
