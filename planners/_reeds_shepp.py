@@ -179,6 +179,24 @@ _FAMILY = np.array([0, 0, 1, 1, 2, 2, 3, 3, 3, 3, 4], dtype=np.int64)
 _FIXED = np.array([0.0, 0.0, 0.0, 0.5 * _PI, _PI])
 
 
+@njit(cache=True, inline="always")
+def _candidate(c: int, m: int, x: float, y: float, xb: float, yb: float, phi: float,
+               sphi: float, cphi: float) -> tuple[bool, float, float, float, float]:
+    """Candidate row ``c`` under symmetry ``m`` (0-3): ``(ok, t, u, v, h)`` before layout.
+
+    ``m`` combines the time flip (odd ``m``) and the reflection (``m >= 2``); rows marked
+    "back" are solved in the backwards frame ``(xb, yb)``.
+    """
+    bx, by = (xb, yb) if _CANDIDATES[c, 3] == 1 else (x, y)
+    sx, sy = (-1.0 if m % 2 == 1 else 1.0), (-1.0 if m >= 2 else 1.0)
+    ok, t, u, v = _formula(_CANDIDATES[c, 0], sx * bx, sy * by, sx * sy * phi, sx * sy * sphi,
+                           cphi)
+    h = -0.5 * _PI
+    if m % 2 == 1:  # time flip: every segment, fixed quarter turns included, reverses
+        t, u, v, h = -t, -u, -v, -h
+    return ok, t, u, v, h
+
+
 @njit(cache=True)
 def rs_solve(x: float, y: float, phi: float, seg: np.ndarray) -> tuple[int, float]:
     """Shortest RS path to ``(x, y, phi)`` from the origin (unit radius).
@@ -191,19 +209,14 @@ def rs_solve(x: float, y: float, phi: float, seg: np.ndarray) -> tuple[int, floa
     sphi, cphi = math.sin(phi), math.cos(phi)
     xb, yb = x * cphi + y * sphi, x * sphi - y * cphi
     for c in range(_CANDIDATES.shape[0]):
-        k, lay, fam = _CANDIDATES[c, 0], _CANDIDATES[c, 4], _FAMILY[c]
+        lay, fam = _CANDIDATES[c, 4], _FAMILY[c]
         if fam != fam_prev:
             lmin, fam_prev = best_total - _FIXED[fam], fam
         back = _CANDIDATES[c, 3] == 1
-        bx, by = (xb, yb) if back else (x, y)
         for m in range(4):
-            sx, sy = (-1.0 if m % 2 == 1 else 1.0), (-1.0 if m >= 2 else 1.0)
-            ok, t, u, v = _formula(k, sx * bx, sy * by, sx * sy * phi, sx * sy * sphi, cphi)
+            ok, t, u, v, h = _candidate(c, m, x, y, xb, yb, phi, sphi, cphi)
             if not ok:
                 continue
-            h = -0.5 * _PI
-            if m % 2 == 1:  # time flip: every segment, fixed quarter turns included, reverses
-                t, u, v, h = -t, -u, -v, -h
             length = abs(t) + abs(u) + abs(v) if lay != 1 and lay != 2 else (
                 abs(t) + 2.0 * abs(u) + abs(v))
             if not lmin > length:
@@ -308,17 +321,12 @@ def rs_all(x: float, y: float, phi: float, types: np.ndarray, segs: np.ndarray,
     sphi, cphi = math.sin(phi), math.cos(phi)
     xb, yb = x * cphi + y * sphi, x * sphi - y * cphi
     for c in range(_CANDIDATES.shape[0]):
-        k, lay = _CANDIDATES[c, 0], _CANDIDATES[c, 4]
+        lay = _CANDIDATES[c, 4]
         back = _CANDIDATES[c, 3] == 1
-        bx, by = (xb, yb) if back else (x, y)
         for m in range(4):
-            sx, sy = (-1.0 if m % 2 == 1 else 1.0), (-1.0 if m >= 2 else 1.0)
-            ok, t, u, v = _formula(k, sx * bx, sy * by, sx * sy * phi, sx * sy * sphi, cphi)
+            ok, t, u, v, h = _candidate(c, m, x, y, xb, yb, phi, sphi, cphi)
             if not ok:
                 continue
-            h = -0.5 * _PI
-            if m % 2 == 1:
-                t, u, v, h = -t, -u, -v, -h
             if back and lay == 0:
                 t, v = v, t
             _layout(lay, t, u, v, h, tmp)
