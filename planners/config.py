@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
+from relopush_gym.validation import require_finite
+
 if TYPE_CHECKING:  # hybrid_astar imports numba kernels; keep this module cheap to import
     from planners.hybrid_astar import HybridAStarConfig
 
@@ -90,16 +92,11 @@ class PlannerConfig:
     paper_mode: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("r_push", "r_free", "sample_step", "prereloc_step", "blocker_step",
-                     "goal_tolerance", "yaw_tolerance", "time_budget_s", "reach_time_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"PlannerConfig.{name} must be finite and > 0, got {value!r}")
-        for name in ("standoff", "retreat", "wall_margin", "obstacle_margin",
-                     "blocker_clearance", "fit_safety"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"PlannerConfig.{name} must be finite and >= 0, got {value!r}")
+        require_finite(self, ("r_push", "r_free", "sample_step", "prereloc_step", "blocker_step",
+                              "goal_tolerance", "yaw_tolerance", "time_budget_s",
+                              "reach_time_s"))
+        require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
+                              "blocker_clearance", "fit_safety"), strict=False)
         if self.max_prereloc_tries < 0:
             raise ValueError(f"PlannerConfig.max_prereloc_tries must be >= 0, "
                              f"got {self.max_prereloc_tries}")

@@ -9,6 +9,7 @@ from typing import Protocol
 from planners.plan import Plan, PlanFailure
 from planners.tracker import TrackerConfig
 from relopush_gym.scenario import Scenario
+from relopush_gym.validation import require_finite
 
 
 class Planner(Protocol):
@@ -62,16 +63,10 @@ class ExpertConfig:
     closed_loop: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("time_budget_s", "contact_gap", "contact_lateral", "drift_tolerance",
-                     "bystander_tolerance", "yaw_tolerance", "retreat", "settle_step",
-                     "settle_time_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"ExpertConfig.{name} must be finite and > 0, got {value!r}")
-        for name in ("planner_margin", "planner_wall_margin"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"ExpertConfig.{name} must be finite and >= 0, got {value!r}")
+        require_finite(self, ("time_budget_s", "contact_gap", "contact_lateral",
+                              "drift_tolerance", "bystander_tolerance", "yaw_tolerance",
+                              "retreat", "settle_step", "settle_time_s"))
+        require_finite(self, ("planner_margin", "planner_wall_margin"), strict=False)
         if self.max_replans < 0:
             raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
 

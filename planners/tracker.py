@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from relopush_gym.geometry import as_poses, wrap_to_pi
 from relopush_gym.specs import CarSpec
 from relopush_gym.state import DriveCommand
+from relopush_gym.validation import require_finite
 
 FloatArray = NDArray[np.float64]
 
@@ -73,12 +74,7 @@ class TrackerConfig:
     def __post_init__(self) -> None:
         if self.law not in ("pure_pursuit", "rear_wheel"):
             raise ValueError(f"TrackerConfig.law must be pure_pursuit or rear_wheel: {self.law!r}")
-        for name in self.__slots__:
-            if name == "law":
-                continue
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"TrackerConfig.{name} must be finite and > 0, got {value!r}")
+        require_finite(self, (name for name in self.__slots__ if name != "law"))
 
 
 def run_slices(direction: NDArray[np.int8]) -> list[tuple[int, int, int]]:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+from relopush_gym.validation import require_finite
 
 #: Scenario names accepted by :attr:`EnvConfig.scenario`.
 SCENARIOS = ("m2", "m3", "m4", "m5", "m6", "m8", "random")
@@ -105,13 +106,8 @@ class EnvConfig:
                     "floor_friction", "bumper_friction", "render_scale", "pixel_scale")
         non_negative = ("jitter", "distance_weight", "yaw_weight", "approach_weight",
                         "wall_penalty", "success_bonus")
-        for name in positive + non_negative:
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"{name}={value!r} must be a number")
-            if not math.isfinite(value) or value < 0 or (name in positive and value == 0):
-                raise ConfigError(f"{name}={value!r} must be finite and "
-                                  f"{'> 0' if name in positive else '>= 0'}")
+        require_finite(self, positive, error=ConfigError)
+        require_finite(self, non_negative, strict=False, error=ConfigError)
         if self.physics_dt > 0.005:
             raise ConfigError(f"physics_dt={self.physics_dt} must be <= 0.005 s (penetration)")
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from relopush_gym.validation import require_finite
+
 
 @dataclass(frozen=True, slots=True)
 class CarSpec:
@@ -44,11 +46,8 @@ class CarSpec:
     max_torque: float = 20.0
 
     def __post_init__(self) -> None:
-        for name in ("wheelbase", "width", "front", "back", "max_speed", "max_steer",
-                     "max_accel", "max_steer_rate", "mass", "max_force", "max_torque"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"CarSpec.{name} must be finite and > 0, got {value!r}")
+        require_finite(self, ("wheelbase", "width", "front", "back", "max_speed", "max_steer",
+                              "max_accel", "max_steer_rate", "mass", "max_force", "max_torque"))
         if self.max_steer >= math.pi / 2:
             raise ValueError(f"CarSpec.max_steer must be < pi/2, got {self.max_steer}")
 
@@ -79,10 +78,7 @@ class BoxSpec:
     bumper_friction: float = 0.73
 
     def __post_init__(self) -> None:
-        for name in ("size", "mass", "floor_friction", "bumper_friction"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"BoxSpec.{name} must be finite and > 0, got {value!r}")
+        require_finite(self, ("size", "mass", "floor_friction", "bumper_friction"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,10 +89,7 @@ class Workspace:
     height: float = 5.2
 
     def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"Workspace.{name} must be finite and > 0, got {value!r}")
+        require_finite(self, ("width", "height"))
 
     def contains_point(self, x: float, y: float) -> bool:
         """Whether the point ``(x, y)`` lies inside the closed rectangle."""
