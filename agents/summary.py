@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -69,11 +67,3 @@ def summarize(metrics: list[EpisodeMetrics]) -> EvalSummary:
         wall_time_s=float(sum(m.wall_time_s for m in metrics)),
         sim_time_s=float(sum(m.execution_time_s for m in metrics)),
     )
-
-
-def load_results(path: str | Path) -> list[dict[str, Any]]:
-    """Read a results JSONL file written by ``relopush eval``."""
-    import json
-
-    with open(path, encoding="utf-8") as f:
-        return [json.loads(line) for line in f if line.strip()]

@@ -12,7 +12,7 @@ import math
 import os
 import platform
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -158,8 +158,3 @@ def machine_info() -> dict[str, str]:
     load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
     return {"platform": platform.platform(), "python": platform.python_version(), "cpu": cpu,
             "cores": str(os.cpu_count()), "loadavg": " ".join(f"{v:.2f}" for v in load)}
-
-
-def with_settings(job: BenchJob, **changes: Any) -> BenchJob:
-    """A copy of ``job`` with ``changes``."""
-    return replace(job, **changes)

@@ -91,7 +91,6 @@ class Mover:
         self.car_fp = Footprint.car(scenario.car)
         self.push_fp = Footprint.pushing(scenario.car, scenario.box_spec)
         self.reach = reach or reach_search(config)
-        self.n_astar = 0
         self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
 
     def _released(self, state: EpisodeState, world: CollisionWorld) -> list[int]:
@@ -154,7 +153,6 @@ class Mover:
         key = (start.tobytes(), goal.tobytes(), boxes.tobytes(), id(search), body.rects)
         if key in self._memo:
             return self._memo[key]
-        self.n_astar += 1
         res = search.plan(start, goal, self.world(boxes), body, deadline=self.deadline)
         if res.status is SearchStatus.BUDGET_EXCEEDED and time.perf_counter() > self.deadline:
             raise BudgetExceeded

@@ -13,7 +13,6 @@ call). Two binding traps are handled here:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from functools import lru_cache
 from typing import Any
 
@@ -61,34 +60,6 @@ def _distance(kind: str, q0: ArrayLike, q1: ArrayLike, rho: float) -> float:
     _set(a, _single(q0, "q0"))
     _set(b, _single(q1, "q1"))
     return float(space.distance(a, b))
-
-
-def distance_to(
-    kind: str, goal: NDArray[np.float64], rho: float
-) -> Callable[[float, float, float], float]:
-    """A fast, unchecked distance-to-``goal`` function for search heuristics.
-
-    Args:
-        kind: ``"rs"`` (Reeds-Shepp) or ``"dubins"``.
-        goal: The fixed goal pose ``(3,)`` (validated here once).
-        rho: Turning radius [m].
-
-    Returns:
-        ``f(x, y, yaw) -> length [m]``; the caller guarantees finite arguments.
-    """
-    if kind not in ("rs", "dubins"):
-        raise ValueError(f"kind must be 'rs' or 'dubins', got {kind!r}")
-    space = _space(kind, _check_rho(rho))[0]
-    a, b = space.allocState(), space.allocState()
-    _set(b, _single(goal, "goal"))
-
-    def f(x: float, y: float, yaw: float) -> float:
-        a.setX(x)
-        a.setY(y)
-        a.setYaw((yaw + math.pi) % (2.0 * math.pi) - math.pi)
-        return float(space.distance(a, b))
-
-    return f
 
 
 def dubins_distance(q0: ArrayLike, q1: ArrayLike, rho: float) -> float:

@@ -69,11 +69,6 @@ def delivered_mask(
     return np.asarray((dist <= tolerance) & (yaw_error_mod(b[:, 2], g[:, 2]) <= yaw_tolerance))
 
 
-def faces_heading(box_yaw: float, heading: float, tol: float = 1e-6) -> bool:
-    """Whether ``heading`` [rad] is normal to one of the faces of a box with yaw ``box_yaw``."""
-    return bool(yaw_error_mod(box_yaw, heading) <= tol)
-
-
 def fit_arrivals(vertices: ArrayLike, car: CarSpec, box: BoxSpec, width: float, height: float,
                  margin: float, max_shift: float) -> FloatArray:
     """Shift goal vertices so the car + box footprint at arrival fits inside the walls.

@@ -65,7 +65,6 @@ class GraphPlanner:
         self.config = config or PlannerConfig()
         self._reach = reach_search(self.config)
         # per-plan search state, reset by _setup / _search
-        self._goals = np.zeros((0, 3))
         self._goal_sides = np.zeros((0, 3))
         self._priority: list[int] = []
         self._stuck: list[int] = []
@@ -105,7 +104,7 @@ class GraphPlanner:
         goals = sc.goal_poses()
         boxes = sc.box_poses().astype(np.float64)
         done = delivered_mask(boxes, goals, cfg.goal_tolerance, cfg.yaw_tolerance)
-        self._goals, self._priority, self._graphs = goals, [], {}
+        self._priority, self._graphs = [], {}
         # on the final arc the car's outer rear corner swings this much wider than when straight
         hw = sc.car.half_width
         swing = float(np.hypot(cfg.r_push + hw, sc.car.back) - (cfg.r_push + hw))

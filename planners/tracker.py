@@ -280,8 +280,3 @@ class PathTracker:
         steer = float(np.clip(cmd.steer, self._last.steer - ds, self._last.steer + ds))
         self._last = DriveCommand(speed, steer)
         return self._last
-
-
-def heading_error(pose: FloatArray, target: FloatArray) -> float:
-    """Absolute yaw difference [rad] between two poses, wrapped to [0, pi]."""
-    return float(abs(wrap_to_pi(float(pose[2]) - float(target[2]))))
