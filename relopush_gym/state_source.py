@@ -1,0 +1,98 @@
+"""Where a policy reads the world from: the :class:`StateSource` protocol and the env's own.
+
+A policy that plans (the ReloPush expert) needs more than an observation: the episode's
+scenario, the current world state, the car it drives, the control period and the goal
+tolerance. A :class:`StateSource` is those five facts and nothing else. The simulator is one
+source (:class:`EnvStateSource`); the real car's motion capture is another (the hardware
+adapter); an SB3 VecEnv gives one per env index (``agents.expert.sources``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+from relopush_gym.scenario import Scenario
+from relopush_gym.specs import CarSpec
+from relopush_gym.state import WorldState
+
+
+@dataclass(frozen=True, slots=True)
+class GoalTolerance:
+    """When a box counts as at its goal.
+
+    Attributes:
+        position: Largest centre distance to the goal [m].
+        yaw: Largest yaw error modulo 90 degrees [rad] (a square box looks the same turned
+            by a quarter turn).
+    """
+
+    position: float
+    yaw: float
+
+
+@runtime_checkable
+class StateSource(Protocol):
+    """The world as a planning policy sees it (read-only, SI units)."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The current episode's scenario: specs, workspace, start poses and goals."""
+        ...
+
+    @property
+    def world_state(self) -> WorldState:
+        """The latest snapshot of car and boxes."""
+        ...
+
+    @property
+    def car(self) -> CarSpec:
+        """The car driven (limits that map normalised actions to speed and steering)."""
+        ...
+
+    @property
+    def control_dt(self) -> float:
+        """The period between two actions [s]."""
+        ...
+
+    @property
+    def goal_tolerance(self) -> GoalTolerance:
+        """The env's success test, the one source of truth for planners and policies."""
+        ...
+
+
+class EnvStateSource:
+    """A :class:`StateSource` reading a (possibly wrapped) ReloPush env in this process.
+
+    Args:
+        env: A Gymnasium env whose ``unwrapped`` is a ``ReloPushEnv``.
+    """
+
+    def __init__(self, env: Any) -> None:
+        self._base = env.unwrapped
+
+    @property
+    def scenario(self) -> Scenario:
+        """The env's current scenario (raises ``ResetNeeded`` before the first reset)."""
+        return self._base.scenario  # type: ignore[no-any-return]
+
+    @property
+    def world_state(self) -> WorldState:
+        """The env's world after the last reset or step."""
+        return self._base.world_state  # type: ignore[no-any-return]
+
+    @property
+    def car(self) -> CarSpec:
+        """The env's car spec."""
+        return self._base.car  # type: ignore[no-any-return]
+
+    @property
+    def control_dt(self) -> float:
+        """The env's step period [s]."""
+        return float(self._base.config.control_dt)
+
+    @property
+    def goal_tolerance(self) -> GoalTolerance:
+        """The env's position and yaw tolerance."""
+        cfg = self._base.config
+        return GoalTolerance(float(cfg.position_tolerance), float(cfg.yaw_tolerance))
