@@ -74,17 +74,17 @@ class EnvStateSource:
     @property
     def scenario(self) -> Scenario:
         """The env's current scenario (raises ``ResetNeeded`` before the first reset)."""
-        return self._base.scenario  # type: ignore[no-any-return]
+        return self._base.scenario
 
     @property
     def world_state(self) -> WorldState:
         """The env's world after the last reset or step."""
-        return self._base.world_state  # type: ignore[no-any-return]
+        return self._base.world_state
 
     @property
     def car(self) -> CarSpec:
         """The env's car spec."""
-        return self._base.car  # type: ignore[no-any-return]
+        return self._base.car
 
     @property
     def control_dt(self) -> float:
