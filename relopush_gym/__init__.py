@@ -2,7 +2,8 @@
 
 Importing the package registers the Gymnasium ids (string entry points, JSON-able kwargs):
 ``ReloPush-m2-v0`` (the paper's two-box blocker scene, data_2o1r), ``ReloPush-m3-v0``,
-``-m4-v0``, ``-m5-v0``, ``-m6-v0``, ``-m8-v0`` and ``ReloPush-Random-v0`` (kwarg ``n_boxes``).
+``-m4-v0``, ``-m5-v0``, ``-m6-v0``, ``-m8-v0`` and ``ReloPush-Random-v0`` (kwarg ``n_boxes``),
+and the short learning tasks ``ReloPush-Reach-v0``, ``ReloPush-Push1-v0``, ``ReloPush-Push2-v0``.
 """
 
 from __future__ import annotations
@@ -24,6 +25,17 @@ EPISODE_STEPS = {
     "ReloPush-Random-v0": ("random", 9000),
 }
 
+#: The learning ids: id -> (entry point, fixed kwargs, max_episode_steps at 10 Hz). Each has a
+#: short horizon; room size (``workspace_width/height``) and the distance range
+#: (``goal_distance_min/max``) are the difficulty kwargs.
+TASK_IDS = {
+    "ReloPush-Reach-v0": ("relopush_gym.reach:ReloPushReachEnv", {"scenario": "reach"}, 300),
+    "ReloPush-Push1-v0": ("relopush_gym.env:ReloPushEnv", {"scenario": "push", "n_boxes": 1},
+                          600),
+    "ReloPush-Push2-v0": ("relopush_gym.env:ReloPushEnv", {"scenario": "push", "n_boxes": 2},
+                          1200),
+}
+
 for _env_id, (_scenario, _steps) in EPISODE_STEPS.items():
     if _env_id not in registry:
         register(
@@ -32,3 +44,7 @@ for _env_id, (_scenario, _steps) in EPISODE_STEPS.items():
             max_episode_steps=_steps,
             kwargs={"scenario": _scenario},
         )
+
+for _env_id, (_entry, _kwargs, _steps) in TASK_IDS.items():
+    if _env_id not in registry:
+        register(id=_env_id, entry_point=_entry, max_episode_steps=_steps, kwargs=_kwargs)

@@ -28,7 +28,7 @@ Arguments:
 
 from __future__ import annotations
 
-import math
+import logging
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,19 +37,27 @@ import numpy as np
 from gymnasium import spaces
 
 from relopush_gym.config import ConfigError, EnvConfig
-from relopush_gym.layouts import NOMINAL, RandomLayoutParams, nominal_scenario, random_scenario
+from relopush_gym.layouts import RandomLayoutParams, nominal_scenario, random_scenario
 from relopush_gym.observation import (
     box_features,
+    ego_boxes,
+    ego_robot,
     goal_dict,
+    goal_features,
     observation_space,
+    proprio,
     robot_features,
     state_vector,
 )
-from relopush_gym.physics import PhysicsParams, PushWorld
-from relopush_gym.render import Colour, Overlay, Palette, Renderer, normalize_overlays
-from relopush_gym.reward import GoalStatus, goal_reward, goal_status, robot_reward_terms
+from relopush_gym.physics import PhysicsDivergence, PhysicsParams, PushWorld
+from relopush_gym.push_geometry import contact_offset
+from relopush_gym.render import Colour, Overlay, Palette, Renderer, crop_around, normalize_overlays
+from relopush_gym.reward import GoalStatus, goal_reward, goal_status, potential, total_reward
 from relopush_gym.scenario import Scenario, fit_goals
 from relopush_gym.state import DriveCommand, WorldState, validate_action
+from relopush_gym.tasks import TaskParams, push_scenario
+
+_log = logging.getLogger(__name__)
 
 
 class ReloPushEnv(gym.Env[Any, np.ndarray]):
@@ -63,7 +71,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         SB3 treats any env with a ``compute_reward`` attribute as a goal env, so only the
         goal mode may have one.
         """
-        if cls is ReloPushEnv and kwargs.get("obs_mode") == "goal":
+        if cls is ReloPushEnv and kwargs.get("obs_mode") in ("goal", "ego_goal"):
             cls = ReloPushGoalEnv
         return super().__new__(cls)
 
@@ -76,8 +84,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.config.control_dt)}
         cfg = self.config
         self.car, self.box_spec, self.workspace = cfg.car, cfg.box_spec, cfg.workspace
-        self.n_boxes = (cfg.n_boxes if cfg.scenario == "random"
-                        else len(NOMINAL[cfg.scenario].boxes))
+        self.n_boxes = cfg.box_count
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.observation_space = observation_space(cfg, self.n_boxes)
         self._physics = PhysicsParams(dt=cfg.physics_dt)
@@ -88,7 +95,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
         self._goal_flat = self._goal_feat.ravel()
         self._status: GoalStatus | None = None
-        self._status_key = b""
+        self._phi = (0.0, 0.0)
+        self._offset = contact_offset(self.car, self.box_spec)
+        self._last: tuple[Any, dict[str, Any]] | None = None
         self._overlays: list[Overlay] = []
         self._renderers: dict[str, Renderer] = {}
 
@@ -130,8 +139,12 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
     def _draw_scenario(self) -> Scenario:
         cfg, rng = self.config, self.np_random
         if cfg.scenario == "random":
-            params = RandomLayoutParams(n_boxes=cfg.n_boxes, max_tries=cfg.max_generation_tries)
+            params = RandomLayoutParams(n_boxes=self.n_boxes, max_tries=cfg.max_generation_tries)
             return random_scenario(rng, params, self.workspace, self.car, self.box_spec)
+        if cfg.scenario == "push":
+            task = TaskParams(self.n_boxes, cfg.goal_distance_min, cfg.goal_distance_max,
+                              max_tries=cfg.max_generation_tries)
+            return push_scenario(rng, task, self.workspace, self.car, self.box_spec)
         return nominal_scenario(cfg.scenario, rng, cfg.jitter, self.workspace, self.car,
                                 self.box_spec)
 
@@ -149,58 +162,94 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._scenario = scenario
         self._goal_poses = scenario.goal_poses()
         self._goal_feat = box_features(self._goal_poses)
-        self._goal_flat = self._goal_feat.ravel()
+        self._goal_flat = goal_features(self._goal_feat, np.ones(self.n_boxes, dtype=bool))
         self._status = None
         self._overlays = []
         self._state = self._world.state()
-        obs, _, _, info = self._evaluate(self._state, clipped=False)
+        self._phi = (0.0, 0.0)
+        obs, _, _, info = self._evaluate(self._state, clipped=False, first=True)
+        self._last = (obs, info)
         self._render_human()
         return obs, info
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        """Apply ``action`` for ``control_dt`` seconds (``substeps`` physics steps)."""
+        """Apply ``action`` for ``control_dt`` seconds (``substeps`` physics steps).
+
+        A :class:`~relopush_gym.physics.PhysicsDivergence` ends the episode as truncated
+        with ``info["physics_diverged"] = True`` (the last valid observation, reward 0);
+        the next call must be ``reset()``, which builds a fresh world.
+        """
         a0, a1, clipped = validate_action(action)
         if self._world is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         command = DriveCommand(a0 * self.car.max_speed, a1 * self.car.max_steer)
-        self._world.step(command, self.config.substeps)
-        self._state = self._world.state()
+        try:
+            self._world.step(command, self.config.substeps)
+            self._state = self._world.state()
+        except PhysicsDivergence as e:
+            return self._diverged(e)
         obs, reward, success, info = self._evaluate(self._state, clipped)
+        self._last = (obs, info)
         self._render_human()
         return obs, reward, success, False, info
 
-    def _goal_status(self, state: WorldState) -> GoalStatus:
-        key = state.boxes.tobytes()
-        if self._status is None or key != self._status_key:
-            self._status = goal_status(state.boxes, self._goal_flat, self.config)
-            self._status_key = key
-        return self._status
+    def _diverged(self, error: PhysicsDivergence) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        _log.warning("physics diverged, episode truncated: %s", error)
+        assert self._last is not None
+        self._world = None
+        obs, info = self._last
+        return obs, 0.0, False, True, {**info, "physics_diverged": True}
 
-    def _evaluate(self, state: WorldState, clipped: bool
+    def _evaluate(self, state: WorldState, clipped: bool, first: bool = False
                   ) -> tuple[Any, float, bool, dict[str, Any]]:
         assert self._world is not None
-        g = self._goal_status(state)
+        cfg, tol = self.config, self.config.goal_tolerance
         contacts = self._world.contacts()
-        x, y, heading = state.robot.tolist()
-        front = self.car.front
-        bumper = (x + front * math.cos(heading), y + front * math.sin(heading))
-        robot_terms = robot_reward_terms(bumper, g.todo_xy, contacts.car_wall, self.config)
-        reward = g.reward + robot_terms["reward_approach"] + robot_terms["reward_wall"]
-        success = g.n_at_goal == self.n_boxes
-        info = {"is_success": success, "n_boxes_at_goal": g.n_at_goal,
-                "boxes_at_goal": g.at_goal.copy(), "box_position_errors": g.pos_err.copy(),
-                "box_yaw_errors": g.yaw_err.copy(), "car_wall_contact": contacts.car_wall,
-                "bumper_contacts": contacts.bumper, "action_clipped": clipped, **g.terms,
-                **robot_terms}
-        return self._observe(state, g.features), reward, success, info
+        twist = self._world.box_twists()
+        settled = ((twist[:, 0] < tol.rest_speed) & (twist[:, 1] < tol.rest_yaw_rate)
+                   & ~contacts.car)
+        g = goal_status(box_features(state.boxes), self._goal_feat, settled, cfg)
+        self._status = g
+        terms = dict(g.terms)
+        if cfg.reward_type == "dense" and not cfg.goal_mode:
+            terms.update(self._shaping(state, g, first))
+            terms["reward_wall"] = -cfg.wall_penalty if contacts.car_wall else 0.0
+        reward = float(total_reward(terms))  # the order and sum of compute_reward
+        info = {"is_success": g.success, "n_boxes_at_goal": g.n_counted,
+                "boxes_at_goal": g.counts.copy(), "boxes_in_tolerance": g.in_tolerance.copy(),
+                "boxes_settled": g.settled.copy(), "box_position_errors": g.pos_err.copy(),
+                "box_yaw_errors": g.yaw_err.copy(), "box_speeds": twist[:, 0].copy(),
+                "box_yaw_rates": twist[:, 1].copy(), "car_wall_contact": contacts.car_wall,
+                "bumper_contacts": contacts.bumper, "car_box_contacts": contacts.car,
+                "action_clipped": clipped, "physics_diverged": False, **terms}
+        return self._observe(state, g, contacts.car), reward, g.success, info
 
-    def _observe(self, state: WorldState, boxes: np.ndarray) -> Any:
+    def _shaping(self, state: WorldState, g: GoalStatus, first: bool) -> dict[str, float]:
+        """Potential-based terms ``discount * Phi(s') - Phi(s)``, ``Phi(terminal) = 0``."""
+        phi = (0.0, 0.0) if g.success else potential(
+            g, state.robot, state.boxes, self._goal_poses, self._offset, self.config)
+        gamma, prev = self.config.discount, self._phi
+        self._phi = phi
+        if first:
+            return {"reward_progress": 0.0, "reward_approach": 0.0}
+        return {"reward_progress": gamma * phi[0] - prev[0],
+                "reward_approach": gamma * phi[1] - prev[1]}
+
+    def _observe(self, state: WorldState, g: GoalStatus, contact: np.ndarray) -> Any:
+        mode = self.config.obs_mode
+        if mode == "pixels":
+            return self._pixels(state)
+        if mode == "state":
+            return state_vector(robot_features(state, self.config), g.features, self._goal_feat)
+        if mode in ("ego", "ego_goal"):
+            vec = np.concatenate([ego_robot(state, self.config), ego_boxes(
+                state, self._goal_poses, contact, self.config).ravel()])
+            if mode == "ego":
+                return vec
+            return goal_dict(vec, goal_features(g.features, g.settled), self._goal_flat)
         robot = robot_features(state, self.config)
-        if self.config.obs_mode == "goal":
-            return goal_dict(robot, boxes, self._goal_feat)
-        if self.config.obs_mode == "pixels":
-            return self._frame("pixels", self.config.pixel_scale, overlays=False)
-        return state_vector(robot, boxes, self._goal_feat)
+        observation = np.concatenate([robot, g.features.ravel()])
+        return goal_dict(observation, goal_features(g.features, g.settled), self._goal_flat)
 
     # ----------------------------------------------------------------- rendering
     def _renderer(self, key: str, scale: float) -> Renderer:
@@ -210,8 +259,23 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
 
     def _frame(self, key: str, scale: float, overlays: bool) -> np.ndarray:
         r = self._renderer(key, scale)
-        r.draw(self.world_state, self._goal_poses, self._overlays if overlays else ())
+        r.draw(self.world_state, self._goal_poses, self._overlays if overlays else (),
+               target=self._target_pose())
         return r.rgb()
+
+    def _target_pose(self) -> np.ndarray | None:
+        """A car pose to draw as the target outline (the Reach task); None here."""
+        return None
+
+    def _pixels(self, state: WorldState) -> Any:
+        cfg = self.config
+        frame = self._frame("pixels", cfg.pixel_scale, overlays=False)
+        if cfg.pixel_crop > 0.0:
+            frame = crop_around(frame, state.robot[:2], cfg.pixel_crop, cfg.pixel_scale,
+                                cfg.workspace_height, Palette().wall)
+        if cfg.pixel_proprio:
+            return {"pixels": frame, "proprio": proprio(state, cfg)}
+        return frame
 
     def _render_human(self) -> None:
         if self.render_mode == "human":
@@ -220,6 +284,11 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
 
     def render(self) -> np.ndarray | None:
         """``rgb_array``: an ``(H, W, 3)`` uint8 frame; ``human``: draw to a window."""
+        if self.render_mode is None:
+            gym.logger.warn("You are calling render method without specifying any render mode. "
+                            "You can specify the render_mode at initialization, e.g. "
+                            "gym.make(\"ReloPush-m3-v0\", render_mode=\"rgb_array\")")
+            return None
         if self.render_mode == "rgb_array":
             return self._frame("render", self.config.render_scale, overlays=True)
         self._render_human()
@@ -259,11 +328,11 @@ class ReloPushGoalEnv(ReloPushEnv):
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         super().__init__(render_mode=render_mode, **kwargs)
-        if self.config.obs_mode != "goal":
-            raise ConfigError(f"ReloPushGoalEnv needs obs_mode='goal', got "
+        if not self.config.goal_mode:
+            raise ConfigError(f"ReloPushGoalEnv needs obs_mode 'goal' or 'ego_goal', got "
                               f"{self.config.obs_mode!r}")
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
                        info: Any) -> np.ndarray:
-        """Vectorised reward of ``(..., 4N)`` goal features (as the env's step reward)."""
+        """Vectorised reward of ``(..., 5N)`` goal features (as the env's step reward)."""
         return goal_reward(achieved_goal, desired_goal, self.config)

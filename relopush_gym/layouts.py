@@ -4,7 +4,8 @@ The nominal positions are the ones the paper's instance files were generated fro
 (``fluentrobotics/ReloPush: script/testdata_gen_from_nominal.py``, tabulated in
 ``relopush_reference.md`` section 13). Each reset perturbs x and y of every box, goal and the
 robot by an independent uniform draw from the env's ``np_random``, as the paper did; yaws are
-not perturbed. Goals whose cube would cross a wall are moved just inside (``fit_goals``).
+not perturbed. Goals where no pushing pose fits the room are moved as little as needed
+(``scenario.fit_goals``).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from relopush_gym.geometry import to_local
-from relopush_gym.scenario import Placement, Scenario, ScenarioError
+from relopush_gym.scenario import Placement, Scenario, ScenarioError, fit_goals
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
 
 _Row = tuple[str, float, float, float]
@@ -122,7 +123,7 @@ def nominal_scenario(
     lo = spec.size / 2.0 + 0.01
     goals = tuple(Placement(g.name, _fit(g.x, lo, ws.width), _fit(g.y, lo, ws.height), g.th)
                   for g in goals)
-    return Scenario(boxes, goals, lay.assignment, robot, ws, car or CarSpec(), spec)
+    return fit_goals(Scenario(boxes, goals, lay.assignment, robot, ws, car or CarSpec(), spec))
 
 
 def _fit(v: float, lo: float, size: float) -> float:

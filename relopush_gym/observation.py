@@ -1,14 +1,19 @@
-"""Observation spaces and encoders for the three observation modes (pure functions).
+"""Observation spaces and encoders of the box-pushing env (pure functions).
 
-* ``"state"``: one float32 vector ``robot (6) + per box [box (4), goal (4)]``.
+* ``"state"``: one float32 vector ``robot (6) + per box [box (4), goal (4)]`` in world metres.
 * ``"goal"``: a Dict for goal-conditioned RL (SB3 HER): ``observation`` = robot + boxes,
-  ``achieved_goal`` = boxes, ``desired_goal`` = goals.
-* ``"pixels"``: a top-down ``(H, W, 3)`` uint8 image (drawn by :mod:`relopush_gym.render`).
+  ``achieved_goal`` = per box ``[box (4), settled]``, ``desired_goal`` = per box
+  ``[goal (4), 1]``.
+* ``"ego"``: a float32 vector of car-relative, normalised features (:func:`ego_vector`).
+* ``"ego_goal"``: ``observation`` = the ego features, goals as in ``"goal"``.
+* ``"pixels"``: a top-down ``(H, W, 3)`` uint8 image, or a Dict with proprioception.
 
 Robot features: ``x, y [m], cos yaw, sin yaw, speed [m/s], steer [rad]``. A cube looks the
 same every quarter turn, so a box or goal is ``x, y [m], cos 4th, sin 4th``: continuous, and
-equal for yaws 90 degrees apart. All bounds are finite: positions lie within the workspace
-+-0.1 m (bodies cannot leave the walls), the measured speed is clipped to +-2 max_speed.
+equal for yaws 90 degrees apart. ``settled`` is 1.0 when the box is at rest and clear of the
+car (``GoalTolerance``), so HER relabelling sees the whole success test. All bounds are
+finite: positions lie within the workspace +-0.1 m (bodies cannot leave the walls), the
+measured speed is clipped to +-2 max_speed.
 """
 
 from __future__ import annotations
@@ -21,8 +26,8 @@ from gymnasium import spaces
 from relopush_gym.config import EnvConfig
 from relopush_gym.state import WorldState
 
-#: Features per robot and per box or goal.
-ROBOT_DIM, BOX_DIM = 6, 4
+#: Features per robot, per box or goal pose, per HER goal (pose + settled), per ego box.
+ROBOT_DIM, BOX_DIM, GOAL_DIM, EGO_BOX_DIM = 6, 4, 5, 13
 
 
 def box_features(poses: np.ndarray) -> np.ndarray:
@@ -43,6 +48,49 @@ def robot_features(state: WorldState, cfg: EnvConfig) -> np.ndarray:
     return np.array([x, y, math.cos(yaw), math.sin(yaw), v, state.steer], dtype=np.float32)
 
 
+def ego_scale(cfg: EnvConfig) -> float:
+    """Length [m] that car-frame offsets are divided by: the room's diagonal plus margins."""
+    return math.hypot(cfg.workspace_width, cfg.workspace_height) + 0.4
+
+
+def ego_robot(state: WorldState, cfg: EnvConfig) -> np.ndarray:
+    """Float32 ``(6,)``: room position in [-1, 1], cos/sin yaw, speed and steer in [-1, 1]."""
+    x, y, yaw = state.robot.tolist()
+    w, h = cfg.workspace_width, cfg.workspace_height
+    v = min(max(state.speed / (2.0 * cfg.max_speed), -1.0), 1.0)
+    s = min(max(state.steer / cfg.max_steer, -1.0), 1.0)
+    return np.array([2.0 * x / w - 1.0, 2.0 * y / h - 1.0, math.cos(yaw), math.sin(yaw), v, s],
+                    dtype=np.float32)
+
+
+def _car_frame(robot: np.ndarray, poses: np.ndarray, scale: float) -> np.ndarray:
+    """``(N, 4)``: poses in the car frame, ``x / scale, y / scale, cos 4 dth, sin 4 dth``."""
+    x, y, yaw = robot
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = poses[:, 0] - x, poses[:, 1] - y
+    four = 4.0 * (poses[:, 2] - yaw)
+    return np.column_stack([(c * dx + s * dy) / scale, (-s * dx + c * dy) / scale,
+                            np.cos(four), np.sin(four)])
+
+
+def ego_boxes(state: WorldState, goals: np.ndarray, contact: np.ndarray, cfg: EnvConfig
+              ) -> np.ndarray:
+    """Float32 ``(N, 13)`` per box: box (4) and goal (4) in the car frame, goal relative to the
+    box in the car frame (dx, dy, cos 4 dth, sin 4 dth), and a car-contact flag."""
+    scale, robot = ego_scale(cfg), state.robot
+    box = _car_frame(robot, state.boxes, scale)
+    goal = _car_frame(robot, goals, scale)
+    rel_yaw = 4.0 * (goals[:, 2] - state.boxes[:, 2])
+    rel = np.column_stack([goal[:, 0] - box[:, 0], goal[:, 1] - box[:, 1], np.cos(rel_yaw),
+                           np.sin(rel_yaw)])
+    return np.concatenate([box, goal, rel, contact[:, None]], axis=1).astype(np.float32)
+
+
+def goal_features(boxes: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    """Flat float32 ``(5N,)`` HER goal features from ``(N, 4)`` features and ``(N,)`` flags."""
+    return np.concatenate([boxes, flags.astype(np.float32)[:, None]], axis=1).ravel()
+
+
 def _bounds(cfg: EnvConfig, n_boxes: int, margin: float = 0.1
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Low/high of the robot features and of every box's features.
@@ -56,30 +104,55 @@ def _bounds(cfg: EnvConfig, n_boxes: int, margin: float = 0.1
     return np.array([r_lo, r_hi]), np.tile(b_lo, n_boxes), np.tile(b_hi, n_boxes)
 
 
-def _box(lo: np.ndarray, hi: np.ndarray) -> spaces.Box:
-    return spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
+def box_space(lo: np.ndarray, hi: np.ndarray) -> spaces.Box:
+    """A float32 Box with these bounds."""
+    return spaces.Box(np.asarray(lo, np.float32), np.asarray(hi, np.float32), dtype=np.float32)
 
 
 def pixel_shape(cfg: EnvConfig) -> tuple[int, int, int]:
-    """``(H, W, 3)`` of pixel observations."""
+    """``(H, W, 3)`` of pixel observations (the crop window when ``pixel_crop`` > 0)."""
+    if cfg.pixel_crop > 0.0:
+        side = max(1, round(cfg.pixel_crop * cfg.pixel_scale))
+        return (side, side, 3)
     return (round(cfg.workspace_height * cfg.pixel_scale),
             round(cfg.workspace_width * cfg.pixel_scale), 3)
+
+
+def proprio(state: WorldState, cfg: EnvConfig) -> np.ndarray:
+    """Float32 ``(6,)`` proprioception of the pixel Dict: the ego robot features."""
+    return ego_robot(state, cfg)
+
+
+def pixel_space(cfg: EnvConfig) -> spaces.Space:
+    """The ``"pixels"`` space: an image, or ``Dict(pixels, proprio)`` with ``pixel_proprio``."""
+    image = spaces.Box(0, 255, pixel_shape(cfg), dtype=np.uint8)
+    if not cfg.pixel_proprio:
+        return image
+    return spaces.Dict({"pixels": image, "proprio": box_space(-np.ones(6), np.ones(6))})
+
+
+def _her_goals(b_lo: np.ndarray, b_hi: np.ndarray, n: int) -> spaces.Box:
+    lo = np.concatenate([b_lo.reshape(n, 4), np.zeros((n, 1))], axis=1).ravel()
+    hi = np.concatenate([b_hi.reshape(n, 4), np.ones((n, 1))], axis=1).ravel()
+    return box_space(lo, hi)
 
 
 def observation_space(cfg: EnvConfig, n_boxes: int) -> spaces.Space:
     """The observation space of ``cfg.obs_mode`` for ``n_boxes`` boxes."""
     robot, b_lo, b_hi = _bounds(cfg, n_boxes)
     if cfg.obs_mode == "pixels":
-        return spaces.Box(0, 255, pixel_shape(cfg), dtype=np.uint8)
-    if cfg.obs_mode == "goal":
-        return spaces.Dict({
-            "observation": _box(np.concatenate([robot[0], b_lo]), np.concatenate([robot[1], b_hi])),
-            "achieved_goal": _box(b_lo, b_hi),
-            "desired_goal": _box(b_lo, b_hi),
-        })
+        return pixel_space(cfg)
+    ego = box_space(-np.ones(6 + EGO_BOX_DIM * n_boxes), np.ones(6 + EGO_BOX_DIM * n_boxes))
+    if cfg.obs_mode == "ego":
+        return ego
+    if cfg.obs_mode in ("goal", "ego_goal"):
+        obs = (ego if cfg.obs_mode == "ego_goal" else
+               box_space(np.concatenate([robot[0], b_lo]), np.concatenate([robot[1], b_hi])))
+        goals = _her_goals(b_lo, b_hi, n_boxes)
+        return spaces.Dict({"observation": obs, "achieved_goal": goals, "desired_goal": goals})
     pair_lo = np.concatenate([b_lo.reshape(n_boxes, 4)] * 2, axis=1).ravel()
     pair_hi = np.concatenate([b_hi.reshape(n_boxes, 4)] * 2, axis=1).ravel()
-    return _box(np.concatenate([robot[0], pair_lo]), np.concatenate([robot[1], pair_hi]))
+    return box_space(np.concatenate([robot[0], pair_lo]), np.concatenate([robot[1], pair_hi]))
 
 
 def state_vector(robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -87,11 +160,8 @@ def state_vector(robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray) -> np.
     return np.concatenate([robot, np.concatenate([boxes, goals], axis=1).ravel()])
 
 
-def goal_dict(robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray) -> dict[str, np.ndarray]:
-    """The ``"goal"`` observation from robot ``(6,)``, box and goal features ``(N, 4)``."""
-    achieved = boxes.ravel()
-    return {
-        "observation": np.concatenate([robot, achieved]),
-        "achieved_goal": achieved.copy(),
-        "desired_goal": goals.ravel().copy(),
-    }
+def goal_dict(observation: np.ndarray, achieved: np.ndarray, desired: np.ndarray
+              ) -> dict[str, np.ndarray]:
+    """A HER Dict from the observation vector and the flat goal features."""
+    return {"observation": observation, "achieved_goal": achieved.copy(),
+            "desired_goal": desired.copy()}

@@ -90,10 +90,12 @@ class Contacts:
     Attributes:
         car_wall: Whether the car touches a wall.
         bumper: ``(N,)`` bool, whether box i touches the front bumper.
+        car: ``(N,)`` bool, whether box i touches any part of the car (bumper or hull).
     """
 
     car_wall: bool
     bumper: np.ndarray
+    car: np.ndarray
 
 
 def _rect(body: pymunk.Body, x0: float, x1: float, y0: float, y1: float) -> pymunk.Poly:
@@ -237,6 +239,7 @@ class PushWorld:
     def contacts(self) -> Contacts:
         """Which boxes touch the bumper and whether the car touches a wall."""
         bumper = np.zeros(len(self._boxes), dtype=bool)
+        car = np.zeros(len(self._boxes), dtype=bool)
         wall = [False]
 
         def visit(arbiter: pymunk.Arbiter) -> None:
@@ -244,11 +247,22 @@ class PushWorld:
             types = {a.collision_type, b.collision_type}
             if _WALL in types:
                 wall[0] = True
-            elif types == {_BUMPER, _BOX}:
-                bumper[self._box_index[b if b.collision_type == _BOX else a]] = True
+            elif _BOX in types:
+                i = self._box_index[b if b.collision_type == _BOX else a]
+                car[i] = True
+                bumper[i] |= _BUMPER in types
 
         self._car.each_arbiter(visit)
-        return Contacts(wall[0], bumper)
+        return Contacts(wall[0], bumper, car)
+
+    def box_twists(self) -> np.ndarray:
+        """``(N, 2)``: each box's centre speed [m/s] and absolute yaw rate [rad/s]."""
+        out = np.empty((len(self._boxes), 2))
+        get_vel, get_omega = _cp.cpBodyGetVelocity, _cp.cpBodyGetAngularVelocity
+        for i, ptr in enumerate(self._body_ptrs[1:]):
+            v = get_vel(ptr)
+            out[i] = (math.hypot(v.x, v.y), abs(get_omega(ptr)))
+        return out
 
     def displace_box(self, index: int, pose: np.ndarray) -> None:
         """Move box ``index`` to ``pose`` at rest (a disturbance / test hook).

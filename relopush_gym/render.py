@@ -33,6 +33,40 @@ class Palette:
     car: Colour = (60, 100, 200)
     bumper: Colour = (200, 40, 40)
     overlay: Colour = (230, 120, 0)
+    #: One colour per box-goal pair (box i filled, goal i outlined), cycled beyond nine.
+    pairs: tuple[Colour, ...] = ((255, 127, 14), (44, 160, 44), (148, 103, 189), (23, 190, 207),
+                                 (227, 119, 194), (188, 189, 34), (140, 86, 75),
+                                 (255, 215, 0), (0, 128, 128))
+
+    def pair(self, i: int) -> Colour:
+        """The colour of box i and its goal."""
+        return self.pairs[i % len(self.pairs)]
+
+
+def crop_around(frame: np.ndarray, centre: np.ndarray, side: float, scale: float,
+                height: float, fill: Colour) -> np.ndarray:
+    """A ``side`` [m] square window of ``frame`` centred on world point ``centre`` [m].
+
+    Outside the room the window shows ``fill`` (the walls' colour).
+
+    Args:
+        frame: ``(H, W, 3)`` image of the room at ``scale`` px/m, y up on screen.
+        centre: World ``(x, y)`` [m].
+        side: Window side [m].
+        scale: Pixels per metre.
+        height: Room height [m] (the image's y flip).
+        fill: RGB of the padding.
+    """
+    n = max(1, round(side * scale))
+    cx, cy = round(float(centre[0]) * scale), round((height - float(centre[1])) * scale)
+    x0, y0 = cx - n // 2, cy - n // 2
+    out = np.empty((n, n, 3), dtype=np.uint8)
+    out[:] = fill
+    h, w = frame.shape[:2]
+    sx0, sy0, sx1, sy1 = max(x0, 0), max(y0, 0), min(x0 + n, w), min(y0 + n, h)
+    if sx0 < sx1 and sy0 < sy1:
+        out[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = frame[sy0:sy1, sx0:sx1]
+    return out
 
 
 def normalize_overlays(
@@ -120,20 +154,28 @@ class Renderer:
                           poses[:, 1:2] + sin * local[..., 0] + cos * local[..., 1]], axis=-1)
         return self._px(world)
 
-    def draw(self, state: WorldState, goals: np.ndarray, overlays: Sequence[Overlay] = ()
-             ) -> None:
-        """Draw one frame onto the offscreen surface."""
+    def draw(self, state: WorldState, goals: np.ndarray, overlays: Sequence[Overlay] = (),
+             target: np.ndarray | None = None) -> None:
+        """Draw one frame onto the offscreen surface.
+
+        Box i is filled and its goal outlined in ``palette.pair(i)``; ``target`` (a rear-axle
+        pose) is drawn as a car outline in the goal colour.
+        """
         self._ensure()
         pg, surf, pal = self._pg, self._surface, self.palette
         surf.fill(pal.floor)
         line = max(1, round(self.scale * 0.01))
         polys, n = self._polygons(state, goals), len(goals)
         polygon = pg.draw.polygon
-        for pts in polys[:n]:
-            polygon(surf, pal.goal, pts, line)
-        for pts in polys[n:2 * n]:
-            polygon(surf, pal.box, pts)
+        for i, pts in enumerate(polys[:n]):
+            polygon(surf, pal.pair(i), pts, max(line, 2))
+        for i, pts in enumerate(polys[n:2 * n]):
+            polygon(surf, pal.pair(i), pts)
             polygon(surf, pal.box_edge, pts, 1)
+        if target is not None:
+            c = self.car
+            outline = rect_corners(np.asarray(target), c.front, c.back, c.half_width)[0]
+            polygon(surf, pal.goal, self._px(outline), max(line, 2))
         polygon(surf, pal.car, polys[-2])
         polygon(surf, pal.bumper, polys[-1])
         for path, colour in overlays:

@@ -1,18 +1,26 @@
 """Goal errors, success and reward terms (pure, vectorised over any leading batch shape).
 
-Everything goal-related is computed from the float32 box/goal features of
-:mod:`relopush_gym.observation` (``x, y, cos 4th, sin 4th`` per box), so the env's reward is
-bit-identical to ``compute_reward(achieved_goal, desired_goal, info)`` as SB3's HER requires.
+A box *counts* when it is within ``position_tolerance`` and ``yaw_tolerance`` (mod 90 deg)
+of its goal **and** settled: at rest and clear of the car (``GoalTolerance``). Goal errors
+come from the float32 features of :mod:`relopush_gym.observation`, so in the goal modes the
+env's reward is bit-identical to ``compute_reward(achieved_goal, desired_goal, info)``.
 
-Reward types:
+Reward types (every term is reported in ``info`` under its name):
 
-* ``sparse``: ``reward_goals = -(fraction of boxes not at their goal)``, 0 when solved.
-* ``dense``: ``reward_distance = -distance_weight * mean_i(pos_err_i + yaw_weight *
-  yaw_err_i)`` plus ``reward_success = success_bonus`` when solved; in the ``"state"`` and
-  ``"pixels"`` modes also ``reward_approach = -approach_weight * (bumper-centre distance to the
-  nearest box not at its goal)`` and ``reward_wall = -wall_penalty`` while the car touches a
-  wall. In ``"goal"`` mode these two robot terms are 0, because HER relabels rewards from
-  goals alone.
+* ``sparse``: ``reward_goals = -(fraction of boxes that do not count)``, 0 when solved.
+* ``dense``, goal modes (``"goal"``, ``"ego_goal"``): a function of the goals alone, as HER
+  needs: ``reward_distance = -distance_weight * mean_i(pos_i + yaw_weight * yaw_i)`` and
+  ``reward_success = success_bonus`` when every box counts.
+* ``dense``, other modes: potential-based shaping (Ng, Harada and Russell 1999),
+  ``F = discount * Phi(s') - Phi(s)`` with ``Phi(terminal) = 0``, which leaves the optimal
+  policy of the sparse task unchanged:
+
+  - ``reward_progress`` from ``Phi_box = -progress_weight * mean_i(pos_i + yaw_weight yaw_i)``;
+  - ``reward_approach`` from ``Phi_app = -approach_weight * min_i d_i`` over the boxes not in
+    tolerance, ``d_i`` the distance of the rear axle from box i's pushing pose (behind the
+    box, facing its goal) plus ``yaw_weight`` times the heading error;
+  - ``reward_success = success_bonus`` on success and ``reward_wall = -wall_penalty`` while
+    the car touches a wall.
 """
 
 from __future__ import annotations
@@ -22,55 +30,68 @@ from dataclasses import dataclass
 import numpy as np
 
 from relopush_gym.config import EnvConfig
-from relopush_gym.observation import box_features
+from relopush_gym.geometry import wrap_to_pi
+from relopush_gym.observation import GOAL_DIM
 
 
-def goal_errors(achieved: np.ndarray, desired: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-box position error [m] and yaw error mod 90 degrees [rad].
-
-    Args:
-        achieved: ``(..., 4N)`` box features.
-        desired: ``(..., 4N)`` goal features.
-
-    Returns:
-        Two ``(..., N)`` float64 arrays.
-    """
-    a = np.asarray(achieved, dtype=np.float64)
-    d = np.asarray(desired, dtype=np.float64)
-    a = a.reshape(*a.shape[:-1], -1, 4)
-    d = d.reshape(*d.shape[:-1], -1, 4)
+def pose_errors(a: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Position error [m] and yaw error mod 90 degrees [rad] of ``(..., N, >=4)`` features."""
     pos = np.hypot(a[..., 0] - d[..., 0], a[..., 1] - d[..., 1])
     # angle between the 4*yaw unit vectors, divided by 4: the yaw error modulo 90 degrees
     cross = a[..., 3] * d[..., 2] - a[..., 2] * d[..., 3]
     dot = a[..., 2] * d[..., 2] + a[..., 3] * d[..., 3]
-    yaw = np.abs(np.arctan2(cross, dot)) / 4.0
-    return pos, yaw
+    return pos, np.abs(np.arctan2(cross, dot)) / 4.0
 
 
-def boxes_at_goal(pos_err: np.ndarray, yaw_err: np.ndarray, cfg: EnvConfig) -> np.ndarray:
+def goal_errors(achieved: np.ndarray, desired: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-box position error [m], yaw error [rad] and settled flag of HER goal features.
+
+    Args:
+        achieved: ``(..., 5N)`` box features ``x, y, cos 4th, sin 4th, settled``.
+        desired: ``(..., 5N)`` goal features (their last entry is 1).
+
+    Returns:
+        Three ``(..., N)`` arrays (float64, float64, bool).
+    """
+    a = np.asarray(achieved, dtype=np.float64)
+    d = np.asarray(desired, dtype=np.float64)
+    a = a.reshape(*a.shape[:-1], -1, GOAL_DIM)
+    d = d.reshape(*d.shape[:-1], -1, GOAL_DIM)
+    pos, yaw = pose_errors(a, d)
+    return pos, yaw, a[..., 4] >= 0.5
+
+
+def in_tolerance(pos_err: np.ndarray, yaw_err: np.ndarray, cfg: EnvConfig) -> np.ndarray:
     """``(..., N)`` bool: within ``position_tolerance`` and ``yaw_tolerance``."""
     return (pos_err <= cfg.position_tolerance) & (yaw_err <= cfg.yaw_tolerance)
 
 
-def goal_reward_terms(
-    pos_err: np.ndarray, yaw_err: np.ndarray, at_goal: np.ndarray, cfg: EnvConfig
-) -> dict[str, np.ndarray]:
-    """The reward terms that depend on the goals only, each of shape ``(...)``.
+def mean_error(pos_err: np.ndarray, yaw_err: np.ndarray, cfg: EnvConfig) -> np.ndarray:
+    """``(...)`` mean over boxes of ``pos + yaw_weight * yaw`` [m] (0 without boxes)."""
+    n = max(pos_err.shape[-1], 1)  # sum / n rather than .mean(): same value, less overhead
+    out: np.ndarray = (pos_err + cfg.yaw_weight * yaw_err).sum(axis=-1) / n
+    return out
+
+
+def goal_reward_terms(pos_err: np.ndarray, yaw_err: np.ndarray, counts: np.ndarray,
+                      cfg: EnvConfig) -> dict[str, np.ndarray]:
+    """The goal-only reward terms (the whole reward of the goal modes), each ``(...)``.
 
     Args:
-        pos_err: ``(..., N)`` position errors [m] from :func:`goal_errors`.
+        pos_err: ``(..., N)`` position errors [m].
         yaw_err: ``(..., N)`` yaw errors [rad].
-        at_goal: ``(..., N)`` bool from :func:`boxes_at_goal`.
+        counts: ``(..., N)`` bool, in tolerance and settled.
         cfg: Reward type and weights.
     """
-    n = pos_err.shape[-1]  # sums divided by n rather than .mean(): same value, less overhead
+    n = max(counts.shape[-1], 1)
     if cfg.reward_type == "sparse":
-        return {"reward_goals": -(1.0 - np.count_nonzero(at_goal, axis=-1) / n)}
-    return {
-        "reward_distance": -cfg.distance_weight * (pos_err + cfg.yaw_weight * yaw_err).sum(
-            axis=-1) / n,
-        "reward_success": np.where(at_goal.all(axis=-1), cfg.success_bonus, 0.0),
-    }
+        return {"reward_goals": -(1.0 - np.count_nonzero(counts, axis=-1) / n)}
+    success = np.where(counts.all(axis=-1), cfg.success_bonus, 0.0)
+    if not cfg.goal_mode:
+        return {"reward_success": success}
+    return {"reward_distance": -cfg.distance_weight * mean_error(pos_err, yaw_err, cfg),
+            "reward_success": success}
 
 
 def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
@@ -82,67 +103,76 @@ def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
 
 
 def goal_reward(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig) -> np.ndarray:
-    """The reward of goal features ``(..., 4N)`` (this is ``compute_reward``), shape ``(...)``."""
-    pos, yaw = goal_errors(achieved, desired)
-    return total_reward(goal_reward_terms(pos, yaw, boxes_at_goal(pos, yaw, cfg), cfg))
+    """The reward of HER goal features ``(..., 5N)`` (this is ``compute_reward``), ``(...)``."""
+    pos, yaw, settled = goal_errors(achieved, desired)
+    counts = in_tolerance(pos, yaw, cfg) & settled
+    return total_reward(goal_reward_terms(pos, yaw, counts, cfg))
+
+
+def approach_distance(robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray,
+                      offset: float, yaw_weight: float) -> np.ndarray:
+    """``(M,)`` distance [m] of the rear axle ``(3,)`` from each box's pushing pose.
+
+    The pushing pose of box i stands ``offset`` [m] behind it on the line from its goal,
+    heading for the goal; the heading error counts ``yaw_weight`` m/rad.
+    """
+    d = goals[:, :2] - boxes[:, :2]
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    px = boxes[:, 0] - offset * np.cos(heading)
+    py = boxes[:, 1] - offset * np.sin(heading)
+    err = np.abs(wrap_to_pi(robot[2] - heading))
+    out: np.ndarray = np.hypot(px - robot[0], py - robot[1]) + yaw_weight * err
+    return out
 
 
 @dataclass(frozen=True, slots=True)
 class GoalStatus:
-    """Everything goal-related about one set of box poses.
-
-    The env caches it while the boxes rest (most steps: Coulomb floor friction stops them
-    exactly), since it is a pure function of the poses and the goals.
+    """Everything goal-related about one world state.
 
     Attributes:
         features: ``(N, 4)`` float32 box features (:func:`~.observation.box_features`).
         pos_err: ``(N,)`` position errors [m].
         yaw_err: ``(N,)`` yaw errors mod 90 degrees [rad].
-        at_goal: ``(N,)`` bool.
-        n_at_goal: Number of boxes at their goal.
+        in_tolerance: ``(N,)`` bool, pose within the tolerances.
+        settled: ``(N,)`` bool, at rest and clear of the car.
+        counts: ``(N,)`` bool, both (the box is delivered).
+        n_counted: Number of boxes that count.
         terms: The goal reward terms as floats.
-        reward: Their sum (equal to ``compute_reward`` of the features).
-        todo_xy: ``(M, 2)`` centres [m] of the boxes not at their goal.
     """
 
     features: np.ndarray
     pos_err: np.ndarray
     yaw_err: np.ndarray
-    at_goal: np.ndarray
-    n_at_goal: int
+    in_tolerance: np.ndarray
+    settled: np.ndarray
+    counts: np.ndarray
+    n_counted: int
     terms: dict[str, float]
-    reward: float
-    todo_xy: np.ndarray
+
+    @property
+    def success(self) -> bool:
+        """Whether every box counts."""
+        return self.n_counted == len(self.counts)
 
 
-def goal_status(box_poses: np.ndarray, goal_features: np.ndarray, cfg: EnvConfig
-                ) -> GoalStatus:
-    """Evaluate ``(N, 3)`` box poses against ``(4N,)`` float32 goal features."""
-    feats = box_features(box_poses)
-    pos, yaw = goal_errors(feats.ravel(), goal_features)
-    at = boxes_at_goal(pos, yaw, cfg)
-    terms = goal_reward_terms(pos, yaw, at, cfg)
-    return GoalStatus(feats, pos, yaw, at, int(np.count_nonzero(at)),
-                      {k: float(v) for k, v in terms.items()}, float(total_reward(terms)),
-                      box_poses[~at, :2])
+def goal_status(features: np.ndarray, goal_features: np.ndarray, settled: np.ndarray,
+                cfg: EnvConfig) -> GoalStatus:
+    """Evaluate ``(N, 4)`` float32 box features against ``(N, 4)`` goal features."""
+    pos, yaw = pose_errors(features.astype(np.float64), goal_features.astype(np.float64))
+    # the same float64 values as goal_errors on the float32 HER features
+    inside = in_tolerance(pos, yaw, cfg)
+    counts = inside & settled
+    terms = goal_reward_terms(pos, yaw, counts, cfg)
+    return GoalStatus(features, pos, yaw, inside, settled, counts,
+                      int(np.count_nonzero(counts)), {k: float(v) for k, v in terms.items()})
 
 
-def robot_reward_terms(
-    bumper_xy: tuple[float, float], todo_xy: np.ndarray, car_wall: bool, cfg: EnvConfig,
-) -> dict[str, float]:
-    """The dense terms that depend on the robot (0 in sparse and in ``"goal"`` mode).
-
-    Args:
-        bumper_xy: Centre of the bumper face [m].
-        todo_xy: ``(M, 2)`` centres of the boxes not at their goal [m].
-        car_wall: Whether the car touches a wall.
-        cfg: Weights.
-    """
-    if cfg.reward_type == "sparse" or cfg.obs_mode == "goal":
-        return {"reward_approach": 0.0, "reward_wall": 0.0}
-    near = float(np.hypot(todo_xy[:, 0] - bumper_xy[0], todo_xy[:, 1] - bumper_xy[1]).min()
-                 ) if len(todo_xy) else 0.0
-    return {
-        "reward_approach": -cfg.approach_weight * near,
-        "reward_wall": -cfg.wall_penalty if car_wall else 0.0,
-    }
+def potential(status: GoalStatus, robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray,
+              offset: float, cfg: EnvConfig) -> tuple[float, float]:
+    """``(Phi_box, Phi_app)`` of a state (0 for a terminal one is the caller's job)."""
+    phi_box = -cfg.progress_weight * float(mean_error(status.pos_err, status.yaw_err, cfg))
+    todo = ~status.in_tolerance
+    if not todo.any():
+        return phi_box, 0.0
+    near = approach_distance(robot, boxes[todo], goals[todo], offset, cfg.yaw_weight).min()
+    return phi_box, -cfg.approach_weight * float(near)

@@ -7,6 +7,7 @@ raises :class:`ScenarioError`, whose ``problems`` name the field and value.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field, replace
 
@@ -19,7 +20,10 @@ from relopush_gym.geometry import (
     square_corners,
     wrap_to_pi,
 )
+from relopush_gym.push_geometry import arrival_shift
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, slots=True)
@@ -151,8 +155,6 @@ def _assignment_problems(s: Scenario) -> list[Problem]:
         dups = sorted({n for n in names if names.count(n) > 1})
         if dups:
             out.append(Problem(kind, ",".join(dups), "duplicate names"))
-    if not s.boxes:
-        out.append(Problem("boxes", "", "at least one box is required"))
     srcs = [a for a, _ in s.assignment]
     dsts = [b for _, b in s.assignment]
     if sorted(srcs) != sorted(set(box_names)) or len(srcs) != len(box_names):
@@ -196,22 +198,34 @@ def validate(s: Scenario) -> list[Problem]:
     return _geometry_problems(s)
 
 
-def fit_goals(s: Scenario, margin: float = 0.01) -> Scenario:
-    """Move goals whose box would cross a wall just inside it, ``margin`` [m] from the wall.
+def fit_goals(s: Scenario, margin: float = 0.02) -> Scenario:
+    """Move each goal only as far as needed for one pushing pose to deliver its box there.
 
-    The paper's ``data_2o1r`` puts goal d1 about 2 cm from the workspace corner, where a
-    0.15 m cube cannot physically sit; the original planner bounded only reference points.
-    This is a documented deviation: such goals shift by at most ``size / 2 + margin``.
+    A goal counts as deliverable when, for at least one of the box's four push headings, the
+    car standing at the pushing pose with the box on its bumper lies ``margin`` [m] inside the
+    walls. Otherwise the goal moves by the smallest world-axis shift that makes one heading
+    fit (:func:`~relopush_gym.push_geometry.arrival_shift`). Every move is logged (INFO).
+
+    The paper's ``data_2o1r`` puts goal d1 in the room corner: a cube could sit 8.5 cm from
+    both walls, but the 0.285 m wide car pushing it could not, so d1 moves to about
+    ``(0.095, 0.1625)`` or ``(0.1625, 0.095)``, whichever is nearer (docs/env.md).
     """
-    lo = s.box_spec.size / 2.0 + margin
-    ws = s.workspace
-    goals = tuple(
-        replace(
-            g, x=float(np.clip(g.x, lo, ws.width - lo)), y=float(np.clip(g.y, lo, ws.height - lo))
-        )
-        for g in s.goals
-    )
-    return replace(s, goals=goals)
+    goals = []
+    for g in s.goals:
+        shift, heading = arrival_shift(g.pose, s.car, s.box_spec, s.workspace, margin)
+        if not np.isfinite(shift).all():
+            _log.warning("goal %s at (%.3f, %.3f): no pushing pose fits the room", g.name,
+                         g.x, g.y)
+            goals.append(g)
+            continue
+        if shift.any():
+            moved = replace(g, x=float(g.x + shift[0]), y=float(g.y + shift[1]))
+            _log.info("goal %s moved %.3f m from (%.3f, %.3f) to (%.3f, %.3f) so the car can "
+                      "push its box there (heading %.0f deg)", g.name, float(np.hypot(*shift)),
+                      g.x, g.y, moved.x, moved.y, math.degrees(heading))
+            g = moved
+        goals.append(g)
+    return replace(s, goals=tuple(goals))
 
 
 def normalized(s: Scenario) -> Scenario:

@@ -19,16 +19,25 @@ from relopush_gym.state import WorldState
 
 @dataclass(frozen=True, slots=True)
 class GoalTolerance:
-    """When a box counts as at its goal.
+    """When a box counts as delivered: the env's success test (one definition for all users).
+
+    A box counts when its centre is within ``position`` of its goal, its yaw within ``yaw``
+    (modulo 90 degrees), it is at rest (speed below ``rest_speed`` and yaw rate below
+    ``rest_yaw_rate``) and it does not touch the car. The episode succeeds when every box
+    counts, so a box still sliding, or still on the bumper, is not delivered yet.
 
     Attributes:
         position: Largest centre distance to the goal [m].
         yaw: Largest yaw error modulo 90 degrees [rad] (a square box looks the same turned
             by a quarter turn).
+        rest_speed: A box is at rest below this centre speed [m/s].
+        rest_yaw_rate: ... and below this yaw rate [rad/s].
     """
 
     position: float
     yaw: float
+    rest_speed: float = 0.01
+    rest_yaw_rate: float = 0.05
 
 
 @runtime_checkable
@@ -93,6 +102,6 @@ class EnvStateSource:
 
     @property
     def goal_tolerance(self) -> GoalTolerance:
-        """The env's position and yaw tolerance."""
-        cfg = self._base.config
-        return GoalTolerance(float(cfg.position_tolerance), float(cfg.yaw_tolerance))
+        """The env's success test (``EnvConfig.goal_tolerance``)."""
+        tol: GoalTolerance = self._base.config.goal_tolerance
+        return tol
