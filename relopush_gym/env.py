@@ -28,6 +28,7 @@ Arguments:
 
 from __future__ import annotations
 
+import copy
 import logging
 from collections.abc import Sequence
 from typing import Any
@@ -197,7 +198,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         _log.warning("physics diverged, episode truncated: %s", error)
         assert self._last is not None
         self._world = None
-        obs, info = self._last
+        obs, info = copy.deepcopy(self._last)  # fresh objects, as Gymnasium expects
         return obs, 0.0, False, True, {**info, "physics_diverged": True}
 
     def _evaluate(self, state: WorldState, clipped: bool, first: bool = False

@@ -218,7 +218,7 @@ def fit_goals(s: Scenario, margin: float = 0.02) -> Scenario:
                          g.x, g.y)
             goals.append(g)
             continue
-        if shift.any():
+        if float(np.hypot(*shift)) > 1e-9:  # rounding-level shifts keep fit_goals idempotent
             moved = replace(g, x=float(g.x + shift[0]), y=float(g.y + shift[1]))
             _log.info("goal %s moved %.3f m from (%.3f, %.3f) to (%.3f, %.3f) so the car can "
                       "push its box there (heading %.0f deg)", g.name, float(np.hypot(*shift)),

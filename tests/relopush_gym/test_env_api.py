@@ -15,8 +15,10 @@ from relopush_gym.instances import load_instances, paper_instance_path
 from relopush_gym.scenario import Placement, Scenario
 from relopush_gym.state import DriveCommand
 
-IDS = sorted(relopush_gym.EPISODE_STEPS)
-MODES = ["state", "goal", "pixels"]
+PAPER_IDS = sorted(relopush_gym.EPISODE_STEPS)
+IDS = PAPER_IDS + sorted(relopush_gym.TASK_IDS)
+MODES = ["state", "goal", "ego", "ego_goal", "pixels"]
+GOAL_MODES = ("goal", "ego_goal")
 
 
 @pytest.mark.parametrize("mode", MODES)
@@ -41,13 +43,26 @@ def test_sb3_check_env_without_warnings(env_id: str, mode: str) -> None:
         # SB3 calls compute_reward on the env it is given, which gym.make's wrappers do not
         # forward (HER itself uses get_wrapper_attr), so goal envs are checked unwrapped.
         env = gym.make(env_id, obs_mode=mode)
-        sb3_checker.check_env(env.unwrapped if mode == "goal" else env, warn=True)
+        sb3_checker.check_env(env.unwrapped if mode in GOAL_MODES else env, warn=True)
     assert [str(w.message) for w in caught] == []
-    assert hasattr(env.unwrapped, "compute_reward") == (mode == "goal")
+    assert hasattr(env.unwrapped, "compute_reward") == (mode in GOAL_MODES)
+
+
+@pytest.mark.parametrize("kwargs", [{"pixel_proprio": True}, {"pixel_crop": 2.0,
+                                                               "pixel_scale": 48.0}])
+@pytest.mark.parametrize("env_id", ["ReloPush-m3-v0", "ReloPush-Reach-v0"])
+def test_pixel_variants_pass_both_checkers(env_id: str, kwargs: dict) -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        env = gym.make(env_id, obs_mode="pixels", **kwargs)
+        check_env(env.unwrapped)
+        sb3_checker.check_env(gym.make(env_id, obs_mode="pixels", **kwargs), warn=True)
+    assert [str(w.message) for w in caught] == []
 
 
 def test_registered_episode_limits_are_generous() -> None:
-    for env_id in IDS:
+    for env_id in PAPER_IDS:
         assert gym.spec(env_id).max_episode_steps >= 3 * 2750  # 3x the paper's 275 s at 10 Hz
         assert gym.spec(env_id).entry_point == "relopush_gym.env:ReloPushEnv"
 
@@ -77,11 +92,14 @@ def test_info_holds_only_numbers_bools_and_arrays() -> None:
     assert info0.keys() == info.keys()
     for key in ("is_success", "n_boxes_at_goal", "boxes_at_goal", "box_position_errors",
                 "box_yaw_errors", "car_wall_contact", "bumper_contacts", "action_clipped",
-                "reward_distance", "reward_success", "reward_approach", "reward_wall"):
+                "boxes_in_tolerance", "boxes_settled", "box_speeds", "box_yaw_rates",
+                "car_box_contacts", "physics_diverged",
+                "reward_progress", "reward_success", "reward_approach", "reward_wall"):
         assert key in info
     for key, value in info.items():
         assert isinstance(value, (bool, int, float, np.ndarray)), (key, type(value))
-    for key in ("boxes_at_goal", "box_position_errors", "box_yaw_errors", "bumper_contacts"):
+    for key in ("boxes_at_goal", "box_position_errors", "box_yaw_errors", "bumper_contacts",
+                "box_speeds", "car_box_contacts", "boxes_settled"):
         assert info[key].shape == (4,)
     terms = sum(v for k, v in info.items() if k.startswith("reward_"))
     assert reward == pytest.approx(terms)
@@ -134,7 +152,7 @@ def test_bad_reset_options_raise_and_keep_the_env_usable() -> None:
 
 def _solved_scenario() -> Scenario:
     return Scenario(boxes=(Placement("b1", 1.0, 1.0), Placement("b2", 3.0, 4.0)),
-                    goals=(Placement("d1", 1.03, 1.0, 0.1), Placement("d2", 3.0, 4.05)),
+                    goals=(Placement("d1", 1.03, 1.0, 0.1), Placement("d2", 3.0, 4.04)),
                     assignment=(("b1", "d1"), ("b2", "d2")), robot=(2.0, 2.5, 0.0))
 
 
@@ -144,7 +162,7 @@ def test_success_terminates_and_is_reported() -> None:
     assert info["is_success"] and info["n_boxes_at_goal"] == 2
     _, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
     assert terminated and not truncated and info["is_success"]
-    assert info["reward_success"] == 10.0
+    assert info["reward_success"] == 50.0
 
 
 def test_sparse_reward_is_minus_the_fraction_not_at_goal() -> None:
@@ -172,9 +190,13 @@ def test_goal_mode_reward_equals_batched_compute_reward(reward_type: str) -> Non
         rewards.append(reward)
     batch = env.unwrapped.compute_reward(np.array(achieved), np.array(desired), [{}] * 40)
     assert batch.shape == (40,) and (batch == np.array(rewards)).all()
-    relabelled = env.unwrapped.compute_reward(np.array(achieved), np.array(achieved), None)
-    best = 10.0 if reward_type == "dense" else 0.0
-    assert (relabelled == best).all()  # achieved == desired is a solved state
+    goals = np.array(achieved)
+    goals[:, 4::5] = 1.0  # a desired goal is always settled
+    settled = np.array(achieved)[:, 4::5].all(axis=1)
+    relabelled = env.unwrapped.compute_reward(np.array(achieved), goals, None)
+    best = 50.0 if reward_type == "dense" else 0.0
+    assert (relabelled[settled] == best).all()  # achieved == desired and settled: solved
+    assert (relabelled[~settled] < best).all()  # a moving or touched box does not count
 
 
 def test_yaw_is_symmetric_mod_90_degrees() -> None:
