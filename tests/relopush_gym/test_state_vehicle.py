@@ -58,11 +58,14 @@ def test_bicycle_step_is_exact_on_arcs_and_lines() -> None:
 
 def test_env_config_defaults_and_validation() -> None:
     cfg = EnvConfig()
-    assert cfg.substeps == 20 and cfg.position_tolerance == 0.10
-    assert cfg.yaw_tolerance == pytest.approx(math.radians(15))
+    assert cfg.substeps == 20 and cfg.position_tolerance == 0.05
+    assert cfg.yaw_tolerance == pytest.approx(math.radians(10))
+    assert (cfg.rest_speed, cfg.rest_yaw_rate) == (0.01, 0.05)
     assert cfg.car.max_speed == 1.0 and cfg.box_spec.bumper_friction == 0.73
     assert EnvConfig.from_kwargs({"control_dt": 0.02, "physics_dt": 0.002}).substeps == 10
-    for bad in ({"n_boxes": 10}, {"n_boxes": True}, {"scenario": "m7"},
+    for bad in ({"n_boxes": 10, "scenario": "random"}, {"n_boxes": True, "scenario": "random"},
+                {"n_boxes": 2}, {"scenario": "m7"}, {"discount": 1.5}, {"pixel_proprio": 1},
+                {"goal_distance_min": 2.0, "goal_distance_max": 1.0},
                 {"yaw_tolerance": 0.0}, {"reward_type": "shaped"}, {"pixel_scale": "big"}):
         with pytest.raises(ConfigError):
             EnvConfig.from_kwargs(bad)
