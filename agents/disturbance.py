@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from planners.expert import ReloPushExpert
+from agents.expert import ReloPushExpert
 from relopush_gym.geometry import to_world
 
 

@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.disturbance import Disturbance, Knocker
+from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
 from planners.config import PlannerConfig
-from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
 
 __all__ = ["REQUIRED_FIELDS", "Disturbance", "EpisodeMetrics", "EpisodeTrace", "EvalSpec",
            "evaluate", "run_episode"]

@@ -15,12 +15,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
-from planners.episode import EpisodeState, Mover
-from planners.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 from planners.plan import SegmentKind
-from planners.push_graph import EdgeBatch, EdgeMotion, PushGraph, Repair
-from planners.push_poses import vertex_poses
-from planners.relopush import GraphPlanner, Option, ReloPushPlanner
+from planners.relopush.episode import EpisodeState, Mover
+from planners.relopush.planner import GraphPlanner, Option, ReloPushPlanner
+from planners.relopush.push_graph import EdgeBatch, EdgeMotion, PushGraph, Repair
+from planners.relopush.push_poses import vertex_poses
+from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

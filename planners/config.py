@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 from relopush_gym.validation import require_finite
 
 if TYPE_CHECKING:  # hybrid_astar imports numba kernels; keep this module cheap to import
-    from planners.hybrid_astar import HybridAStarConfig
+    from planners.search.config import HybridAStarConfig
 
 
 @dataclass(frozen=True, slots=True)

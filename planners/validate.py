@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
 from planners.plan import Plan, Segment
-from planners.push_poses import box_ahead, contact_offset, delivered_mask
+from planners.relopush.push_poses import box_ahead, contact_offset, delivered_mask
 from relopush_gym.geometry import wrap_to_pi, yaw_error_mod
 from relopush_gym.scenario import Scenario
 

@@ -21,9 +21,9 @@ from pathlib import Path
 from tqdm import tqdm
 
 from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec, evaluate
+from agents.expert import expert_config
 from agents.summary import EvalSummary, summarize
 from planners import PLANNER_NAMES
-from planners.expert import expert_config
 
 
 def add_expert_arguments(parser: argparse.ArgumentParser) -> None:

@@ -18,10 +18,10 @@ from collections.abc import Callable
 import numpy as np
 from tqdm import tqdm
 
-from planners import dubins, ompl_adapter
-from planners.collision import CollisionWorld, Footprint
 from planners.config import PlannerConfig
-from planners.hybrid_astar import HybridAStar, HybridAStarConfig, warm_up
+from planners.geometry import dubins, ompl_adapter
+from planners.geometry.collision import CollisionWorld, Footprint
+from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, warm_up
 from relopush_gym.benchmark import Machine
 from relopush_gym.geometry import offset_poses
 from relopush_gym.instances import load_instances, paper_instance_path

@@ -21,7 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.evaluation import EpisodeTrace, run_episode
-from planners.expert import ReloPushExpert, execution_planner, expert_config
+from agents.expert import ReloPushExpert, execution_planner, expert_config
 from scripts.eval_cmd import add_expert_arguments, machine, resolve_instances
 
 PUSH_RGB = (220, 60, 40)

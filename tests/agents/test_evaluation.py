@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import relopush_gym  # noqa: F401  (registers the envs)
+from agents import ReloPushExpert
 from agents.evaluation import (
     REQUIRED_FIELDS,
     EpisodeMetrics,
@@ -18,7 +19,6 @@ from agents.evaluation import (
     run_episode,
 )
 from agents.summary import summarize
-from planners.expert import ReloPushExpert
 from relopush_gym.instances import paper_instance_path
 
 
@@ -82,8 +82,8 @@ def test_bad_evaluation_requests_are_rejected() -> None:
 
 
 def test_knocked_box_closed_loop_recovers_open_loop_does_not() -> None:
+    from agents import ExpertConfig
     from agents.evaluation import Disturbance
-    from planners.expert import ExpertConfig
 
     env = gym.make("ReloPush-m3-v0")
     closed = run_episode(env, ReloPushExpert(env), seed=0, disturbance=Disturbance()).metrics

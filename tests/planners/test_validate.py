@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planners.plan import Plan, Segment, SegmentKind, compute_metrics
-from planners.push_poses import box_ahead, straight_poses
+from planners.relopush.push_poses import box_ahead, straight_poses
 from planners.validate import validate_plan
 from relopush_gym.scenario import Placement, Scenario
 

@@ -2,8 +2,8 @@ from __future__ import annotations
 
 import re
 
-from planners.collision import Footprint
-from planners.hybrid_astar import HybridAStar, HybridAStarConfig
+from planners.geometry.collision import Footprint
+from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig
 from relopush_gym.specs import CarSpec
 from scripts import geometry_bench as G
 

@@ -1,0 +1,95 @@
+"""Settings and live counters of the ReloPush expert (``agents.expert``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from agents.expert.tracker import TrackerConfig
+from planners.plan import PlanFailure
+from relopush_gym.validation import require_finite
+
+
+@dataclass(frozen=True, slots=True)
+class ExpertConfig:
+    """Closed-loop settings of :class:`ReloPushExpert`.
+
+    Attributes:
+        tracker: Path tracker settings.
+        planner_margin: Obstacle inflation [m] of the planner the expert builds by default.
+            Plans with zero clearance brush boxes when executed; 3 cm removed every such
+            incident on the paper instances (docs/expert.md).
+        planner_wall_margin: Wall clearance [m] asked of the first plan; when that plan
+            fails (a goal fitted just inside a wall cannot meet it), the expert re-plans
+            without it, and at last without any margin (``planning.execution_planner``).
+        time_budget_s: Planning budget per plan call [s].
+        contact_gap: The box counts as off the bumper when it is this far ahead of contact [m].
+        contact_lateral: ... or this far sideways from the bumper's centre [m].
+        drift_tolerance: Re-plan when a pushed box is this far from its planned pose [m].
+        bystander_tolerance: Re-plan when a box not being pushed moved this far [m].
+        yaw_tolerance: ... or turned this far (modulo 90 degrees), and count a contact loss
+            when a pushed box turns this far on the bumper relative to the plan [rad].
+        retreat: How far to back off before a re-plan that interrupts a push [m].
+        settle_step: Boxes count as at rest when none moved more than this in a step [m].
+        settle_time_s: Longest wait for the boxes to come to rest before a re-plan [s].
+        max_replans: Give up (stop the car) after this many re-plans in one episode.
+        closed_loop: Re-plan on the triggers above. False runs the first plan open loop, as
+            the paper's robot did; contact losses are still counted (once per push).
+    """
+
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    planner_margin: float = 0.03
+    planner_wall_margin: float = 0.02
+    time_budget_s: float = 10.0
+    contact_gap: float = 0.03
+    contact_lateral: float = 0.06
+    drift_tolerance: float = 0.08
+    bystander_tolerance: float = 0.03
+    yaw_tolerance: float = math.radians(6.0)
+    retreat: float = 0.2
+    settle_step: float = 5e-4
+    settle_time_s: float = 2.0
+    max_replans: int = 8
+    closed_loop: bool = True
+
+    def __post_init__(self) -> None:
+        require_finite(self, ("time_budget_s", "contact_gap", "contact_lateral",
+                              "drift_tolerance", "bystander_tolerance", "yaw_tolerance",
+                              "retreat", "settle_step", "settle_time_s"))
+        require_finite(self, ("planner_margin", "planner_wall_margin"), strict=False)
+        if self.max_replans < 0:
+            raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
+
+
+@dataclass(slots=True)
+class ExecutionStats:
+    """Live counters of one episode (reset at every new episode).
+
+    Attributes:
+        n_replans: Plan calls after the first one.
+        n_contact_losses: Times a box left the bumper during a push.
+        planning_time_s: Sum of the planning times of every plan call [s].
+        max_box_error_m: Largest distance of a pushed box from its planned pose [m].
+        replan_reasons: Why each re-plan happened ("contact", "drift", "bystander", "goal").
+        failure: The planner's failure that stopped the expert, if any.
+    """
+
+    n_replans: int = 0
+    n_contact_losses: int = 0
+    planning_time_s: float = 0.0
+    max_box_error_m: float = 0.0
+    replan_reasons: list[str] = field(default_factory=list)
+    failure: PlanFailure | None = None
+
+
+def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
+                  planner_margin: float = 0.03, cruise_speed: float | None = None,
+                  closed_loop: bool = True) -> ExpertConfig:
+    """An :class:`ExpertConfig` from the command-line knobs (one cruise speed if given)."""
+    tracker = TrackerConfig()
+    if cruise_speed is not None:
+        tracker = replace(tracker, push_speed=cruise_speed, free_speed=cruise_speed,
+                          reverse_speed=cruise_speed)
+    return ExpertConfig(tracker=tracker, planner_margin=planner_margin,
+                        time_budget_s=time_budget_s, max_replans=max_replans,
+                        closed_loop=closed_loop)

@@ -1,0 +1,65 @@
+"""How the expert gets its plans: the :class:`Planner` protocol and the execution planner.
+
+The expert plans with clearance first (obstacle and wall margins) and falls back to the plain
+planner, so it never solves fewer instances than the planner does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+from agents.expert.config import ExpertConfig
+from planners.plan import Plan, PlanFailure
+from relopush_gym.scenario import Scenario
+
+
+class Planner(Protocol):
+    """Anything with the planners' ``plan(scenario, time_budget_s)`` method."""
+
+    def plan(self, scenario: Scenario, time_budget_s: float = ...) -> Plan | PlanFailure:
+        """Plan a scenario."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class FallbackPlanner:
+    """Try planners in order; the first success wins. Failed attempts' time is added on.
+
+    Attributes:
+        planners: The planners, strictest first.
+    """
+
+    planners: tuple[Planner, ...]
+
+    def plan(self, scenario: Scenario, time_budget_s: float = 10.0) -> Plan | PlanFailure:
+        """The first successful plan, or the last failure (planning times summed)."""
+        spent, result = 0.0, None
+        for planner in self.planners:
+            result = planner.plan(scenario, time_budget_s=time_budget_s)
+            if isinstance(result, PlanFailure):
+                spent += result.planning_time_s
+                continue
+            metrics = replace(result.metrics,
+                              planning_time_s=result.metrics.planning_time_s + spent)
+            return replace(result, metrics=metrics)
+        assert isinstance(result, PlanFailure)
+        return replace(result, planning_time_s=spent)
+
+
+def execution_planner(name: str, config: ExpertConfig) -> Planner:
+    """The planner ``name`` set up for execution: clearance first, the plain planner last.
+
+    Tries, in order: obstacles inflated by ``planner_margin`` with walls ``planner_wall_margin``
+    away; the same without the wall margin; the planner's own defaults (no margins), so the
+    expert never solves fewer instances than the planner does.
+    """
+    from planners import make_planner  # lazy: the planner pulls in numba kernels
+    from planners.config import PlannerConfig
+
+    margins = [(config.planner_margin, config.planner_wall_margin),
+               (config.planner_margin, 0.0), (0.0, 0.0)]
+    unique = list(dict.fromkeys(margins))
+    planners = tuple(make_planner(name, PlannerConfig(obstacle_margin=o, wall_margin=w))
+                     for o, w in unique)
+    return planners[0] if len(planners) == 1 else FallbackPlanner(planners)

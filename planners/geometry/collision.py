@@ -1,0 +1,215 @@
+"""Exact footprint collision checks against oriented box squares and the workspace walls.
+
+A :class:`Footprint` is a union of rectangles fixed in the robot's rear-axle frame (the car,
+optionally with the pushed box at the bumper). A :class:`CollisionWorld` holds the walls and
+the other boxes (as oriented squares, not points: a correction of the original's point
+obstacles) and answers batched queries through numba kernels with an exact separating-axis
+test. Touching counts as free; any strictly positive overlap is a collision.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planners.geometry import _collision_kernels as K
+from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+
+FloatArray = NDArray[np.float64]
+Rect = tuple[float, float, float, float]
+
+
+def check_poses(poses: ArrayLike, name: str = "poses") -> FloatArray:
+    """Return ``poses`` as a finite, C-contiguous float64 ``(N, 3)`` array.
+
+    Raises:
+        ValueError: wrong shape or any NaN/inf (checked before any kernel runs, because OMPL
+            and the kernels would otherwise return garbage silently).
+    """
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return np.ascontiguousarray(p)
+
+
+@dataclass(frozen=True, slots=True)
+class Footprint:
+    """A union of rectangles ``(x_min, x_max, y_min, y_max)`` [m] in the rear-axle frame."""
+
+    rects: tuple[Rect, ...]
+
+    def __post_init__(self) -> None:
+        if not self.rects:
+            raise ValueError("Footprint needs at least one rectangle")
+        for r in self.rects:
+            if len(r) != 4 or not all(math.isfinite(v) for v in r):
+                raise ValueError(f"Footprint rectangle must be 4 finite numbers, got {r!r}")
+            if r[1] <= r[0] or r[3] <= r[2]:
+                raise ValueError(f"Footprint rectangle has no area: {r!r}")
+
+    @classmethod
+    def car(cls, car: CarSpec, margin: float = 0.0) -> Footprint:
+        """The car body ``x in [-back, front]``, ``|y| <= width/2``, grown by ``margin`` [m]."""
+        hw = car.half_width + margin
+        return cls(((-car.back - margin, car.front + margin, -hw, hw),))
+
+    @classmethod
+    def pushing(cls, car: CarSpec, box: BoxSpec, margin: float = 0.0) -> Footprint:
+        """The car plus the pushed box square just ahead of the bumper, grown by ``margin``."""
+        hb = box.size / 2.0 + margin
+        body = cls.car(car, margin).rects[0]
+        front = (car.front - margin, car.front + box.size + margin, -hb, hb)
+        return cls((body, front))
+
+    def as_array(self) -> FloatArray:
+        """The rectangles as a ``(R, 4)`` float64 array (kernel layout)."""
+        return np.asarray(self.rects, dtype=np.float64).reshape(-1, 4)
+
+    @property
+    def reach(self) -> float:
+        """Largest distance [m] from the rear axle to any footprint point."""
+        a = self.as_array()
+        return float(np.max(np.hypot(np.abs(a[:, :2]).max(1), np.abs(a[:, 2:]).max(1))))
+
+
+@dataclass(frozen=True, eq=False)
+class CollisionWorld:
+    """Walls plus box obstacles, queried with a :class:`Footprint`.
+
+    Attributes:
+        workspace: The walled rectangle ``[0, width] x [0, height]`` [m].
+        obstacles: ``(M, 3)`` box centre poses [m, m, rad] (stored read-only).
+        box_size: Side of each obstacle square [m].
+        wall_margin: The footprint must stay this far inside the walls [m].
+        obstacle_margin: Each obstacle square grows by this much on every side [m].
+    """
+
+    workspace: Workspace
+    obstacles: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    box_size: float = 0.15
+    wall_margin: float = 0.0
+    obstacle_margin: float = 0.0
+    _obs: FloatArray = field(init=False, repr=False)
+    _bounds: FloatArray = field(init=False, repr=False)
+    _none_skipped: NDArray[np.bool_] = field(init=False, repr=False)
+    _args: dict[Footprint, tuple[FloatArray, FloatArray]] = field(
+        init=False, repr=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("CollisionWorld.obstacles contains NaN or inf")
+        for name in ("box_size", "wall_margin", "obstacle_margin"):
+            v = getattr(self, name)
+            if not math.isfinite(v) or v < 0.0:
+                raise ValueError(f"CollisionWorld.{name} must be finite and >= 0, got {v!r}")
+        if self.box_size <= 0.0:
+            raise ValueError("CollisionWorld.box_size must be > 0")
+        obs.setflags(write=False)
+        object.__setattr__(self, "obstacles", obs)
+        half = self.box_size / 2.0 + self.obstacle_margin
+        packed = np.column_stack([obs[:, :2], np.cos(obs[:, 2]), np.sin(obs[:, 2]),
+                                  np.full(len(obs), half)])
+        object.__setattr__(self, "_obs", np.ascontiguousarray(packed))
+        m, ws = self.wall_margin, self.workspace
+        object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m]))
+        object.__setattr__(self, "_none_skipped", np.zeros(len(obs), dtype=np.bool_))
+
+    @property
+    def n_obstacles(self) -> int:
+        """Number of obstacle boxes."""
+        return int(self.obstacles.shape[0])
+
+    def without(self, indices: ArrayLike) -> CollisionWorld:
+        """A copy with the obstacles at ``indices`` removed (e.g. the pushed box)."""
+        idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
+        if idx.size and (idx.min() < -self.n_obstacles or idx.max() >= self.n_obstacles):
+            raise ValueError(f"obstacle index out of range 0..{self.n_obstacles - 1}: {idx}")
+        keep = np.ones(self.n_obstacles, dtype=bool)
+        keep[idx] = False
+        return self._replace(self.obstacles[keep])
+
+    def with_obstacles(self, poses: ArrayLike) -> CollisionWorld:
+        """A copy with extra obstacle boxes ``(k, 3)`` appended (new indices at the end)."""
+        extra = check_poses(poses, "obstacle poses")
+        return self._replace(np.vstack([self.obstacles, extra]))
+
+    def _replace(self, obstacles: FloatArray) -> CollisionWorld:
+        return CollisionWorld(self.workspace, obstacles, self.box_size, self.wall_margin,
+                              self.obstacle_margin)
+
+    def kernel_args(
+        self, footprint: Footprint
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``(rects, radii, obs, bounds)`` in the kernels' layout (``_collision_kernels``).
+
+        Cached per footprint (the world is immutable), so repeated queries pay no setup.
+        """
+        hit = self._args.get(footprint)
+        if hit is None:
+            rects = footprint.as_array()
+            hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
+            half = self.box_size / 2.0 + self.obstacle_margin
+            lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
+            radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
+                                     0.5 * (rects[:, 2] + rects[:, 3]), lim])
+            hit = (rects, np.ascontiguousarray(radii))
+            self._args[footprint] = hit
+        return hit[0], hit[1], self._obs, self._bounds
+
+    def _skip(self, ignore: ArrayLike | None) -> NDArray[np.bool_]:
+        if ignore is None:
+            return self._none_skipped
+        skip = np.zeros(self.n_obstacles, dtype=np.bool_)
+        idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
+        idx = idx[idx >= 0]
+        if idx.size and idx.max() >= self.n_obstacles:
+            raise ValueError(f"ignore index out of range 0..{self.n_obstacles - 1}: {idx}")
+        skip[idx] = True
+        return skip
+
+    def poses_free(
+        self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
+    ) -> NDArray[np.bool_]:
+        """Per pose: inside the walls (less ``wall_margin``) and clear of every obstacle.
+
+        Args:
+            poses: ``(N, 3)`` or ``(3,)`` rear-axle poses.
+            footprint: The body to place at each pose.
+            ignore: Optional obstacle indices to treat as absent (-1 entries are skipped).
+
+        Returns:
+            ``(N,)`` bool, True = free.
+        """
+        p = check_poses(poses)
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        out: NDArray[np.bool_] = K.poses_free_kernel(p, rects, radii, obs, self._skip(ignore),
+                                                     bounds)
+        return out
+
+    def first_collision(
+        self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
+    ) -> int:
+        """Index of the first non-free pose along ``poses``, or -1 if all are free."""
+        p = check_poses(poses)
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        return int(K.first_collision_kernel(p, rects, radii, obs, self._skip(ignore), bounds))
+
+    def path_free(
+        self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
+    ) -> bool:
+        """Whether every pose of ``poses`` is free.
+
+        Checks every 4th pose (and the last) before the others, so a collision along a densely
+        sampled path is found about 4x sooner than by :meth:`first_collision`.
+        """
+        p = check_poses(poses)
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))

@@ -1,0 +1,224 @@
+"""Motion building shared by all planners: the live world state and verified segments.
+
+:class:`EpisodeState` is the mutable world while a plan is assembled (box poses, robot pose,
+segments so far); :class:`Mover` appends motions to it after checking each against the live
+world, so every stored segment is collision free when it is added. A failed check raises
+:class:`MotionFailed`; the caller restores a :meth:`EpisodeState.copy` and crosses the option
+out. Exceeding the deadline raises :class:`BudgetExceeded`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planners.config import PlannerConfig
+from planners.geometry.collision import CollisionWorld, Footprint
+from planners.plan import FailureReason, Segment, SegmentKind
+from planners.relopush.push_poses import axle_behind, box_ahead, contact_offset, straight_poses
+from planners.search.hybrid_astar import (
+    HybridAStar,
+    HybridAStarConfig,
+    HybridAStarResult,
+    SearchStatus,
+)
+from relopush_gym.geometry import to_local, wrap_to_pi
+from relopush_gym.scenario import Scenario
+
+FloatArray = NDArray[np.float64]
+
+
+class MotionFailed(Exception):  # noqa: N818 - a control-flow signal, not an error for users
+    """A motion could not be built; ``reason`` classifies it for the final PlanFailure."""
+
+    def __init__(self, reason: FailureReason, detail: str) -> None:
+        super().__init__(detail)
+        self.reason = reason
+        self.detail = detail
+
+
+class BudgetExceeded(Exception):  # noqa: N818
+    """The planning deadline passed."""
+
+
+@dataclass
+class EpisodeState:
+    """The world while a plan is assembled (mutable; snapshot with :meth:`copy`)."""
+
+    boxes: FloatArray
+    robot: FloatArray
+    delivered: NDArray[np.bool_]
+    segments: list[Segment] = field(default_factory=list)
+    tail: FloatArray | None = None
+    order: list[str] = field(default_factory=list)
+
+    def copy(self) -> EpisodeState:
+        """An independent snapshot (segments are immutable and shared)."""
+        tail = None if self.tail is None else self.tail.copy()
+        return EpisodeState(self.boxes.copy(), self.robot.copy(), self.delivered.copy(),
+                            list(self.segments), tail, list(self.order))
+
+
+def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:
+    """Whether two poses agree in position [m] and yaw [rad] within ``tol``."""
+    return bool(np.hypot(a[0] - b[0], a[1] - b[1]) <= tol
+                and abs(float(wrap_to_pi(a[2] - b[2]))) <= tol)
+
+
+def motion_directions(path: FloatArray) -> NDArray[np.int8]:
+    """Per-step driving direction (+1/-1) of ``path`` from its geometry; last entry repeated."""
+    if len(path) < 2:
+        return np.ones(len(path), dtype=np.int8)
+    d = np.diff(path[:, :2], axis=0)
+    along = d[:, 0] * np.cos(path[:-1, 2]) + d[:, 1] * np.sin(path[:-1, 2])
+    step = np.where(along < 0.0, -1, 1).astype(np.int8)
+    return np.append(step, step[-1]).astype(np.int8)
+
+
+def reach_search(config: PlannerConfig) -> HybridAStar:
+    """The free-driving Hybrid A* of ``config`` (reverse allowed, radius ``r_free``)."""
+    hcfg = config.hybrid_astar or HybridAStarConfig(
+        turning_radius=config.r_free, time_budget_s=config.reach_time_s,
+        max_expansions=config.reach_expansions)
+    return HybridAStar(hcfg)
+
+
+class Mover:
+    """Builds verified motions in one scenario under one deadline."""
+
+    def __init__(self, scenario: Scenario, config: PlannerConfig, deadline: float,
+                 reach: HybridAStar | None = None) -> None:
+        self.scenario, self.config, self.deadline = scenario, config, deadline
+        self.offset = contact_offset(scenario.car, scenario.box_spec)
+        self.car_fp = Footprint.car(scenario.car)
+        self.push_fp = Footprint.pushing(scenario.car, scenario.box_spec)
+        self.reach = reach or reach_search(config)
+        self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
+
+    def _released(self, state: EpisodeState, world: CollisionWorld) -> list[int]:
+        """Boxes the car backs away from; the retreat check ignores them.
+
+        They may be inflated by ``obstacle_margin``, and reversing away from them cannot hit
+        them. After a push that is the pushed box. At the start of a plan (a mid-episode re-plan)
+        the car may touch boxes ahead of it; it then backs straight out first.
+        """
+        last = state.segments[-1] if state.segments else None
+        if last is not None and last.pushing:
+            return [self._index(last.box)]
+        if state.tail is not None or world.poses_free(state.robot, self.car_fp)[0]:
+            return []
+        local = to_local(state.robot, state.boxes[:, :2])[0]
+        ahead = [k for k in range(len(state.boxes)) if local[k, 0] > 0.0
+                 and not world.poses_free(state.robot, self.car_fp,
+                                          ignore=np.delete(np.arange(len(state.boxes)), k))[0]]
+        state.tail = straight_poses(state.robot, -self.config.retreat,
+                                    self.config.sample_step)[::-1]
+        return ahead
+
+    def _index(self, name: str | None) -> int:
+        """Scenario index of the box called ``name``."""
+        return [b.name for b in self.scenario.boxes].index(str(name))
+
+    def check_time(self) -> None:
+        """Raise :class:`BudgetExceeded` once the deadline has passed."""
+        if time.perf_counter() > self.deadline:
+            raise BudgetExceeded
+
+    def world(self, boxes: FloatArray) -> CollisionWorld:
+        """Walls plus every box at ``boxes`` as obstacles."""
+        c = self.config
+        return CollisionWorld(self.scenario.workspace, boxes, self.scenario.box_spec.size,
+                              c.wall_margin, c.obstacle_margin)
+
+    def contact(self, centre_xy: FloatArray, heading: float) -> FloatArray:
+        """Rear-axle pose pushing a box at ``centre_xy`` along ``heading``."""
+        v = np.array([centre_xy[0], centre_xy[1], heading])
+        return axle_behind(v, self.offset)[0]
+
+    def _retreat(self, state: EpisodeState) -> FloatArray:
+        """Reverse along the last forward motion by ``config.retreat`` (poses from the robot)."""
+        assert state.tail is not None
+        back = state.tail[::-1]
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(back[:, :2], axis=0).T))])
+        n = int(np.searchsorted(arc, self.config.retreat - 1e-12)) + 1
+        return back[: min(n, len(back))].copy()
+
+    def plan_reach(self, start: FloatArray, goal: FloatArray, boxes: FloatArray,
+                   fp: Footprint | None = None, planner: HybridAStar | None = None
+                   ) -> HybridAStarResult:
+        """One Hybrid A* query; a budget stop after the deadline raises BudgetExceeded.
+
+        Results are memoised per plan: restarts and backtracks re-ask the same queries.
+        """
+        self.check_time()
+        search, body = planner or self.reach, fp or self.car_fp
+        key = (start.tobytes(), goal.tobytes(), boxes.tobytes(), id(search), body.rects)
+        if key in self._memo:
+            return self._memo[key]
+        res = search.plan(start, goal, self.world(boxes), body, deadline=self.deadline)
+        if res.status is SearchStatus.BUDGET_EXCEEDED and time.perf_counter() > self.deadline:
+            raise BudgetExceeded
+        self._memo[key] = res
+        return res
+
+    def approach(self, state: EpisodeState, box: int, contact: FloatArray) -> None:
+        """Drive to ``contact`` (retreat, Hybrid A* to the standoff pose, straight push-in)."""
+        if same_pose(state.robot, contact):
+            return
+        parts, start = [], state.robot
+        world = self.world(state.boxes)
+        released = self._released(state, world)
+        if state.tail is not None:
+            back = self._retreat(state)
+            if len(back) > 1 and not world.path_free(back[1:], self.car_fp, ignore=released):
+                raise MotionFailed(FailureReason.APPROACH_FAILED, "retreat blocked")
+            parts.append(back)
+            start = back[-1]
+        pre = axle_behind(contact, self.config.standoff)[0]
+        res = self.plan_reach(start, pre, state.boxes)
+        if res.status is not SearchStatus.FOUND:
+            raise MotionFailed(FailureReason.APPROACH_FAILED,
+                               f"Hybrid A* {res.status.name} reaching {np.round(pre, 3)}")
+        reach = np.asarray(res.path, dtype=np.float64).copy()
+        reach[0], reach[-1] = start, pre
+        push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
+        # driving straight at the target face cannot hit the target (it may be inflated)
+        if not world.path_free(push_in, self.car_fp, ignore=[box]):
+            raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
+        parts += [reach, push_in]
+        path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
+        self._append(state, Segment(SegmentKind.APPROACH, self.scenario.boxes[box].name, path,
+                                    motion_directions(path), False))
+        state.tail = push_in
+
+    def push(self, state: EpisodeState, box: int, kind: SegmentKind, path: FloatArray) -> None:
+        """Push ``box`` along the rear-axle ``path`` (starting at the robot, box at the bumper)."""
+        self.check_time()
+        if not same_pose(state.robot, path[0], 1e-6):
+            raise MotionFailed(FailureReason.NO_SOLUTION, "push does not start at the robot")
+        path = path.copy()
+        path[0] = state.robot
+        if not self.world(state.boxes).path_free(path, self.push_fp, ignore=[box]):
+            raise MotionFailed(FailureReason.NO_PUSH_EDGE, f"push of box {box} collides")
+        box_path = box_ahead(path, self.offset)
+        self._append(state, Segment(kind, self.scenario.boxes[box].name, path,
+                                    np.ones(len(path), dtype=np.int8), True, box_path))
+        state.boxes[box] = box_path[-1]
+        tail = path if state.tail is None else np.concatenate([state.tail, path[1:]])
+        state.tail = tail[-64:]
+
+    def straight_push(self, state: EpisodeState, box: int, kind: SegmentKind,
+                      heading: float, distance: float) -> None:
+        """Approach ``box`` along ``heading`` and push it straight ``distance`` [m]."""
+        start = self.contact(state.boxes[box, :2], heading)
+        self.approach(state, box, start)
+        path = straight_poses(start, distance, self.config.sample_step)
+        self.push(state, box, kind, path)
+
+    @staticmethod
+    def _append(state: EpisodeState, seg: Segment) -> None:
+        state.segments.append(seg)
+        state.robot = seg.path[-1].copy()

@@ -1,0 +1,279 @@
+"""The push-traversability (PT) graph of one planning round and its shortest paths.
+
+Vertices are box-centre pushing poses: 4 per remaining box and 4 per remaining box's
+assigned goal (goals already filled get none). A directed edge u -> v means "push the box
+from u to v": the rear axle follows the Dubins curve at ``r_push`` from the contact pose of
+u to the contact pose of v, and the edge exists when the whole pushing footprint (car + box)
+stays inside the walls and clear of every box but the pushed one and the target one.
+Invalid edges may be repaired by a planner-specific callback (ReloPush: prerelocation; NPR:
+a Hybrid A* push). All-pairs shortest paths come from one vectorised Floyd-Warshall pass
+(at most 64 vertices), reused for every cost matrix.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planners.geometry.collision import CollisionWorld, Footprint
+from planners.geometry.dubins import edges_free
+from planners.relopush.push_poses import axle_behind, vertex_poses
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True, slots=True)
+class PreRelocation:
+    """A straight relocation push before an edge: heading [rad], distance [m], new centre."""
+
+    heading: float
+    distance: float
+    centre: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class EdgeMotion:
+    """How an edge is driven: rear-axle ``q0 -> q1``, optionally after a prerelocation.
+
+    ``path`` is an explicit rear-axle path (NPR's Hybrid A* push); ``None`` means the Dubins
+    curve at ``r_push`` from ``q0`` to ``q1``. ``blockers`` are boxes (scenario indices) lying
+    across the curve that must be pushed aside first (see :func:`through_blockers`).
+    """
+
+    q0: FloatArray
+    q1: FloatArray
+    length: float
+    prereloc: PreRelocation | None = None
+    path: FloatArray | None = None
+    blockers: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class EdgeBatch:
+    """The candidate edges of a round: vertex indices, rear-axle endpoints, ignore lists."""
+
+    src: IntArray
+    dst: IntArray
+    q0: FloatArray
+    q1: FloatArray
+    ignore: IntArray
+
+
+#: (graph, batch, indices of invalid edges) -> {edge index: EdgeMotion}
+Repair = Callable[["PushGraph", EdgeBatch, IntArray], dict[int, EdgeMotion]]
+
+
+@dataclass
+class PushGraph:
+    """One round's PT graph over the remaining boxes ``remaining`` (scenario indices).
+
+    Vertex ``4 r + k`` is side k of ``remaining[r]``; vertex ``4 m + 4 r + k`` is side k of
+    its goal. ``owner[v]`` is the box (scenario index) a vertex belongs to.
+    """
+
+    remaining: IntArray
+    vertices: FloatArray
+    owner: IntArray
+    is_goal: NDArray[np.bool_]
+    offset: float
+    weight: FloatArray = field(init=False)
+    motions: dict[tuple[int, int], EdgeMotion] = field(default_factory=dict)
+    dist: FloatArray = field(init=False)
+    nxt: IntArray = field(init=False)
+    approachable: NDArray[np.bool_] = field(init=False)
+
+    def __post_init__(self) -> None:
+        v = len(self.vertices)
+        self.weight = np.full((v, v), np.inf)
+        self.approachable = np.ones(v, dtype=bool)
+
+    @property
+    def m(self) -> int:
+        """Number of remaining boxes."""
+        return int(len(self.remaining))
+
+    def box_vertex(self, r: int, k: int) -> int:
+        """Vertex of side ``k`` of ``remaining[r]``."""
+        return 4 * r + k
+
+    def goal_vertex(self, r: int, k: int) -> int:
+        """Vertex of side ``k`` of the goal of ``remaining[r]``."""
+        return 4 * self.m + 4 * r + k
+
+    def add(self, u: int, v: int, motion: EdgeMotion) -> None:
+        """Add (or improve) edge ``u -> v``."""
+        if motion.length < self.weight[u, v]:
+            self.weight[u, v] = motion.length
+            self.motions[(u, v)] = motion
+
+    def solve(self) -> None:
+        """All-pairs shortest paths (Floyd-Warshall, vectorised over one pivot at a time)."""
+        d = self.weight.copy()
+        n = len(d)
+        np.fill_diagonal(d, 0.0)
+        nxt = np.where(np.isfinite(self.weight), np.arange(n)[None, :], -1)
+        np.fill_diagonal(nxt, np.arange(n))
+        for k in range(n):
+            via = d[:, k:k + 1] + d[k:k + 1, :]
+            better = via < d
+            d = np.where(better, via, d)
+            nxt = np.where(better, nxt[:, k:k + 1], nxt)
+        self.dist, self.nxt = d, nxt
+
+    def _first_hops(self, u: int) -> tuple[IntArray, FloatArray]:
+        """Targets and weights of the edges that can START a delivery from vertex ``u``.
+
+        A plain first edge needs the car to stand ``standoff`` behind ``u``
+        (``approachable``); a prerelocation edge starts elsewhere, its start was checked.
+        """
+        targets = np.flatnonzero(np.isfinite(self.weight[u]))
+        ok = [bool(self.approachable[u]) or self.motions[(u, int(t))].prereloc is not None
+              for t in targets]
+        t = targets[np.asarray(ok, dtype=bool)] if len(targets) else targets
+        return t.astype(np.int64), self.weight[u, t]
+
+    def cost_matrix(self, r: int) -> FloatArray:
+        """``(4, 4)`` delivery costs from the sides of ``remaining[r]`` to its goal's sides."""
+        cols = np.array([self.goal_vertex(r, k) for k in range(4)], dtype=np.int64)
+        out = np.full((4, 4), np.inf)
+        for i in range(4):
+            t, w = self._first_hops(self.box_vertex(r, i))
+            if len(t):
+                out[i] = (w[:, None] + self.dist[t[:, None], cols[None, :]]).min(axis=0)
+        return out
+
+    def delivery_path(self, r: int, i: int, j: int) -> list[int]:
+        """Vertices of the cheapest delivery from side ``i`` of ``remaining[r]`` to side ``j``."""
+        u, goal = self.box_vertex(r, i), self.goal_vertex(r, j)
+        t, w = self._first_hops(u)
+        if not len(t):
+            return []
+        total = w + self.dist[t, goal]
+        k = int(np.argmin(total))
+        return [u] + self.path(int(t[k]), goal) if np.isfinite(total[k]) else []
+
+    def path(self, u: int, v: int) -> list[int]:
+        """Vertex sequence of the shortest path ``u -> v`` (empty when unreachable)."""
+        if not np.isfinite(self.dist[u, v]):
+            return []
+        out = [u]
+        while u != v:
+            u = int(self.nxt[u, v])
+            out.append(u)
+        return out
+
+
+def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray
+                   ) -> tuple[FloatArray, IntArray, NDArray[np.bool_]]:
+    """Vertices, owners and goal flags of a round (box sides first, then goal sides).
+
+    ``goal_sides`` are the ``(4 N, 3)`` arrival vertices of every box's goal (already fitted
+    inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`).
+    """
+    rows = (4 * remaining[:, None] + np.arange(4)[None]).ravel()
+    verts = np.vstack([vertex_poses(boxes[remaining]), goal_sides[rows]])
+    owner = np.tile(np.repeat(remaining, 4), 2)
+    is_goal = np.repeat([False, True], 4 * len(remaining))
+    return verts, owner.astype(np.int64), is_goal
+
+
+def edge_batch(graph: PushGraph) -> EdgeBatch:
+    """All candidate edges: every ordered pair of distinct boxes, every box -> every goal.
+
+    Box -> goal edges are needed for every remaining goal, not only the box's own: a path
+    ``Y -> X -> goal(Y)`` ends with an edge from a vertex of X. Goals already filled get no
+    vertices (the original added them and checked edges into them: wasted work).
+    """
+    m = graph.m
+    r = np.arange(m)
+    ra, rb = np.meshgrid(r, r, indexing="ij")
+    pairs = np.column_stack([ra.ravel(), rb.ravel()])
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    k = np.arange(4)
+    ki, kj = [a.ravel() for a in np.meshgrid(k, k, indexing="ij")]
+    src_bb = (4 * pairs[:, :1] + ki[None]).ravel()
+    dst_bb = (4 * pairs[:, 1:] + kj[None]).ravel()
+    ga, gb = [a.ravel() for a in np.meshgrid(r, r, indexing="ij")]
+    src_bg = (4 * ga[:, None] + ki[None]).ravel()
+    dst_bg = (4 * m + 4 * gb[:, None] + kj[None]).ravel()
+    src = np.concatenate([src_bb, src_bg]).astype(np.int64)
+    dst = np.concatenate([dst_bb, dst_bg]).astype(np.int64)
+    tgt = np.where(graph.is_goal[dst], -1, graph.owner[dst])
+    ignore = np.column_stack([graph.owner[src], tgt]).astype(np.int64)
+    q0 = axle_behind(graph.vertices[src], graph.offset)
+    q1 = axle_behind(graph.vertices[dst], graph.offset)
+    return EdgeBatch(src, dst, q0, q1, ignore)
+
+
+def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: CollisionWorld,
+                     footprint: Footprint, r_push: float, step: float, penalty: float
+                     ) -> dict[int, EdgeMotion]:
+    """Invalid ``edges`` that become free when ONE more box of ``boxes`` is moved away.
+
+    An improvement beyond the paper (whose blockers are only boxes ON graph vertices): the
+    box across the curve becomes a blocker of the edge, relocated before the delivery; the
+    weight adds ``penalty`` [m] for that extra work. One batched kernel call per box.
+    """
+    out: dict[int, EdgeMotion] = {}
+    for k in boxes:
+        todo = np.array([e for e in edges if e not in out and k not in batch.ignore[e]],
+                        dtype=np.int64)
+        if len(todo) == 0:
+            continue
+        ign = np.column_stack([batch.ignore[todo], np.full(len(todo), k)])
+        free, length = edges_free(batch.q0[todo], batch.q1[todo], r_push, step, world,
+                                  footprint, ign)
+        for e, ln in zip(todo[free], length[free], strict=True):
+            out[int(e)] = EdgeMotion(batch.q0[e], batch.q1[e], float(ln) + penalty,
+                                     blockers=(int(k),))
+    return out
+
+
+def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
+                world: CollisionWorld, footprint: Footprint, r_push: float, step: float,
+                repair: Repair | None = None,
+                approach: tuple[Footprint, float] | None = None,
+                through: float | None = None) -> PushGraph:
+    """Build, check, repair and solve one round's PT graph.
+
+    Args:
+        boxes: ``(N, 3)`` current box poses (all boxes; the world holds them as obstacles).
+        goal_sides: ``(4 N, 3)`` arrival vertices of each box's goal.
+        remaining: Scenario indices of the boxes still to deliver.
+        offset: Rear axle -> box centre while pushing [m].
+        world: Walls and every box as obstacles (indices = scenario indices).
+        footprint: Car + box pushing footprint.
+        r_push: Push turning radius [m].
+        step: Collision-check spacing [m].
+        repair: Optional callback turning invalid edges into motions.
+        approach: ``(car footprint, standoff)``: mark box vertices whose approach pose
+            (``standoff`` behind contact) is blocked; they cannot start a plain delivery.
+        through: If given, the penalty [m] of edges that are free once one more remaining
+            box is moved away (:func:`through_blockers`).
+    """
+    verts, owner, is_goal = round_vertices(boxes, goal_sides, remaining)
+    graph = PushGraph(remaining, verts, owner, is_goal, offset)
+    if approach is not None:
+        graph.approachable = ~is_goal & world.poses_free(
+            axle_behind(verts, offset + approach[1]), approach[0])
+    batch = edge_batch(graph)
+    free, length = edges_free(batch.q0, batch.q1, r_push, step, world, footprint, batch.ignore)
+    for e in np.flatnonzero(free):
+        graph.add(int(batch.src[e]), int(batch.dst[e]),
+                  EdgeMotion(batch.q0[e], batch.q1[e], float(length[e])))
+    if repair is not None:
+        for k, motion in repair(graph, batch, np.flatnonzero(~free)).items():
+            graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
+    if through is not None:
+        left = np.array([e for e in np.flatnonzero(~free)
+                         if (int(batch.src[e]), int(batch.dst[e])) not in graph.motions],
+                        dtype=np.int64)
+        for k, motion in through_blockers(batch, left, remaining, world, footprint, r_push,
+                                          step, through).items():
+            graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
+    graph.solve()
+    return graph

@@ -1,0 +1,183 @@
+"""numba kernels of the Hybrid A* search (private): primitive checks and the grid heuristic."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planners.geometry._collision_kernels import pose_free
+from planners.geometry._dubins_kernels import wrap_pi
+
+
+@njit(cache=True)
+def expand_kernel(
+    px: float, py: float, th: float, prims: np.ndarray, rects: np.ndarray, radii: np.ndarray,
+    obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Check every motion primitive from one pose.
+
+    Args:
+        px: Start x [m].
+        py: Start y [m].
+        th: Start yaw [rad].
+        prims: ``(P, S, 3)`` body-frame samples of each primitive (the start excluded, the
+            end last), spaced at most the collision-check resolution apart.
+        rects: Footprint rectangles (layout of :mod:`planners._kernels`).
+        radii: Per-rect centre and reject radius.
+        obs: Packed obstacle squares.
+        skip: ``(M,)`` obstacles to ignore.
+        bounds: Wall bounds less the margin.
+
+    Returns:
+        ``(free (P,) bool, ends (P, 3) world end poses)``.
+    """
+    n_p, n_s = prims.shape[0], prims.shape[1]
+    free = np.empty(n_p, dtype=np.bool_)
+    ends = np.empty((n_p, 3))
+    c, s = math.cos(th), math.sin(th)
+    for p in range(n_p):
+        ok = True
+        for k in range(n_s):
+            lx, ly = prims[p, k, 0], prims[p, k, 1]
+            wx, wy = px + c * lx - s * ly, py + s * lx + c * ly
+            wth = th + prims[p, k, 2]
+            if not pose_free(wx, wy, wth, rects, radii, obs, skip, bounds):
+                ok = False
+                break
+        free[p] = ok
+        lx, ly = prims[p, n_s - 1, 0], prims[p, n_s - 1, 1]
+        ends[p, 0] = px + c * lx - s * ly
+        ends[p, 1] = py + s * lx + c * ly
+        ends[p, 2] = wrap_pi(th + prims[p, n_s - 1, 2])
+    return free, ends
+
+
+@njit(cache=True)
+def blocked_cells(
+    nx: int, ny: int, res: float, obs: np.ndarray, bounds: np.ndarray, r_free: float
+) -> np.ndarray:
+    """Cells ``(nx, ny)`` where no point can hold the rear axle (True = blocked).
+
+    A cell is blocked only when even its most favourable point lies within ``r_free`` (the
+    radius of the largest disk about the rear axle inside the footprint) of an obstacle
+    square or outside ``bounds`` shrunk by ``r_free``, so blocking never removes a feasible
+    rear-axle position: the grid distance stays a (near-)admissible heuristic. Each obstacle
+    only visits the cells of its own bounding window.
+    """
+    out = np.zeros((nx, ny), dtype=np.bool_)
+    slack = r_free - 0.5 * math.sqrt(2.0) * res
+    for i in range(nx):
+        cx = (i + 0.5) * res
+        for j in range(ny):
+            cy = (j + 0.5) * res
+            out[i, j] = (cx < bounds[0] + slack or cx > bounds[1] - slack
+                         or cy < bounds[2] + slack or cy > bounds[3] - slack)
+    if slack <= 0.0:
+        return out
+    for m in range(obs.shape[0]):
+        reach = obs[m, 4] * math.sqrt(2.0) + slack
+        i0, i1 = max(0, int((obs[m, 0] - reach) / res)), min(nx - 1, int((obs[m, 0] + reach) / res))
+        j0, j1 = max(0, int((obs[m, 1] - reach) / res)), min(ny - 1, int((obs[m, 1] + reach) / res))
+        for i in range(i0, i1 + 1):
+            dx = (i + 0.5) * res - obs[m, 0]
+            for j in range(j0, j1 + 1):
+                dy = (j + 0.5) * res - obs[m, 1]
+                lx = abs(obs[m, 2] * dx + obs[m, 3] * dy) - obs[m, 4]
+                ly = abs(-obs[m, 3] * dx + obs[m, 2] * dy) - obs[m, 4]
+                if math.hypot(max(lx, 0.0), max(ly, 0.0)) < slack:
+                    out[i, j] = True
+    return out
+
+
+@njit(cache=True)
+def _push(hd: np.ndarray, hi: np.ndarray, n: int, d: float, idx: int) -> int:
+    k = n
+    hd[k], hi[k] = d, idx
+    while k > 0:
+        p = (k - 1) // 2
+        if hd[p] < hd[k] or (hd[p] == hd[k] and hi[p] <= hi[k]):
+            break
+        hd[p], hd[k], hi[p], hi[k] = hd[k], hd[p], hi[k], hi[p]
+        k = p
+    return n + 1
+
+
+@njit(cache=True)
+def _pop(hd: np.ndarray, hi: np.ndarray, n: int) -> int:
+    n -= 1
+    hd[0], hi[0] = hd[n], hi[n]
+    k = 0
+    while True:
+        a, b, m = 2 * k + 1, 2 * k + 2, k
+        if a < n and (hd[a] < hd[m] or (hd[a] == hd[m] and hi[a] < hi[m])):
+            m = a
+        if b < n and (hd[b] < hd[m] or (hd[b] == hd[m] and hi[b] < hi[m])):
+            m = b
+        if m == k:
+            return n
+        hd[m], hd[k], hi[m], hi[k] = hd[k], hd[m], hi[k], hi[m]
+        k = m
+
+
+@njit(cache=True)
+def grid_dijkstra(blocked: np.ndarray, gi: int, gj: int, res: float) -> np.ndarray:
+    """8-connected Dijkstra distances [m] from cell ``(gi, gj)``; unreachable cells are inf."""
+    nx, ny = blocked.shape
+    dist = np.full((nx, ny), np.inf)
+    dist[gi, gj] = 0.0
+    cap = 8 * nx * ny + 1
+    hd, hi = np.empty(cap), np.empty(cap, dtype=np.int64)
+    n = _push(hd, hi, 0, 0.0, gi * ny + gj)
+    diag = res * math.sqrt(2.0)
+    while n > 0:
+        d, idx = hd[0], hi[0]
+        n = _pop(hd, hi, n)
+        i, j = idx // ny, idx % ny
+        if d > dist[i, j]:
+            continue
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                a, b = i + di, j + dj
+                if (di == 0 and dj == 0) or a < 0 or b < 0 or a >= nx or b >= ny \
+                        or blocked[a, b]:
+                    continue
+                nd = d + (diag if di != 0 and dj != 0 else res)
+                if nd < dist[a, b]:
+                    dist[a, b] = nd
+                    n = _push(hd, hi, n, nd, a * ny + b)
+    return dist
+
+
+_OCTILE = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))  # worst octile / Euclidean distance ratio
+
+
+@njit(cache=True)
+def lattice_key(x: float, y: float, yaw: float, inv_res: float, ny: int, bins: int) -> int:
+    """Closed-set cell of a pose as one integer (x and y cells shifted by one)."""
+    ix = int(math.floor(x * inv_res)) + 1
+    iy = int(math.floor(y * inv_res)) + 1
+    two_pi = 2.0 * math.pi
+    iyaw = int(math.floor((yaw % two_pi) / two_pi * bins)) % bins
+    return (ix * ny + iy) * bins + iyaw
+
+
+@njit(cache=True)
+def cheap_heuristic(
+    x: float, y: float, yaw: float, grid: np.ndarray, hres: float, slack: float,
+    goal: np.ndarray, rho: float,
+) -> float:
+    """max(Euclidean, heading-change arc, deflated grid distance) [m]; inf if unreachable.
+
+    The heading term ``rho |wrap(goal yaw - yaw)|`` is admissible because no motion turns
+    faster than ``1 / rho`` per metre, forward or reverse.
+    """
+    nx, ny = grid.shape
+    i = min(max(int(x / hres), 0), nx - 1)
+    j = min(max(int(y / hres), 0), ny - 1)
+    d = grid[i, j]
+    if math.isinf(d):
+        return math.inf
+    turn = rho * abs(wrap_pi(goal[2] - yaw))
+    return max(math.hypot(x - goal[0], y - goal[1]), d / _OCTILE - slack, turn)
