@@ -8,6 +8,7 @@ runs many (episode k plays instance line k when an instance file is given) and
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
@@ -21,6 +22,7 @@ from numpy.typing import NDArray
 from agents.disturbance import Disturbance, Knocker
 from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
 from planners.config import PlannerConfig
+from relopush_gym.state_source import EnvStateSource
 
 __all__ = ["REQUIRED_FIELDS", "Disturbance", "EpisodeMetrics", "EpisodeTrace", "EvalSpec",
            "evaluate", "run_episode"]
@@ -119,8 +121,9 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
     """Run one episode of ``policy`` in ``env`` and measure it.
 
     The episode ends when the env terminates (success) or truncates (time limit), or early
-    when the expert gives up (its plan failed) or has nothing left to do (open loop, plan
-    used up); those end as failures unless the env reports success.
+    when the expert gives up (its plan failed) or has had nothing left to do for
+    ``settle_time_s`` (the plan used up and the boxes given time to come to rest); those end
+    as failures unless the env reports success.
 
     Args:
         env: The env (``gym.make`` result); its unwrapped env provides ``world_state``.
@@ -139,7 +142,9 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
     base: Any = env.unwrapped
     acc = _Accumulator()
     acc.add(base.world_state, None)
-    first, solved, n_steps = True, False, 0
+    first, solved, n_steps, idle = True, False, 0, 0
+    # once the plan is used up, wait this many steps for the boxes to come to rest (success)
+    wait = math.ceil(policy.config.settle_time_s / float(base.config.control_dt))
     knock = None if disturbance is None else Knocker(disturbance, 1.0 if episode % 2 else -1.0)
     while True:
         action, _ = policy.predict(obs, episode_start=np.array([first]))
@@ -149,8 +154,9 @@ def run_episode(env: gym.Env, policy: ReloPushExpert, seed: int | None = None,
             on_step(env, policy)
         if knock is not None:
             knock(env, policy)
-        if policy.failed or policy.finished:
+        if policy.failed or idle > wait:
             break
+        idle = idle + 1 if policy.finished else 0
         obs, _, terminated, truncated, info = env.step(action)
         n_steps += 1
         acc.add(base.world_state, info)
@@ -238,8 +244,11 @@ def _run_job(spec: EvalSpec, k: int) -> EpisodeMetrics:
 
     env = gym.make(spec.env_id, **dict(spec.env_kwargs))
     try:
-        planner = (execution_planner(spec.planner, spec.expert) if spec.planner_config is None
-                   else make_planner(spec.planner, spec.planner_config))
+        tolerance = EnvStateSource(env).goal_tolerance
+        planner = (execution_planner(spec.planner, spec.expert, tolerance)
+                   if spec.planner_config is None
+                   else make_planner(spec.planner, spec.planner_config.with_(
+                       goal_tolerance=tolerance.position, yaw_tolerance=tolerance.yaw)))
         expert = ReloPushExpert(env, planner, spec.expert)
         return run_episode(env, expert, spec.seed + k, _options(spec, k), episode=k,
                            disturbance=spec.disturbance).metrics

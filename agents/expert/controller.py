@@ -62,6 +62,7 @@ class ExpertController:
         self._prev_boxes = np.zeros((0, 3))
         self._pending, self._pending_since = False, 0.0
         self._lost_segment: Segment | None = None
+        self._released = self._verified = False
         self._last_t = math.inf
         self._episode_start = True
 
@@ -108,6 +109,7 @@ class ExpertController:
         self.stats = ExecutionStats()
         self.plan, self._runs, self._pending = None, [], False
         self._lost_segment = None
+        self._released = self._verified = False
         self._tracker = PathTracker(scenario.car, self._tracker_config())
         self._expected = scenario.box_poses()
         self._prev_boxes = self._expected.copy()
@@ -126,6 +128,7 @@ class ExpertController:
             return False
         self.stats.planning_time_s += result.metrics.planning_time_s
         self.plan = result
+        self._released = False
         self._runs = [r for s in result.segments for r in runs_of(s)]
         self._next_run(None)
         return True
@@ -156,14 +159,44 @@ class ExpertController:
         for _ in range(len(self._runs) + 2):
             cmd = tracker.command(world.robot)
             if not tracker.done or not self._runs:
+                if tracker.done and self._released and not self._verified:
+                    return self._verify(world) or cmd
                 return cmd
             reason = self._finish_run(world)
             if reason is not None:
                 self._trigger(world, reason)
                 return self._while_pending(world) if self._pending else _STOP
             if not self._next_run(cmd):
-                return cmd
+                return self._release(world) or cmd
         return _STOP
+
+    def _verify(self, world: WorldState) -> DriveCommand | None:
+        """Once backed off: re-plan if a box slid out of tolerance (else wait for success)."""
+        self._verified = True
+        if not self.config.closed_loop or self._at_goal(world.boxes).all():
+            return None
+        self._trigger(world, "goal")
+        return self._while_pending(world) if self._pending else _STOP
+
+    def _release(self, world: WorldState) -> DriveCommand | None:
+        """After the plan's last run: back off the box on the bumper, once, then wait.
+
+        A box counts as delivered only at rest and clear of the car (the env's success
+        test), so the car must not end the episode leaning on its last box.
+        """
+        tracker = self._tracker
+        if self._released or tracker is None or self._scenario is None:
+            return None
+        self._released, self._verified = True, False
+        if not box_near_bumper(world.robot, world.boxes, self._scenario):
+            return None
+        for dist in (self.config.retreat, self.config.retreat / 2.0, 0.05):
+            poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
+            if poses is not None:
+                tracker.reset(poses, -1, False)
+                return tracker.command(world.robot)
+        logger.info("no room to back off the last box at t=%.1f s", world.t)
+        return None
 
     def _while_pending(self, world: WorldState) -> DriveCommand:
         """Retreat, wait for the boxes to come to rest, then plan from the true state."""

@@ -12,6 +12,7 @@ from typing import Protocol
 from agents.expert.config import ExpertConfig
 from planners.plan import Plan, PlanFailure
 from relopush_gym.scenario import Scenario
+from relopush_gym.state_source import GoalTolerance
 
 
 class Planner(Protocol):
@@ -47,12 +48,19 @@ class FallbackPlanner:
         return replace(result, planning_time_s=spent)
 
 
-def execution_planner(name: str, config: ExpertConfig) -> Planner:
+def execution_planner(name: str, config: ExpertConfig,
+                      tolerance: GoalTolerance | None = None) -> Planner:
     """The planner ``name`` set up for execution: clearance first, the plain planner last.
 
     Tries, in order: obstacles inflated by ``planner_margin`` with walls ``planner_wall_margin``
     away; the same without the wall margin; the planner's own defaults (no margins), so the
     expert never solves fewer instances than the planner does.
+
+    Args:
+        name: ``relopush``, ``npr`` or ``mp``.
+        config: The expert's settings (margins).
+        tolerance: The env's success test (``StateSource.goal_tolerance``); the planner
+            plans deliveries to it. None keeps ``PlannerConfig``'s defaults.
     """
     from planners import make_planner  # lazy: the planner pulls in numba kernels
     from planners.config import PlannerConfig
@@ -60,6 +68,8 @@ def execution_planner(name: str, config: ExpertConfig) -> Planner:
     margins = [(config.planner_margin, config.planner_wall_margin),
                (config.planner_margin, 0.0), (0.0, 0.0)]
     unique = list(dict.fromkeys(margins))
-    planners = tuple(make_planner(name, PlannerConfig(obstacle_margin=o, wall_margin=w))
+    goal = ({} if tolerance is None else
+            {"goal_tolerance": tolerance.position, "yaw_tolerance": tolerance.yaw})
+    planners = tuple(make_planner(name, PlannerConfig(obstacle_margin=o, wall_margin=w, **goal))
                      for o, w in unique)
     return planners[0] if len(planners) == 1 else FallbackPlanner(planners)

@@ -30,7 +30,8 @@ class ReloPushExpert:
         env: What it acts in: a Gymnasium env (possibly wrapped) or an SB3 VecEnv of n >= 1
             envs (one controller per index). None when ``source`` is given.
         planner: Any object with ``plan(scenario, time_budget_s)``; default: ReloPush set up
-            for execution (:func:`~agents.expert.planning.execution_planner`).
+            for execution (:func:`~agents.expert.planning.execution_planner`) with the goal
+            tolerance of the (first) state source.
         config: Closed-loop settings.
         source: Read the world from this state source instead of an env (e.g. motion
             capture on the real car); actions are then unbatched ``(2,)``.
@@ -45,10 +46,11 @@ class ReloPushExpert:
         if (env is None) == (source is None):
             raise ValueError("ReloPushExpert needs exactly one of env and source")
         self.config = config or ExpertConfig()
-        self.planner = planner or execution_planner("relopush", self.config)
         self._vec = env is not None and is_vec_env(env)
         self._space = None if env is None or self._vec else env.observation_space
         sources = sources_for(env) if source is None else [source]
+        self.planner = planner or execution_planner("relopush", self.config,
+                                                    sources[0].goal_tolerance)
         self.controllers = [ExpertController(s, self.planner, self.config) for s in sources]
 
     # The first (for a plain env, the only) controller's episode, for callers that drive one.

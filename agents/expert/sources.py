@@ -76,9 +76,9 @@ class VecEnvStateSource:
 
     @property
     def goal_tolerance(self) -> GoalTolerance:
-        """The env's position and yaw tolerance."""
-        cfg = self._env_config()
-        return GoalTolerance(float(cfg.position_tolerance), float(cfg.yaw_tolerance))
+        """The env's success test (``EnvConfig.goal_tolerance``, the one definition)."""
+        tol: GoalTolerance = self._env_config().goal_tolerance
+        return tol
 
     def _env_config(self) -> Any:
         if self._config is None:
