@@ -28,7 +28,7 @@ EPISODE_STEPS = {
 #: The learning ids: id -> (entry point, fixed kwargs, max_episode_steps at 10 Hz). Each has a
 #: short horizon; room size (``workspace_width/height``) and the distance range
 #: (``goal_distance_min/max``) are the difficulty kwargs.
-TASK_IDS = {
+TASK_IDS: dict[str, tuple[str, dict[str, object], int]] = {
     "ReloPush-Reach-v0": ("relopush_gym.reach:ReloPushReachEnv", {"scenario": "reach"}, 300),
     "ReloPush-Push1-v0": ("relopush_gym.env:ReloPushEnv", {"scenario": "push", "n_boxes": 1},
                           600),

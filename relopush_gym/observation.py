@@ -75,8 +75,11 @@ def _car_frame(robot: np.ndarray, poses: np.ndarray, scale: float) -> np.ndarray
 
 def ego_boxes(state: WorldState, goals: np.ndarray, contact: np.ndarray, cfg: EnvConfig
               ) -> np.ndarray:
-    """Float32 ``(N, 13)`` per box: box (4) and goal (4) in the car frame, goal relative to the
-    box in the car frame (dx, dy, cos 4 dth, sin 4 dth), and a car-contact flag."""
+    """Float32 ``(N, 13)`` car-relative features of every box.
+
+    Per box: box (4) and goal (4) in the car frame, the goal relative to the box in the car
+    frame (dx, dy, cos 4 dth, sin 4 dth), and a car-contact flag.
+    """
     scale, robot = ego_scale(cfg), state.robot
     box = _car_frame(robot, state.boxes, scale)
     goal = _car_frame(robot, goals, scale)

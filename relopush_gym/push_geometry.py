@@ -100,7 +100,7 @@ def _integrate(start: np.ndarray, segments: list[tuple[float, float]], step: flo
 
 def push_paths(box: np.ndarray, goal_xy: np.ndarray, car: CarSpec, spec: BoxSpec,
                r_push: float = R_PUSH, step: float = 0.05) -> list[np.ndarray]:
-    """Rear-axle pose samples ``(M, 3)`` of every certificate path that pushes ``box`` to ``goal_xy``.
+    """Rear-axle poses ``(M, 3)`` of every certificate path pushing ``box`` to ``goal_xy``.
 
     For each of the box's four push headings: an S-bend (or straight) push when the goal lies
     ahead with a lateral offset below ``2 r_push``, and a quarter turn when it lies at least

@@ -89,8 +89,8 @@ class ReloPushReachEnv(ReloPushEnv):
         if cfg.obs_mode == "pixels":
             return self.observation_space
         w, h, m, v = cfg.workspace_width, cfg.workspace_height, 0.1, 2.0 * cfg.max_speed
-        robot = box_space([-m, -m, -1, -1, -v, -cfg.max_steer],
-                          [w + m, h + m, 1, 1, v, cfg.max_steer])
+        robot = box_space(np.array([-m, -m, -1, -1, -v, -cfg.max_steer]),
+                          np.array([w + m, h + m, 1, 1, v, cfg.max_steer]))
         pose_lo, pose_hi = np.array([-m, -m, -1.0, -1.0]), np.array([w + m, h + m, 1.0, 1.0])
         goals = box_space(np.append(pose_lo, 0.0), np.append(pose_hi, 1.0))
         ego = box_space(-np.ones(10), np.ones(10))

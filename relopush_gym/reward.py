@@ -25,6 +25,7 @@ Reward types (every term is reported in ``info`` under its name):
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,7 +95,7 @@ def goal_reward_terms(pos_err: np.ndarray, yaw_err: np.ndarray, counts: np.ndarr
             "reward_success": success}
 
 
-def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
+def total_reward(terms: Mapping[str, np.ndarray | float]) -> np.ndarray:
     """Sum of reward terms, always in the same order (so batched and single sums agree)."""
     total: np.ndarray = np.float64(0.0)  # type: ignore[assignment]
     for value in terms.values():

@@ -68,8 +68,9 @@ def execution_planner(name: str, config: ExpertConfig,
     margins = [(config.planner_margin, config.planner_wall_margin),
                (config.planner_margin, 0.0), (0.0, 0.0)]
     unique = list(dict.fromkeys(margins))
-    goal = ({} if tolerance is None else
-            {"goal_tolerance": tolerance.position, "yaw_tolerance": tolerance.yaw})
-    planners = tuple(make_planner(name, PlannerConfig(obstacle_margin=o, wall_margin=w, **goal))
+    base = PlannerConfig()
+    if tolerance is not None:
+        base = base.with_(goal_tolerance=tolerance.position, yaw_tolerance=tolerance.yaw)
+    planners = tuple(make_planner(name, base.with_(obstacle_margin=o, wall_margin=w))
                      for o, w in unique)
     return planners[0] if len(planners) == 1 else FallbackPlanner(planners)

@@ -44,7 +44,8 @@ def trajectory_hash(env_id: str, seed: int, n: int) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("env_id", ["ReloPush-m3-v0", "ReloPush-m8-v0", "ReloPush-Random-v0"])
+@pytest.mark.parametrize("env_id", ["ReloPush-m3-v0", "ReloPush-m8-v0", "ReloPush-Random-v0",
+                                    "ReloPush-Push2-v0", "ReloPush-Reach-v0"])
 def test_same_seed_rollouts_are_identical(env_id: str) -> None:
     for seed in range(4):
         a = _rollout(gym.make(env_id), seed, 500)
@@ -58,7 +59,8 @@ def test_same_seed_rollouts_are_identical(env_id: str) -> None:
 def test_rollouts_are_identical_across_processes() -> None:
     code = ("import sys; sys.path.insert(0, {root!r}); "
             "from tests.relopush_gym.test_determinism import trajectory_hash; "
-            "print(trajectory_hash('ReloPush-m8-v0', 7, 3000))")
+            "print(trajectory_hash('ReloPush-m8-v0', 7, 3000), "
+            "trajectory_hash('ReloPush-Push2-v0', 7, 300))")
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     hashes = []
     for hash_seed in ("0", "12345"):
@@ -67,7 +69,7 @@ def test_rollouts_are_identical_across_processes() -> None:
                              capture_output=True, text=True, check=True, timeout=120)
         hashes.append(out.stdout.strip())
     assert hashes[0] == hashes[1]
-    assert len(hashes[0]) == 64
+    assert len(hashes[0]) == 2 * 64 + 1
 
 
 def test_reset_restores_the_exact_state_after_steps() -> None:

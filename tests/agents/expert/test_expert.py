@@ -235,3 +235,22 @@ def test_fallback_planner_uses_the_first_success_and_adds_up_time() -> None:
     assert plan.success and plan.metrics.planning_time_s > 0.25
     failure = FallbackPlanner((Fails(), Fails())).plan(scenario)
     assert not failure.success and failure.planning_time_s == pytest.approx(0.5)
+
+
+def test_planner_goal_tolerance_comes_from_the_env() -> None:
+    env = gym.make("ReloPush-Push1-v0", position_tolerance=0.04, yaw_tolerance=0.1)
+    expert = ReloPushExpert(env)
+    planners = getattr(expert.planner, "planners", (expert.planner,))
+    for planner in planners:
+        assert (planner.config.goal_tolerance, planner.config.yaw_tolerance) == (0.04, 0.1)
+    assert expert.controllers[0].source.goal_tolerance == env.unwrapped.config.goal_tolerance
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_expert_ends_push1_clear_of_a_box_at_rest(seed: int) -> None:
+    env = gym.make("ReloPush-Push1-v0")
+    expert = ReloPushExpert(env)
+    info = run_until_done(env, expert, seed=seed)
+    assert info["is_success"] and not expert.failed
+    assert not info["car_box_contacts"].any() and (info["box_speeds"] < 0.01).all()
+    assert info["box_position_errors"].max() <= 0.05
