@@ -25,6 +25,9 @@ class EvalSummary:
         planning_time_s: (mean, std) planning time per episode [s].
         wall_time_s: Total wall-clock time of the episodes [s].
         sim_time_s: Total simulated time of the episodes [s].
+        final_position_m: (median, 90th percentile, max) final position error [m] over every
+            box of every planner-solved episode (failed ones included).
+        final_yaw_deg: The same for the final yaw error modulo 90 degrees [deg].
     """
 
     n_episodes: int
@@ -37,6 +40,8 @@ class EvalSummary:
     planning_time_s: tuple[float, float]
     wall_time_s: float
     sim_time_s: float
+    final_position_m: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    final_yaw_deg: tuple[float, float, float] = (math.nan, math.nan, math.nan)
 
     @property
     def execution_success(self) -> float:
@@ -49,6 +54,14 @@ def _mean_std(values: list[float]) -> tuple[float, float]:
         return (math.nan, math.nan)
     a = np.asarray(values, dtype=np.float64)
     return (float(a.mean()), float(a.std()))
+
+
+def _spread(values: list[float]) -> tuple[float, float, float]:
+    """(median, 90th percentile, max) of ``values``; NaNs when empty."""
+    if not values:
+        return (math.nan, math.nan, math.nan)
+    a = np.asarray(values, dtype=np.float64)
+    return (float(np.median(a)), float(np.percentile(a, 90)), float(a.max()))
 
 
 def summarize(metrics: list[EpisodeMetrics]) -> EvalSummary:
@@ -66,4 +79,6 @@ def summarize(metrics: list[EpisodeMetrics]) -> EvalSummary:
         planning_time_s=_mean_std([m.planning_time_s for m in metrics]),
         wall_time_s=float(sum(m.wall_time_s for m in metrics)),
         sim_time_s=float(sum(m.execution_time_s for m in metrics)),
+        final_position_m=_spread([e for m in solved for e in m.final_position_errors_m]),
+        final_yaw_deg=_spread([math.degrees(e) for m in solved for e in m.final_yaw_errors_rad]),
     )

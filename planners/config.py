@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
+from relopush_gym.state_source import DEFAULT_TOLERANCE
 from relopush_gym.validation import require_finite
 
 if TYPE_CHECKING:  # hybrid_astar imports numba kernels; keep this module cheap to import
@@ -47,8 +48,10 @@ class PlannerConfig:
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
         retry_orders: On a dead end, retry with another first delivery (an improvement).
-        goal_tolerance: Position tolerance [m] of a delivered box (the env's).
-        yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
+        goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
+            (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
+            env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
+        yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (likewise).
         fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so
             the car fits between the goal and a wall (see ``push_poses.fit_arrivals``).
         fit_clearance: Extra clearance [m] a fitted arrival keeps from the walls beyond the
@@ -81,8 +84,8 @@ class PlannerConfig:
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
-    goal_tolerance: float = 0.10
-    yaw_tolerance: float = math.radians(15.0)
+    goal_tolerance: float = DEFAULT_TOLERANCE.position
+    yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
     fit_clearance: float = 0.006
     time_budget_s: float = 10.0

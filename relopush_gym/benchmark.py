@@ -145,4 +145,4 @@ def env_ids() -> list[str]:
     """The registered ReloPush ids, in registration order."""
     import relopush_gym
 
-    return list(relopush_gym.EPISODE_STEPS)
+    return list(relopush_gym.EPISODE_STEPS) + list(relopush_gym.TASK_IDS)

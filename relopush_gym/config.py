@@ -9,13 +9,12 @@ default; :meth:`EnvConfig.from_kwargs` rejects unknown names and bad values with
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from relopush_gym.layouts import NOMINAL
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
-from relopush_gym.state_source import GoalTolerance
+from relopush_gym.state_source import DEFAULT_TOLERANCE, GoalTolerance
 from relopush_gym.validation import require_finite
 
 #: Scenario names accepted by :attr:`EnvConfig.scenario`: the paper's layouts, random
@@ -88,10 +87,10 @@ class EnvConfig:
     reward_type: str = "dense"
     control_dt: float = 0.1
     physics_dt: float = 0.005
-    position_tolerance: float = 0.05
-    yaw_tolerance: float = math.radians(10.0)
-    rest_speed: float = 0.01
-    rest_yaw_rate: float = 0.05
+    position_tolerance: float = DEFAULT_TOLERANCE.position
+    yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
+    rest_speed: float = DEFAULT_TOLERANCE.rest_speed
+    rest_yaw_rate: float = DEFAULT_TOLERANCE.rest_yaw_rate
     jitter: float = 0.05
     workspace_width: float = 4.0
     workspace_height: float = 5.2

@@ -9,6 +9,7 @@ adapter); an SB3 VecEnv gives one per env index (``agents.expert.sources``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -38,6 +39,11 @@ class GoalTolerance:
     yaw: float
     rest_speed: float = 0.01
     rest_yaw_rate: float = 0.05
+
+
+#: The default success test: 5 cm and 10 degrees (mod 90), at rest below 1 cm/s and 0.05 rad/s.
+#: ``EnvConfig`` and ``PlannerConfig`` take their defaults from here (one source of truth).
+DEFAULT_TOLERANCE = GoalTolerance(0.05, math.radians(10.0))
 
 
 @runtime_checkable

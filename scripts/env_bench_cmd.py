@@ -49,6 +49,8 @@ def _measurements(args: argparse.Namespace) -> list[tuple[str, Callable[[], floa
         (f"{i} steps/s", functools.partial(step_rate, i, args.steps)) for i in ids]
     jobs += [("ReloPush-m8-v0 obs_mode=goal steps/s",
               lambda: step_rate("ReloPush-m8-v0", args.steps, obs_mode="goal")),
+             ("ReloPush-m8-v0 obs_mode=ego steps/s",
+              lambda: step_rate("ReloPush-m8-v0", args.steps, obs_mode="ego")),
              ("ReloPush-m8-v0 obs_mode=pixels steps/s",
               lambda: step_rate("ReloPush-m8-v0", args.steps // 5, obs_mode="pixels")),
              ("ReloPush-m3-v0 render frames/s", lambda: render_rate("ReloPush-m3-v0", args.frames)),

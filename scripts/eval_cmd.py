@@ -110,6 +110,9 @@ def format_summary(s: EvalSummary, label: str) -> str:
         f"{'planner solved':<26}{s.n_planner_solved}/{s.n_episodes}",
         f"{'execution success':<26}{s.n_success}/{s.n_planner_solved} of solved "
         f"({100 * s.execution_success:.1f} %)",
+        f"{'final box error':<26}{s.final_position_m[0]:.4f} / {s.final_position_m[1]:.4f} / "
+        f"{s.final_position_m[2]:.4f} m, {s.final_yaw_deg[0]:.2f} / {s.final_yaw_deg[1]:.2f} / "
+        f"{s.final_yaw_deg[2]:.2f} deg (median / p90 / max)",
         f"{'real-time factor':<26}{s.sim_time_s / max(s.wall_time_s, 1e-9):.1f}x "
         f"({s.sim_time_s:.0f} s simulated in {s.wall_time_s:.1f} s wall, planning included)",
     ]

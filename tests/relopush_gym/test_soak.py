@@ -13,7 +13,7 @@ SEEDS, STEPS = 100, 1000
 
 
 def _env_for(seed: int) -> gym.Env:
-    ids = sorted(relopush_gym.EPISODE_STEPS)
+    ids = sorted(relopush_gym.EPISODE_STEPS) + sorted(relopush_gym.TASK_IDS)
     env_id = ids[seed % len(ids)]
     kwargs = {"n_boxes": 1 + seed % 9} if env_id == "ReloPush-Random-v0" else {}
     return gym.make(env_id, **kwargs).unwrapped
