@@ -12,12 +12,14 @@ Action space:
     :class:`~relopush_gym.state.InvalidActionError` and change nothing.
 
 Observation space:
-    See :mod:`.observation` (``obs_mode`` = ``"state"``, ``"goal"`` or ``"pixels"``).
+    See :mod:`.observation` (``obs_mode`` = ``"state"``, ``"goal"``, ``"ego"``,
+    ``"ego_goal"`` or ``"pixels"``).
 
 Rewards, success and termination:
-    See :mod:`.reward`. Terminated when every box is within ``position_tolerance`` (0.10 m)
-    and ``yaw_tolerance`` (15 degrees, mod 90) of its goal; truncated by the registered
-    ``TimeLimit``.
+    See :mod:`.reward`. Terminated when every box counts: within ``position_tolerance``
+    (0.05 m) and ``yaw_tolerance`` (10 degrees, mod 90) of its goal, at rest and clear of the
+    car (``EnvConfig.goal_tolerance``); truncated by the registered ``TimeLimit`` or by a
+    physics divergence (``info["physics_diverged"]``).
 
 Arguments:
     Every field of :class:`~relopush_gym.config.EnvConfig`, plus ``render_mode``::
@@ -40,15 +42,11 @@ from gymnasium import spaces
 from relopush_gym.config import ConfigError, EnvConfig
 from relopush_gym.layouts import RandomLayoutParams, nominal_scenario, random_scenario
 from relopush_gym.observation import (
+    BoxView,
     box_features,
-    ego_boxes,
-    ego_robot,
-    goal_dict,
-    goal_features,
     observation_space,
     proprio,
-    robot_features,
-    state_vector,
+    vector_observation,
 )
 from relopush_gym.physics import PhysicsDivergence, PhysicsParams, PushWorld
 from relopush_gym.push_geometry import contact_offset
@@ -94,7 +92,6 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._state: WorldState | None = None
         self._goal_poses = np.zeros((self.n_boxes, 3))
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
-        self._goal_flat = self._goal_feat.ravel()
         self._status: GoalStatus | None = None
         self._phi = (0.0, 0.0)
         self._offset = contact_offset(self.car, self.box_spec)
@@ -163,7 +160,6 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._scenario = scenario
         self._goal_poses = scenario.goal_poses()
         self._goal_feat = box_features(self._goal_poses)
-        self._goal_flat = goal_features(self._goal_feat, np.ones(self.n_boxes, dtype=bool))
         self._status = None
         self._overlays = []
         self._state = self._world.state()
@@ -237,20 +233,10 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
                 "reward_approach": gamma * phi[1] - prev[1]}
 
     def _observe(self, state: WorldState, g: GoalStatus, contact: np.ndarray) -> Any:
-        mode = self.config.obs_mode
-        if mode == "pixels":
+        if self.config.obs_mode == "pixels":
             return self._pixels(state)
-        if mode == "state":
-            return state_vector(robot_features(state, self.config), g.features, self._goal_feat)
-        if mode in ("ego", "ego_goal"):
-            vec = np.concatenate([ego_robot(state, self.config), ego_boxes(
-                state, self._goal_poses, contact, self.config).ravel()])
-            if mode == "ego":
-                return vec
-            return goal_dict(vec, goal_features(g.features, g.settled), self._goal_flat)
-        robot = robot_features(state, self.config)
-        observation = np.concatenate([robot, g.features.ravel()])
-        return goal_dict(observation, goal_features(g.features, g.settled), self._goal_flat)
+        return vector_observation(state, BoxView(g.features, g.settled, contact),
+                                  self._goal_poses, self._goal_feat, self.config)
 
     # ----------------------------------------------------------------- rendering
     def _renderer(self, key: str, scale: float) -> Renderer:

@@ -19,6 +19,8 @@ measured speed is clipped to +-2 max_speed.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -168,3 +170,42 @@ def goal_dict(observation: np.ndarray, achieved: np.ndarray, desired: np.ndarray
     """A HER Dict from the observation vector and the flat goal features."""
     return {"observation": observation, "achieved_goal": achieved.copy(),
             "desired_goal": desired.copy()}
+
+
+@dataclass(frozen=True, slots=True)
+class BoxView:
+    """What the observations need to know about the boxes at one step.
+
+    Attributes:
+        features: ``(N, 4)`` float32 box features (:func:`box_features`).
+        settled: ``(N,)`` bool, at rest and clear of the car.
+        contact: ``(N,)`` bool, touching the car.
+    """
+
+    features: np.ndarray
+    settled: np.ndarray
+    contact: np.ndarray
+
+
+def vector_observation(state: WorldState, boxes: BoxView, goal_poses: np.ndarray,
+                       goal_feats: np.ndarray, cfg: EnvConfig) -> Any:
+    """The ``"state"``, ``"goal"``, ``"ego"`` or ``"ego_goal"`` observation of one step.
+
+    Args:
+        state: The world.
+        boxes: Box features and flags.
+        goal_poses: ``(N, 3)`` goal poses.
+        goal_feats: ``(N, 4)`` float32 goal features.
+        cfg: ``obs_mode`` and the scales.
+    """
+    mode = cfg.obs_mode
+    if mode == "state":
+        return state_vector(robot_features(state, cfg), boxes.features, goal_feats)
+    desired = goal_features(goal_feats, np.ones(len(goal_feats), dtype=bool))
+    achieved = goal_features(boxes.features, boxes.settled)
+    if mode in ("ego", "ego_goal"):
+        vec = np.concatenate([ego_robot(state, cfg),
+                              ego_boxes(state, goal_poses, boxes.contact, cfg).ravel()])
+        return vec if mode == "ego" else goal_dict(vec, achieved, desired)
+    observation = np.concatenate([robot_features(state, cfg), boxes.features.ravel()])
+    return goal_dict(observation, achieved, desired)
