@@ -51,7 +51,15 @@ from relopush_gym.observation import (
 from relopush_gym.physics import PhysicsDivergence, PhysicsParams, PushWorld
 from relopush_gym.push_geometry import contact_offset
 from relopush_gym.render import Colour, Overlay, Palette, Renderer, crop_around, normalize_overlays
-from relopush_gym.reward import GoalStatus, goal_reward, goal_status, potential, total_reward
+from relopush_gym.reward import (
+    GoalStatus,
+    approach_potential,
+    box_potential,
+    goal_reward,
+    goal_status,
+    pushing_poses,
+    total_reward,
+)
 from relopush_gym.scenario import Scenario, fit_goals
 from relopush_gym.state import DriveCommand, WorldState, validate_action
 from relopush_gym.tasks import TaskParams, push_scenario
@@ -93,6 +101,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._goal_poses = np.zeros((self.n_boxes, 3))
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
         self._status: GoalStatus | None = None
+        self._status_key = b""
+        self._cached: tuple[float, np.ndarray] = (0.0, np.zeros((0, 3)))
+        self._prev_boxes = np.zeros((self.n_boxes, 3))
         self._phi = (0.0, 0.0)
         self._offset = contact_offset(self.car, self.box_spec)
         self._last: tuple[Any, dict[str, Any]] | None = None
@@ -202,11 +213,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         assert self._world is not None
         cfg, tol = self.config, self.config.goal_tolerance
         contacts = self._world.contacts()
-        twist = self._world.box_twists()
-        settled = ((twist[:, 0] < tol.rest_speed) & (twist[:, 1] < tol.rest_yaw_rate)
-                   & ~contacts.car)
-        g = goal_status(box_features(state.boxes), self._goal_feat, settled, cfg)
-        self._status = g
+        speed, rate = self._box_rates(state, first)
+        settled = (speed < tol.rest_speed) & (rate < tol.rest_yaw_rate) & ~contacts.car
+        g = self._goal_status(state, settled)
         terms = dict(g.terms)
         if cfg.reward_type == "dense" and not cfg.goal_mode:
             terms.update(self._shaping(state, g, first))
@@ -215,16 +224,38 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         info = {"is_success": g.success, "n_boxes_at_goal": g.n_counted,
                 "boxes_at_goal": g.counts.copy(), "boxes_in_tolerance": g.in_tolerance.copy(),
                 "boxes_settled": g.settled.copy(), "box_position_errors": g.pos_err.copy(),
-                "box_yaw_errors": g.yaw_err.copy(), "box_speeds": twist[:, 0].copy(),
-                "box_yaw_rates": twist[:, 1].copy(), "car_wall_contact": contacts.car_wall,
+                "box_yaw_errors": g.yaw_err.copy(), "box_speeds": speed,
+                "box_yaw_rates": rate, "car_wall_contact": contacts.car_wall,
                 "bumper_contacts": contacts.bumper, "car_box_contacts": contacts.car,
                 "action_clipped": clipped, "physics_diverged": False, **terms}
         return self._observe(state, g, contacts.car), reward, g.success, info
 
+    def _box_rates(self, state: WorldState, first: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Mean centre speed [m/s] and yaw rate [rad/s] of each box over the last step."""
+        prev = state.boxes if first else self._prev_boxes
+        self._prev_boxes = state.boxes
+        d = state.boxes - prev
+        dt = self.config.control_dt
+        turn = np.abs((d[:, 2] + np.pi) % (2.0 * np.pi) - np.pi)
+        return np.hypot(d[:, 0], d[:, 1]) / dt, turn / dt
+
+    def _goal_status(self, state: WorldState, settled: np.ndarray) -> GoalStatus:
+        """Goal status, box potential and pushing poses; cached while the boxes rest."""
+        key = state.boxes.tobytes() + settled.tobytes()
+        if self._status is None or key != self._status_key:
+            cfg = self.config
+            g = goal_status(box_features(state.boxes), self._goal_feat, settled, cfg)
+            todo = ~g.in_tolerance
+            push = pushing_poses(state.boxes[todo], self._goal_poses[todo], self._offset)
+            self._status, self._status_key = g, key
+            self._cached = (box_potential(g, cfg), push)
+        return self._status
+
     def _shaping(self, state: WorldState, g: GoalStatus, first: bool) -> dict[str, float]:
         """Potential-based terms ``discount * Phi(s') - Phi(s)``, ``Phi(terminal) = 0``."""
-        phi = (0.0, 0.0) if g.success else potential(
-            g, state.robot, state.boxes, self._goal_poses, self._offset, self.config)
+        phi_box, push = self._cached
+        phi = (0.0, 0.0) if g.success else (
+            phi_box, approach_potential(state.robot, push, self.config))
         gamma, prev = self.config.discount, self._phi
         self._phi = phi
         if first:

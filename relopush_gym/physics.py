@@ -255,15 +255,6 @@ class PushWorld:
         self._car.each_arbiter(visit)
         return Contacts(wall[0], bumper, car)
 
-    def box_twists(self) -> np.ndarray:
-        """``(N, 2)``: each box's centre speed [m/s] and absolute yaw rate [rad/s]."""
-        out = np.empty((len(self._boxes), 2))
-        get_vel, get_omega = _cp.cpBodyGetVelocity, _cp.cpBodyGetAngularVelocity
-        for i, ptr in enumerate(self._body_ptrs[1:]):
-            v = get_vel(ptr)
-            out[i] = (math.hypot(v.x, v.y), abs(get_omega(ptr)))
-        return out
-
     def displace_box(self, index: int, pose: np.ndarray) -> None:
         """Move box ``index`` to ``pose`` at rest (a disturbance / test hook).
 

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from relopush_gym.config import EnvConfig
-from relopush_gym.geometry import wrap_to_pi
 from relopush_gym.observation import GOAL_DIM
 
 
@@ -110,20 +109,26 @@ def goal_reward(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig) -> np
     return total_reward(goal_reward_terms(pos, yaw, counts, cfg))
 
 
-def approach_distance(robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray,
-                      offset: float, yaw_weight: float) -> np.ndarray:
-    """``(M,)`` distance [m] of the rear axle ``(3,)`` from each box's pushing pose.
-
-    The pushing pose of box i stands ``offset`` [m] behind it on the line from its goal,
-    heading for the goal; the heading error counts ``yaw_weight`` m/rad.
-    """
+def pushing_poses(boxes: np.ndarray, goals: np.ndarray, offset: float) -> np.ndarray:
+    """``(M, 3)`` rear-axle pushing poses: ``offset`` [m] behind each box, facing its goal."""
     d = goals[:, :2] - boxes[:, :2]
     heading = np.arctan2(d[:, 1], d[:, 0])
-    px = boxes[:, 0] - offset * np.cos(heading)
-    py = boxes[:, 1] - offset * np.sin(heading)
-    err = np.abs(wrap_to_pi(robot[2] - heading))
-    out: np.ndarray = np.hypot(px - robot[0], py - robot[1]) + yaw_weight * err
-    return out
+    return np.column_stack([boxes[:, 0] - offset * np.cos(heading),
+                            boxes[:, 1] - offset * np.sin(heading), heading])
+
+
+def approach_potential(robot: np.ndarray, push_poses: np.ndarray, cfg: EnvConfig) -> float:
+    """``Phi_app = -approach_weight * min_i d_i`` (0 without poses).
+
+    ``d_i`` [m] is the rear axle's distance from pushing pose i plus ``yaw_weight`` times the
+    heading error [rad].
+    """
+    if not len(push_poses):
+        return 0.0
+    p = push_poses
+    err = np.abs((robot[2] - p[:, 2] + np.pi) % (2.0 * np.pi) - np.pi)
+    d = np.hypot(p[:, 0] - robot[0], p[:, 1] - robot[1]) + cfg.yaw_weight * err
+    return -cfg.approach_weight * float(d.min())
 
 
 @dataclass(frozen=True, slots=True)
@@ -168,12 +173,6 @@ def goal_status(features: np.ndarray, goal_features: np.ndarray, settled: np.nda
                       int(np.count_nonzero(counts)), {k: float(v) for k, v in terms.items()})
 
 
-def potential(status: GoalStatus, robot: np.ndarray, boxes: np.ndarray, goals: np.ndarray,
-              offset: float, cfg: EnvConfig) -> tuple[float, float]:
-    """``(Phi_box, Phi_app)`` of a state (0 for a terminal one is the caller's job)."""
-    phi_box = -cfg.progress_weight * float(mean_error(status.pos_err, status.yaw_err, cfg))
-    todo = ~status.in_tolerance
-    if not todo.any():
-        return phi_box, 0.0
-    near = approach_distance(robot, boxes[todo], goals[todo], offset, cfg.yaw_weight).min()
-    return phi_box, -cfg.approach_weight * float(near)
+def box_potential(status: GoalStatus, cfg: EnvConfig) -> float:
+    """``Phi_box = -progress_weight * mean_i(pos_i + yaw_weight * yaw_i)``."""
+    return -cfg.progress_weight * float(mean_error(status.pos_err, status.yaw_err, cfg))
