@@ -31,7 +31,8 @@ class GoalTolerance:
         position: Largest centre distance to the goal [m].
         yaw: Largest yaw error modulo 90 degrees [rad] (a square box looks the same turned
             by a quarter turn).
-        rest_speed: A box is at rest below this centre speed [m/s].
+        rest_speed: A box is at rest below this centre speed [m/s] (the env measures the
+            mean over the last control step).
         rest_yaw_rate: ... and below this yaw rate [rad/s].
     """
 
