@@ -234,6 +234,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         """Mean centre speed [m/s] and yaw rate [rad/s] of each box over the last step."""
         prev = state.boxes if first else self._prev_boxes
         self._prev_boxes = state.boxes
+        if first or np.array_equal(prev, state.boxes):  # resting (asleep) boxes: most steps
+            zero = np.zeros(len(state.boxes))
+            return zero, zero.copy()
         d = state.boxes - prev
         dt = self.config.control_dt
         turn = np.abs((d[:, 2] + np.pi) % (2.0 * np.pi) - np.pi)

@@ -25,6 +25,7 @@ Reward types (every term is reported in ``info`` under its name):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -125,10 +126,14 @@ def approach_potential(robot: np.ndarray, push_poses: np.ndarray, cfg: EnvConfig
     """
     if not len(push_poses):
         return 0.0
-    p = push_poses
-    err = np.abs((robot[2] - p[:, 2] + np.pi) % (2.0 * np.pi) - np.pi)
-    d = np.hypot(p[:, 0] - robot[0], p[:, 1] - robot[1]) + cfg.yaw_weight * err
-    return -cfg.approach_weight * float(d.min())
+    # a scalar loop: at most nine poses, called every step, and numpy's per-call overhead
+    # on such tiny arrays cost the env ~15 % of its steps/s
+    x, y, yaw = robot.tolist()
+    w, two_pi, best = cfg.yaw_weight, 2.0 * math.pi, math.inf
+    for px, py, heading in push_poses.tolist():
+        err = abs((yaw - heading + math.pi) % two_pi - math.pi)
+        best = min(best, math.hypot(px - x, py - y) + w * err)
+    return -cfg.approach_weight * best
 
 
 @dataclass(frozen=True, slots=True)
