@@ -77,17 +77,21 @@ def _held_actions(space: gym.spaces.Space, n: int, seed: int, hold: int) -> list
 
 
 def step_rate(env_id: str, n_steps: int, seed: int = 0, hold: int = 10,
-              **kwargs: Any) -> float:
-    """Control steps per second of ``gym.make(env_id, **kwargs)``, without rendering."""
+              clock: Callable[[], float] = time.perf_counter, **kwargs: Any) -> float:
+    """Control steps per second of ``gym.make(env_id, **kwargs)``, without rendering.
+
+    ``clock`` is wall time by default; ``time.process_time`` (CPU time of this process)
+    gives figures that a loaded shared machine distorts far less.
+    """
     env = gym.make(env_id, **kwargs)
     env.reset(seed=seed)
     actions = _held_actions(env.action_space, n_steps, seed, hold)
-    t0 = time.perf_counter()
+    t0 = clock()
     for a in actions:
         _, _, terminated, truncated, _ = env.step(a)
         if terminated or truncated:
             env.reset()
-    rate = n_steps / (time.perf_counter() - t0)
+    rate = n_steps / (clock() - t0)
     env.close()
     return rate
 

@@ -106,6 +106,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._prev_boxes = np.zeros((self.n_boxes, 3))
         self._phi = (0.0, 0.0)
         self._offset = contact_offset(self.car, self.box_spec)
+        self._tolerance = cfg.goal_tolerance
         self._last: tuple[Any, dict[str, Any]] | None = None
         self._overlays: list[Overlay] = []
         self._renderers: dict[str, Renderer] = {}
@@ -211,7 +212,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
     def _evaluate(self, state: WorldState, clipped: bool, first: bool = False
                   ) -> tuple[Any, float, bool, dict[str, Any]]:
         assert self._world is not None
-        cfg, tol = self.config, self.config.goal_tolerance
+        cfg, tol = self.config, self._tolerance
         contacts = self._world.contacts()
         speed, rate = self._box_rates(state, first)
         settled = (speed < tol.rest_speed) & (rate < tol.rest_yaw_rate) & ~contacts.car

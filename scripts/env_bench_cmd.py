@@ -14,6 +14,7 @@ import argparse
 import functools
 import json
 import statistics
+import time
 from collections.abc import Callable
 from dataclasses import asdict
 
@@ -41,21 +42,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pusht-python", default=None,
                         help="interpreter of a venv with gym-pusht (it needs pymunk<7)")
     parser.add_argument("--json", default=None, help="also write the figures to this file")
+    parser.add_argument("--cpu-time", action="store_true",
+                        help="time env steps by this process's CPU time (robust to load)")
 
 
 def _measurements(args: argparse.Namespace) -> list[tuple[str, Callable[[], float]]]:
     ids = args.ids or env_ids()
+    clock = time.process_time if args.cpu_time else time.perf_counter
+    rate = functools.partial(step_rate, clock=clock)
     jobs: list[tuple[str, Callable[[], float]]] = [
-        (f"{i} steps/s", functools.partial(step_rate, i, args.steps)) for i in ids]
+        (f"{i} steps/s", functools.partial(rate, i, args.steps)) for i in ids]
     jobs += [("ReloPush-m8-v0 obs_mode=goal steps/s",
-              lambda: step_rate("ReloPush-m8-v0", args.steps, obs_mode="goal")),
+              lambda: rate("ReloPush-m8-v0", args.steps, obs_mode="goal")),
              ("ReloPush-m8-v0 obs_mode=ego steps/s",
-              lambda: step_rate("ReloPush-m8-v0", args.steps, obs_mode="ego")),
+              lambda: rate("ReloPush-m8-v0", args.steps, obs_mode="ego")),
              ("ReloPush-m8-v0 obs_mode=pixels steps/s",
-              lambda: step_rate("ReloPush-m8-v0", args.steps // 5, obs_mode="pixels")),
+              lambda: rate("ReloPush-m8-v0", args.steps // 5, obs_mode="pixels")),
              ("ReloPush-m3-v0 render frames/s", lambda: render_rate("ReloPush-m3-v0", args.frames)),
              ("ReloPush-m8-v0 render frames/s", lambda: render_rate("ReloPush-m8-v0", args.frames)),
-             ("CartPole-v1 steps/s", lambda: step_rate("CartPole-v1", args.steps * 10))]
+             ("CartPole-v1 steps/s", lambda: rate("CartPole-v1", args.steps * 10))]
     if args.pusht_python:
         jobs.append((PUSHT,
                      lambda: pusht_rate(args.pusht_python, args.steps)))
