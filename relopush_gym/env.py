@@ -44,6 +44,7 @@ from relopush_gym.layouts import RandomLayoutParams, nominal_scenario, random_sc
 from relopush_gym.observation import (
     BoxView,
     box_features,
+    goal_features,
     observation_space,
     proprio,
     vector_observation,
@@ -100,6 +101,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._state: WorldState | None = None
         self._goal_poses = np.zeros((self.n_boxes, 3))
         self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
+        self._desired = np.zeros(5 * self.n_boxes, dtype=np.float32)
         self._status: GoalStatus | None = None
         self._status_key = b""
         self._cached: tuple[float, np.ndarray] = (0.0, np.zeros((0, 3)))
@@ -172,6 +174,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._scenario = scenario
         self._goal_poses = scenario.goal_poses()
         self._goal_feat = box_features(self._goal_poses)
+        self._desired = goal_features(self._goal_feat, np.ones(self.n_boxes, dtype=bool))
         self._status = None
         self._overlays = []
         self._state = self._world.state()
@@ -271,7 +274,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         if self.config.obs_mode == "pixels":
             return self._pixels(state)
         return vector_observation(state, BoxView(g.features, g.settled, contact),
-                                  self._goal_poses, self._goal_feat, self.config)
+                                  self._goal_poses, self._goal_feat, self.config, self._desired)
 
     # ----------------------------------------------------------------- rendering
     def _renderer(self, key: str, scale: float) -> Renderer:

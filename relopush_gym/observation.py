@@ -69,10 +69,13 @@ def _car_frame(robot: np.ndarray, poses: np.ndarray, scale: float) -> np.ndarray
     """``(N, 4)``: poses in the car frame, ``x / scale, y / scale, cos 4 dth, sin 4 dth``."""
     x, y, yaw = robot
     c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = poses[:, 0] - x, poses[:, 1] - y
+    d = (poses[:, :2] - (x, y)) / scale
     four = 4.0 * (poses[:, 2] - yaw)
-    return np.column_stack([(c * dx + s * dy) / scale, (-s * dx + c * dy) / scale,
-                            np.cos(four), np.sin(four)])
+    out = np.empty((len(poses), 4))
+    out[:, 0] = c * d[:, 0] + s * d[:, 1]
+    out[:, 1] = -s * d[:, 0] + c * d[:, 1]
+    out[:, 2], out[:, 3] = np.cos(four), np.sin(four)
+    return out
 
 
 def ego_boxes(state: WorldState, goals: np.ndarray, contact: np.ndarray, cfg: EnvConfig
@@ -82,13 +85,15 @@ def ego_boxes(state: WorldState, goals: np.ndarray, contact: np.ndarray, cfg: En
     Per box: box (4) and goal (4) in the car frame, the goal relative to the box in the car
     frame (dx, dy, cos 4 dth, sin 4 dth), and a car-contact flag.
     """
-    scale, robot = ego_scale(cfg), state.robot
-    box = _car_frame(robot, state.boxes, scale)
-    goal = _car_frame(robot, goals, scale)
+    n = len(goals)
+    both = _car_frame(state.robot, np.concatenate([state.boxes, goals]), ego_scale(cfg))
+    box, goal = both[:n], both[n:]
     rel_yaw = 4.0 * (goals[:, 2] - state.boxes[:, 2])
-    rel = np.column_stack([goal[:, 0] - box[:, 0], goal[:, 1] - box[:, 1], np.cos(rel_yaw),
-                           np.sin(rel_yaw)])
-    return np.concatenate([box, goal, rel, contact[:, None]], axis=1).astype(np.float32)
+    out = np.empty((n, EGO_BOX_DIM), dtype=np.float32)
+    out[:, 0:4], out[:, 4:8] = box, goal
+    out[:, 8:10] = goal[:, :2] - box[:, :2]
+    out[:, 10], out[:, 11], out[:, 12] = np.cos(rel_yaw), np.sin(rel_yaw), contact
+    return out
 
 
 def goal_features(boxes: np.ndarray, flags: np.ndarray) -> np.ndarray:
@@ -188,7 +193,8 @@ class BoxView:
 
 
 def vector_observation(state: WorldState, boxes: BoxView, goal_poses: np.ndarray,
-                       goal_feats: np.ndarray, cfg: EnvConfig) -> Any:
+                       goal_feats: np.ndarray, cfg: EnvConfig,
+                       desired: np.ndarray | None = None) -> Any:
     """The ``"state"``, ``"goal"``, ``"ego"`` or ``"ego_goal"`` observation of one step.
 
     Args:
@@ -197,11 +203,13 @@ def vector_observation(state: WorldState, boxes: BoxView, goal_poses: np.ndarray
         goal_poses: ``(N, 3)`` goal poses.
         goal_feats: ``(N, 4)`` float32 goal features.
         cfg: ``obs_mode`` and the scales.
+        desired: The flat HER goal features of ``goal_feats`` if already computed.
     """
     mode = cfg.obs_mode
     if mode == "state":
         return state_vector(robot_features(state, cfg), boxes.features, goal_feats)
-    desired = goal_features(goal_feats, np.ones(len(goal_feats), dtype=bool))
+    if desired is None:
+        desired = goal_features(goal_feats, np.ones(len(goal_feats), dtype=bool))
     achieved = goal_features(boxes.features, boxes.settled)
     if mode in ("ego", "ego_goal"):
         vec = np.concatenate([ego_robot(state, cfg),
