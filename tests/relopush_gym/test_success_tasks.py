@@ -239,3 +239,24 @@ def test_pixels_give_each_pair_its_colour_and_crop_on_the_car() -> None:
     assert obs["pixels"].shape == (100, 100, 3) and obs["proprio"].shape == (6,)
     centre = obs["pixels"][45:55, 45:55].reshape(-1, 3)
     assert (centre == Palette().car).all(axis=-1).any()  # the car is in the middle
+
+
+def test_crop_pads_outside_the_room_with_the_wall_colour() -> None:
+    from relopush_gym.render import crop_around
+
+    frame = np.full((10, 20, 3), 7, dtype=np.uint8)  # a 2 x 1 m room at 10 px/m
+    out = crop_around(frame, np.array([0.0, 0.0]), 1.0, 10.0, 1.0, (1, 2, 3))
+    assert out.shape == (10, 10, 3)
+    assert (out[:5, 5:] == 7).all()  # the room's bottom-left corner, up and to the right
+    assert (out[:, :5] == [1, 2, 3]).all() and (out[5:] == [1, 2, 3]).all()
+
+
+def test_no_pushing_pose_fits_a_too_small_room() -> None:
+    from relopush_gym.push_geometry import arrival_shift
+
+    shift, heading = arrival_shift(np.array([0.2, 0.2, 0.0]), CarSpec(), BoxSpec(),
+                                   Workspace(0.4, 0.4), 0.02)
+    assert np.isnan(shift).all() and np.isnan(heading)
+    with pytest.raises(ValueError):  # the generator gives up with a clear error
+        gym.make("ReloPush-Push1-v0", workspace_width=1.0, workspace_height=1.0,
+                 max_generation_tries=5).reset(seed=0)
