@@ -32,6 +32,10 @@ class PlannerConfig:
         sample_step: Spacing of path samples and collision checks [m].
         wall_margin: The footprint must stay this far inside the walls [m].
         obstacle_margin: Inflation of every obstacle square [m].
+        sweep_tolerance: Every motion is checked continuously between its samples, not only
+            at them (conservative advancement, ``docs/planner_geometry.md``); the footprint
+            may penetrate a box or a wall by at most this much [m] anywhere between checked
+            poses. 0 checks the samples only (the behaviour before issue 9).
         prerelocation: Repair invalid Short push edges by relocating the pushed box (ReloPush).
         prereloc_step: Candidate spacing along each push direction [m] (reference: 0.1).
         extended_prereloc: When a round's paper-style graph leads to no delivery, rebuild it
@@ -71,6 +75,7 @@ class PlannerConfig:
     sample_step: float = 0.05
     wall_margin: float = 0.0
     obstacle_margin: float = 0.0
+    sweep_tolerance: float = 0.0004
     prerelocation: bool = True
     prereloc_step: float = 0.1
     extended_prereloc: bool = True
@@ -96,7 +101,8 @@ class PlannerConfig:
                               "goal_tolerance", "yaw_tolerance", "time_budget_s",
                               "reach_time_s"))
         require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
-                              "blocker_clearance", "fit_safety"), strict=False)
+                              "sweep_tolerance", "blocker_clearance", "fit_safety"),
+                       strict=False)
         if self.max_prereloc_tries < 0:
             raise ValueError(f"PlannerConfig.max_prereloc_tries must be >= 0, "
                              f"got {self.max_prereloc_tries}")

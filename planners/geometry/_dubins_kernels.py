@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free
+from planners.geometry._collision_kernels import pose_free, pose_gap
 
 # Segment letters per word, in OMPL's order LSL, RSR, RSL, LSR, RLR, LRL (0 = L, 1 = S, 2 = R).
 WORD_LETTERS = np.array(
@@ -222,11 +222,15 @@ def _samples_free(
     step: float, rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
     bounds: np.ndarray,
 ) -> bool:
-    """Check the samples ``k = 0..n`` of one edge, coarse to fine.
+    """Check one edge: swept (``bounds[4]`` > 0) or its samples ``k = 0..n``, coarse to fine.
 
-    Every 4th sample and the end first, then the rest: the same sample set as a sequential
-    scan (identical results), but a collision (most edges have one) is met about 4x sooner.
+    Swept: conservative advancement along the exact curve (see
+    ``_collision_kernels.swept_path_free``). Samples: every 4th sample and the end first,
+    then the rest: the same sample set as a sequential scan (identical results), but a
+    collision (most edges have one) is met about 4x sooner.
     """
+    if bounds[4] > 0.0:
+        return _swept_free(x0, y0, th0, w, seg, rho, total, rects, radii, obs, skip, bounds)
     n = max(1, int(math.ceil(total / step - 1e-9)))
     for phase in range(2):
         for k in range(n + 1):
@@ -237,3 +241,20 @@ def _samples_free(
             if not pose_free(x, y, th, rects, radii, obs, skip, bounds):
                 return False
     return True
+
+
+@njit(cache=True)
+def _swept_free(
+    x0: float, y0: float, th0: float, w: int, seg: np.ndarray, rho: float, total: float,
+    rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+    bounds: np.ndarray,
+) -> bool:
+    """Conservative advancement along a Dubins curve (points move <= 1 + reach / rho per m)."""
+    rate, eps = 1.0 + radii[0, 3] / rho, bounds[4]
+    g = pose_gap(x0, y0, th0, rects, radii, obs, skip, bounds, 0.3)
+    s = 0.0
+    while g >= 0.0 and s < total:
+        s = min(total, s + (g + 2.0 * eps) / rate)
+        x, y, th = dubins_point(x0, y0, th0, w, seg, rho, s)
+        g = pose_gap(x, y, th, rects, radii, obs, skip, bounds, 0.3)
+    return g >= 0.0

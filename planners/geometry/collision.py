@@ -89,6 +89,9 @@ class CollisionWorld:
         box_size: Side of each obstacle square [m].
         wall_margin: The footprint must stay this far inside the walls [m].
         obstacle_margin: Each obstacle square grows by this much on every side [m].
+        sweep_tolerance: With > 0, :meth:`path_free` and the edge and search kernels check
+            the continuous motion between samples (conservative advancement), allowing at
+            most this much penetration [m] anywhere; 0 checks only the samples.
     """
 
     workspace: Workspace
@@ -96,6 +99,7 @@ class CollisionWorld:
     box_size: float = 0.15
     wall_margin: float = 0.0
     obstacle_margin: float = 0.0
+    sweep_tolerance: float = 0.0
     _obs: FloatArray = field(init=False, repr=False)
     _bounds: FloatArray = field(init=False, repr=False)
     _none_skipped: NDArray[np.bool_] = field(init=False, repr=False)
@@ -106,7 +110,7 @@ class CollisionWorld:
         obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
         if not np.all(np.isfinite(obs)):
             raise ValueError("CollisionWorld.obstacles contains NaN or inf")
-        for name in ("box_size", "wall_margin", "obstacle_margin"):
+        for name in ("box_size", "wall_margin", "obstacle_margin", "sweep_tolerance"):
             v = getattr(self, name)
             if not math.isfinite(v) or v < 0.0:
                 raise ValueError(f"CollisionWorld.{name} must be finite and >= 0, got {v!r}")
@@ -119,7 +123,8 @@ class CollisionWorld:
                                   np.full(len(obs), half)])
         object.__setattr__(self, "_obs", np.ascontiguousarray(packed))
         m, ws = self.wall_margin, self.workspace
-        object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m]))
+        object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m,
+                                                      self.sweep_tolerance]))
         object.__setattr__(self, "_none_skipped", np.zeros(len(obs), dtype=np.bool_))
 
     @property
@@ -143,7 +148,7 @@ class CollisionWorld:
 
     def _replace(self, obstacles: FloatArray) -> CollisionWorld:
         return CollisionWorld(self.workspace, obstacles, self.box_size, self.wall_margin,
-                              self.obstacle_margin)
+                              self.obstacle_margin, self.sweep_tolerance)
 
     def kernel_args(
         self, footprint: Footprint
@@ -159,7 +164,8 @@ class CollisionWorld:
             half = self.box_size / 2.0 + self.obstacle_margin
             lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
             radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
-                                     0.5 * (rects[:, 2] + rects[:, 3]), lim])
+                                     0.5 * (rects[:, 2] + rects[:, 3]), lim,
+                                     np.full(len(rects), footprint.reach)])
             hit = (rects, np.ascontiguousarray(radii))
             self._args[footprint] = hit
         return hit[0], hit[1], self._obs, self._bounds
@@ -205,11 +211,16 @@ class CollisionWorld:
     def path_free(
         self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
     ) -> bool:
-        """Whether every pose of ``poses`` is free.
+        """Whether the path through ``poses`` is free.
 
-        Checks every 4th pose (and the last) before the others, so a collision along a densely
-        sampled path is found about 4x sooner than by :meth:`first_collision`.
+        With ``sweep_tolerance`` > 0 the motion between samples counts too: each step is the
+        arc of ``_collision_kernels.pair_arc``, checked by conservative advancement, so no
+        pose on it penetrates anything by more than the tolerance. With 0, every sample is
+        checked (every 4th and the last first, so a collision is found about 4x sooner than
+        by :meth:`first_collision`), and nothing between samples.
         """
         p = check_poses(poses)
         rects, radii, obs, bounds = self.kernel_args(footprint)
+        if self.sweep_tolerance > 0.0:
+            return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))
         return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))

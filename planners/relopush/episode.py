@@ -131,7 +131,7 @@ class Mover:
         """Walls plus every box at ``boxes`` as obstacles."""
         c = self.config
         return CollisionWorld(self.scenario.workspace, boxes, self.scenario.box_spec.size,
-                              c.wall_margin, c.obstacle_margin)
+                              c.wall_margin, c.obstacle_margin, c.sweep_tolerance)
 
     def contact(self, centre_xy: FloatArray, heading: float) -> FloatArray:
         """Rear-axle pose pushing a box at ``centre_xy`` along ``heading``."""
@@ -184,6 +184,9 @@ class Mover:
                                f"Hybrid A* {res.status.name} reaching {np.round(pre, 3)}")
         reach = np.asarray(res.path, dtype=np.float64).copy()
         reach[0], reach[-1] = start, pre
+        # the stored poses are what an executor follows: check their own motion as well
+        if not world.path_free(reach, self.car_fp):
+            raise MotionFailed(FailureReason.APPROACH_FAILED, "reaching path collides")
         push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
         # driving straight at the target face cannot hit the target (it may be inflated)
         if not world.path_free(push_in, self.car_fp, ignore=[box]):

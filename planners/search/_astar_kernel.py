@@ -21,8 +21,15 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free
-from planners.geometry._dubins_kernels import _ccc, _csc, dubins_point, dubins_solve, mod2pi
+from planners.geometry._collision_kernels import pose_free, pose_gap
+from planners.geometry._dubins_kernels import (
+    _ccc,
+    _csc,
+    _swept_free,
+    dubins_point,
+    dubins_solve,
+    mod2pi,
+)
 from planners.geometry._reeds_shepp import RS_TYPES, _advance, rs_all, rs_between
 from planners.search._search_kernels import cheap_heuristic, expand_kernel, lattice_key
 
@@ -105,8 +112,10 @@ def dubins_word(
 @njit(cache=True)
 def _rs_path_free(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, step: float,
                   coll: tuple) -> bool:
-    """Whether one RS path is free, checking every 4th sample first (early exit)."""
+    """Whether one RS path is free: swept (``bounds[4]`` > 0) or every 4th sample first."""
     rects, radii, obs, skip, bounds = coll
+    if bounds[4] > 0.0:
+        return _rs_swept(pose, ptype, seg, rho, coll)
     for phase in range(2):
         x, y, phi, k = 0.0, 0.0, pose[2], 0
         for i in range(5):
@@ -127,11 +136,37 @@ def _rs_path_free(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, ste
 
 
 @njit(cache=True)
+def _rs_swept(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tuple) -> bool:
+    """Conservative advancement along an RS path, segment by segment (cusps included)."""
+    rects, radii, obs, skip, bounds = coll
+    rate, eps = 1.0 + radii[0, 3] / rho, bounds[4]
+    g = pose_gap(pose[0], pose[1], pose[2], rects, radii, obs, skip, bounds, 0.3)
+    x, y, phi = 0.0, 0.0, pose[2]
+    for i in range(5):
+        letter = RS_TYPES[ptype, i]
+        if seg[i] == 0.0 or letter == 3:
+            continue
+        length, s = abs(seg[i]) * rho, 0.0
+        while g >= 0.0 and s < length:
+            s = min(length, s + (g + 2.0 * eps) / rate)
+            xs, ys, ps = _advance(x, y, phi, letter, math.copysign(s / rho, seg[i]))
+            g = pose_gap(xs * rho + pose[0], ys * rho + pose[1], ps, rects, radii, obs, skip,
+                         bounds, 0.3)
+        if g < 0.0:
+            return False
+        x, y, phi = _advance(x, y, phi, letter, seg[i])
+    return True
+
+
+@njit(cache=True)
 def _dubins_path_free(pose: np.ndarray, w: int, dseg: np.ndarray, rho: float, step: float,
                       coll: tuple) -> bool:
-    """Whether one Dubins path is free, checking every 4th sample first (early exit)."""
+    """Whether one Dubins path is free: swept (``bounds[4]`` > 0) or every 4th sample first."""
     rects, radii, obs, skip, bounds = coll
     total = (dseg[0] + dseg[1] + dseg[2]) * rho
+    if bounds[4] > 0.0:
+        return _swept_free(pose[0], pose[1], pose[2], w, dseg, rho, total, rects, radii, obs,
+                           skip, bounds)
     n = max(1, int(math.ceil(total / step - 1e-9)))
     for phase in range(2):
         for k in range(1, n + 1):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free
+from planners.geometry._collision_kernels import arc_pose, pair_arc, pose_free, pose_gap
 from planners.geometry._dubins_kernels import wrap_pi
 
 
@@ -37,21 +37,47 @@ def expand_kernel(
     free = np.empty(n_p, dtype=np.bool_)
     ends = np.empty((n_p, 3))
     c, s = math.cos(th), math.sin(th)
+    swept = bounds[4] > 0.0
+    g0 = pose_gap(px, py, th, rects, radii, obs, skip, bounds, 0.3) if swept else 0.0
+    origin = np.zeros(3)
     for p in range(n_p):
-        ok = True
-        for k in range(n_s):
-            lx, ly = prims[p, k, 0], prims[p, k, 1]
-            wx, wy = px + c * lx - s * ly, py + s * lx + c * ly
-            wth = th + prims[p, k, 2]
-            if not pose_free(wx, wy, wth, rects, radii, obs, skip, bounds):
-                ok = False
-                break
-        free[p] = ok
+        if swept:
+            free[p] = _prim_swept(px, py, th, g0, pair_arc(origin, prims[p, n_s - 1]), rects,
+                                  radii, obs, skip, bounds)
+        else:
+            free[p] = _prim_samples(px, py, th, c, s, prims[p], rects, radii, obs, skip, bounds)
         lx, ly = prims[p, n_s - 1, 0], prims[p, n_s - 1, 1]
         ends[p, 0] = px + c * lx - s * ly
         ends[p, 1] = py + s * lx + c * ly
         ends[p, 2] = wrap_pi(th + prims[p, n_s - 1, 2])
     return free, ends
+
+
+@njit(cache=True)
+def _prim_samples(px: float, py: float, th: float, c: float, s: float, prim: np.ndarray,
+                  rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+                  bounds: np.ndarray) -> bool:
+    """Whether every sample of one primitive is free (the sample-only check)."""
+    for k in range(prim.shape[0]):
+        wx, wy = px + c * prim[k, 0] - s * prim[k, 1], py + s * prim[k, 0] + c * prim[k, 1]
+        if not pose_free(wx, wy, th + prim[k, 2], rects, radii, obs, skip, bounds):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _prim_swept(px: float, py: float, th: float, g: float, arc: tuple, rects: np.ndarray,
+                radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+                bounds: np.ndarray) -> bool:
+    """Conservative advancement along one primitive arc; ``g`` is the start's clearance."""
+    kappa, sigma = arc[0], arc[1]
+    rate, eps = abs(sigma) * (1.0 + radii[0, 3] * abs(kappa)), bounds[4]
+    t = 0.0
+    while g >= 0.0 and t < 1.0:
+        t = min(1.0, t + (g + 2.0 * eps) / rate)
+        x, y, yaw = arc_pose(px, py, th, kappa, sigma * t)
+        g = pose_gap(x, y, yaw, rects, radii, obs, skip, bounds, 0.3)
+    return g >= 0.0
 
 
 @njit(cache=True)
