@@ -90,7 +90,7 @@ def plan_job(job: BenchJob) -> tuple[Scenario, Plan | PlanFailure, list[str]]:
     result = _planner(job.planner, config).plan(scenario, job.time_budget_s)
     problems: list[str] = []
     if isinstance(result, Plan):
-        problems = list(validate_plan(scenario, result, config).problems)
+        problems = [str(p) for p in validate_plan(scenario, result).problems]
     return scenario, result, problems
 
 

@@ -1,201 +1,341 @@
-"""Kinematic replay of a plan: joins, curvature, footprint collisions, walls and goals.
+"""Independent replay of a plan on poses the validator fills in itself.
 
-This module is deliberately independent of the planners' numba collision kernels: it uses its
-own vectorised numpy separating-axis test, so a planner bug in the shared geometry core cannot
-hide from it. The benchmark counts a plan that fails validation as a failure.
+It checks joins, kinematics, forward pushes, the box at the bumper, walls, overlaps and goals.
+
+Nothing here comes from the planners: the geometry is the scenario's own ``CarSpec`` and
+``BoxSpec`` (``relopush_gym.specs``), the turning limits are the paper's steering angles
+(:class:`ValidationRules`), the goal tolerance is the env's (``GoalTolerance``), and the
+motion between two stored poses is filled in every <= 1 cm and <= 0.01 rad along the
+constant-curvature arc that joins them. So loosening a planner setting cannot loosen the
+validator, and a bug in the planners' numba kernels cannot hide from it. The benchmark counts
+a plan that fails validation as a failure.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import enum
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planners.config import PlannerConfig
 from planners.plan import Plan, Segment
-from planners.relopush.push_poses import box_ahead, contact_offset, delivered_mask
+from relopush_gym.config import EnvConfig
 from relopush_gym.geometry import wrap_to_pi, yaw_error_mod
 from relopush_gym.scenario import Scenario
+from relopush_gym.state_source import GoalTolerance
 
 FloatArray = NDArray[np.float64]
 
 
+class Violation(enum.Enum):
+    """What a plan got wrong."""
+
+    JOINT = "joint"  # a segment does not start where the previous one ended
+    TURN_ON_SPOT = "turn_on_spot"
+    CURVATURE = "curvature"  # tighter than the turning limit
+    SIDEWAYS = "sideways"  # two poses no arc joins
+    DIRECTION = "direction"  # the stored driving direction disagrees with the motion
+    REVERSE_PUSH = "reverse_push"
+    BOX_OFF_BUMPER = "box_off_bumper"
+    UNKNOWN_BOX = "unknown_box"
+    WALL = "wall"
+    OVERLAP = "overlap"
+    OFF_GOAL = "off_goal"
+    FINAL_POSES = "final_poses"
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    """One violation, where it happened (segment index, or None for the plan) and details."""
+
+    violation: Violation
+    segment: int | None
+    detail: str
+
+    def __str__(self) -> str:
+        where = "plan" if self.segment is None else f"segment {self.segment}"
+        return f"{where}: {self.violation.value}: {self.detail}"
+
+
+def env_goal_tolerance() -> GoalTolerance:
+    """The env's default goal tolerance (``EnvConfig``), the validator's default."""
+    cfg = EnvConfig()
+    return GoalTolerance(float(cfg.position_tolerance), float(cfg.yaw_tolerance))
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationRules:
+    """The validator's own limits (SI units); defaults are the paper's robot.
+
+    Attributes:
+        push_steer: Steering limit while pushing [rad] (the push-stable limit, 0.185).
+        free_steer: Steering limit when not pushing [rad] (0.28).
+        fill_step: Largest arc length between filled-in poses [m].
+        fill_yaw: Largest heading change between filled-in poses [rad].
+        overlap: Penetration [m] tolerated anywhere (the swept-check bound, < 0.5 mm).
+        joint: Position gap [m] (and heading gap [rad]) tolerated where segments join.
+        sideways: Largest distance [m] between a stored pose and the end of the arc from
+            the pose before it (an arc spanning two curve pieces misses by ~ds^2 / 8r).
+        curvature_slack: Relative slack on the curvature limit.
+        bumper: Tolerance [m] and [rad] of the box pose relative to the bumper.
+    """
+
+    push_steer: float = 0.185
+    free_steer: float = 0.28
+    fill_step: float = 0.01
+    fill_yaw: float = 0.01
+    overlap: float = 0.0005
+    joint: float = 1e-6
+    sideways: float = 1e-3
+    curvature_slack: float = 1e-6
+    bumper: float = 1e-6
+
+
 @dataclass(frozen=True, slots=True)
 class ValidationReport:
-    """Outcome of :func:`validate_plan`: ``ok`` iff ``problems`` is empty."""
+    """Outcome of :func:`validate_plan`: ``ok`` iff ``problems`` is empty.
+
+    ``max_penetration_m`` is the deepest overlap with a box or a wall found on any filled-in
+    pose (0 when none); ``n_poses`` is how many poses were checked.
+    """
 
     ok: bool
-    problems: tuple[str, ...]
+    problems: tuple[Problem, ...]
     final_box_poses: FloatArray
+    max_penetration_m: float = 0.0
+    n_poses: int = 0
+    violations: frozenset[Violation] = field(default_factory=frozenset)
 
 
-@dataclass(frozen=True, slots=True)
-class ReplayTolerances:
-    """Numerical slack of the replay: joins [m], overlaps [m], curvature (relative), lateral [m]."""
+def _arcs(p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Per step ``(kappa, sigma, dyaw, residual (S, 2))`` of the motion between samples.
 
-    joint: float = 1e-6
-    overlap: float = 1e-6
-    curvature: float = 1e-6
-    lateral: float = 1e-4
+    The arc from each pose that turns by the step's heading change over its chord's arc
+    length (sigma signed by the direction); the residual is from its end to the next pose.
+    """
+    d = np.diff(p[:, :2], axis=0)
+    dyaw = wrap_to_pi(np.diff(p[:, 2]))
+    chord = np.hypot(d[:, 0], d[:, 1])
+    half = dyaw / 2.0
+    ratio = np.where(np.abs(half) < 1e-9, 1.0, half / np.where(half == 0, 1.0, np.sin(half)))
+    length = chord * ratio
+    mid = p[:-1, 2] + half
+    sign = np.where(d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid) < 0.0, -1.0, 1.0)
+    sigma = sign * length
+    kappa = np.where(length > 1e-12, dyaw / np.where(length > 1e-12, sigma, 1.0), 0.0)
+    end = _arc_xy(p[:-1], kappa, sigma)
+    return kappa, sigma, dyaw, p[1:, :2] - end
 
 
-def _corners(centres: FloatArray, yaw: FloatArray, half: tuple[float, float]) -> FloatArray:
-    """``(N, 4, 2)`` corners of rectangles with half extents ``half`` [m] along their axes."""
+def _arc_xy(p0: FloatArray, kappa: FloatArray, sigma: FloatArray) -> FloatArray:
+    half = kappa * sigma / 2.0
+    sinc = np.where(np.abs(half) < 1e-9, 1.0, np.sin(half) / np.where(half == 0, 1.0, half))
+    chord = sigma * sinc
+    heading = p0[:, 2] + half
+    return p0[:, :2] + chord[:, None] * np.stack([np.cos(heading), np.sin(heading)], -1)
+
+
+def fill_in(path: FloatArray, rules: ValidationRules) -> FloatArray:
+    """Poses along the arcs between consecutive poses, <= fill_step / fill_yaw apart: (K, 3).
+
+    The residual of each arc (see ``ValidationRules.sideways``) is blended in linearly, so
+    the filled-in motion passes through every stored pose.
+    """
+    if len(path) < 2:
+        return path.copy()
+    kappa, sigma, dyaw, res = _arcs(path)
+    n = np.maximum(1, np.ceil(np.maximum(np.abs(sigma) / rules.fill_step,
+                                         np.abs(dyaw) / rules.fill_yaw))).astype(np.int64)
+    step = np.repeat(np.arange(len(n)), n)
+    t = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)) / n[step]
+    p0 = path[step]
+    xy = _arc_xy(p0, kappa[step], sigma[step] * t) + t[:, None] * res[step]
+    out = np.column_stack([xy, p0[:, 2] + dyaw[step] * t])
+    return np.vstack([out, path[-1:]])
+
+
+def _kinematics(seg: Segment, radius: float, rules: ValidationRules) -> list[Problem]:
+    p, out = seg.path, []
+    if len(p) < 2:
+        return out
+    kappa, sigma, dyaw, res = _arcs(p)
+    moving = np.abs(sigma) > 1e-9
+    if np.any(~moving & (np.abs(dyaw) > 1e-9)):
+        out.append((Violation.TURN_ON_SPOT, "turns without moving"))
+    if np.any(np.abs(kappa) > (1.0 + rules.curvature_slack) / radius):
+        out.append((Violation.CURVATURE, f"curvature {np.abs(kappa).max():.4f} 1/m exceeds "
+                    f"1/{radius:.4f}"))
+    miss = np.hypot(res[:, 0], res[:, 1])
+    if np.any(miss > rules.sideways):
+        out.append((Violation.SIDEWAYS, f"a pose lies {miss.max():.4f} m off any arc"))
+    declared = seg.direction[:-1].astype(np.float64)
+    if np.any(moving & (np.sign(sigma) != declared)):
+        out.append((Violation.DIRECTION, "stored direction disagrees with the motion"))
+    if seg.pushing and (np.any(seg.direction != 1) or np.any(moving & (sigma < 0.0))):
+        out.append((Violation.REVERSE_PUSH, "a push drives backwards"))
+    return [Problem(v, None, d) for v, d in out]
+
+
+def _corners(centres: FloatArray, yaw: FloatArray, hx: float, hy: float) -> FloatArray:
+    """``(N, 4, 2)`` corners of rectangles with half extents ``hx``, ``hy`` along their axes."""
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    lx = np.array([1.0, -1.0, -1.0, 1.0]) * half[0]
-    ly = np.array([1.0, 1.0, -1.0, -1.0]) * half[1]
+    lx = np.array([1.0, -1.0, -1.0, 1.0]) * hx
+    ly = np.array([1.0, 1.0, -1.0, -1.0]) * hy
     return np.stack([centres[:, :1] + c * lx - s * ly, centres[:, 1:2] + s * lx + c * ly], -1)
 
 
-def _axes(yaw: FloatArray) -> FloatArray:
-    """``(N, 2, 2)`` unit axes (body x, body y) of rectangles with yaw ``yaw``."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], 1)
-
-
 def _sat_depth(ca: FloatArray, ya: FloatArray, cb: FloatArray, yb: FloatArray) -> FloatArray:
-    """Separating-axis overlap [m] of K rectangles (corners ``ca``) with M (``cb``): ``(K, M)``.
+    """Penetration depth [m] of K rectangles (corners ``ca``) into M (``cb``): ``(K, M)``.
 
-    Positive values are penetration depths along the best axis; <= 0 means apart or touching.
+    The smallest overlap over the 4 candidate separating axes; <= 0 means apart or touching.
     """
+    def axes(yaw: FloatArray) -> FloatArray:
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], 1)
+
     k, m = len(ca), len(cb)
-    axes = np.concatenate([np.broadcast_to(_axes(ya)[:, None], (k, m, 2, 2)),
-                           np.broadcast_to(_axes(yb)[None], (k, m, 2, 2))], axis=2)
-    pa = np.einsum("kcd,kmad->kmac", ca, axes)
-    pb = np.einsum("mcd,kmad->kmac", cb, axes)
+    ax = np.concatenate([np.broadcast_to(axes(ya)[:, None], (k, m, 2, 2)),
+                         np.broadcast_to(axes(yb)[None], (k, m, 2, 2))], axis=2)
+    pa = np.einsum("kcd,kmad->kmac", ca, ax)
+    pb = np.einsum("mcd,kmad->kmac", cb, ax)
     overlap = np.minimum(pa.max(-1), pb.max(-1)) - np.maximum(pa.min(-1), pb.min(-1))
     return np.asarray(overlap.min(-1))
 
 
-def _rects(path: FloatArray, scenario: Scenario, pushing: bool) -> list[tuple[FloatArray, tuple]]:
-    """Body rectangles (centres (K, 2), half extents) of the footprint along ``path``."""
-    car = scenario.car
-    c, s = np.cos(path[:, 2]), np.sin(path[:, 2])
-    out = []
-    mid, half = (car.front - car.back) / 2.0, (car.front + car.back) / 2.0
-    out.append((path[:, :2] + mid * np.stack([c, s], -1), (half, car.half_width)))
+def _bodies(poses: FloatArray, scenario: Scenario, pushing: bool) -> list[FloatArray]:
+    """Corners ``(K, 4, 2)`` of the car, and of the box held at the bumper when pushing."""
+    car, size = scenario.car, scenario.box_spec.size
+    u = np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], -1)
+    mid = poses[:, :2] + (car.front - car.back) / 2.0 * u
+    out = [_corners(mid, poses[:, 2], (car.front + car.back) / 2.0, car.width / 2.0)]
     if pushing:
-        off, h = contact_offset(car, scenario.box_spec), scenario.box_spec.size / 2.0
-        out.append((path[:, :2] + off * np.stack([c, s], -1), (h, h)))
+        centre = poses[:, :2] + (car.front + size / 2.0) * u
+        out.append(_corners(centre, poses[:, 2], size / 2.0, size / 2.0))
     return out
 
 
-def _footprint_problems(path: FloatArray, others: FloatArray, scenario: Scenario,
-                        pushing: bool, tol: ReplayTolerances) -> list[str]:
-    ws, h = scenario.workspace, scenario.box_spec.size / 2.0
-    out = []
-    for centres, (hx, hy) in _rects(path, scenario, pushing):
-        yaw = path[:, 2]
-        ex = np.abs(np.cos(yaw)) * hx + np.abs(np.sin(yaw)) * hy
-        ey = np.abs(np.sin(yaw)) * hx + np.abs(np.cos(yaw)) * hy
-        over = np.maximum.reduce([ex - centres[:, 0], centres[:, 0] + ex - ws.width,
-                                  ey - centres[:, 1], centres[:, 1] + ey - ws.height])
-        bad = np.flatnonzero(over > tol.overlap)
+def _geometry(poses: FloatArray, others: FloatArray, names: list[str], scenario: Scenario,
+              pushing: bool, rules: ValidationRules) -> tuple[list[Problem], float]:
+    """Walls and overlaps at every filled-in pose; also the deepest penetration found [m]."""
+    ws, size = scenario.workspace, scenario.box_spec.size
+    out, worst = [], 0.0
+    boxes = _corners(others[:, :2], others[:, 2], size / 2.0, size / 2.0) if len(others) \
+        else None
+    for corners in _bodies(poses, scenario, pushing):
+        over = np.stack([-corners[..., 0], corners[..., 0] - ws.width,
+                         -corners[..., 1], corners[..., 1] - ws.height], -1).max(axis=(1, 2))
+        worst = max(worst, float(over.max()))
+        bad = np.flatnonzero(over > rules.overlap)
         if len(bad):
-            out.append(f"pose {bad[0]} crosses a wall by {over[bad[0]]:.4f} m")
-        if len(others):
-            depth = _sat_depth(_corners(centres, yaw, (hx, hy)), yaw,
-                               _corners(others[:, :2], others[:, 2], (h, h)), others[:, 2])
-            hit = np.argwhere(depth > tol.overlap)
+            out.append(Problem(Violation.WALL, None, f"the footprint crosses a wall by "
+                               f"{over[bad].max():.4f} m at {np.round(poses[bad[0]], 3)}"))
+        if boxes is not None:
+            depth = _sat_depth(corners, poses[:, 2], boxes, others[:, 2])
+            worst = max(worst, float(depth.max()))
+            hit = np.argwhere(depth > rules.overlap)
             if len(hit):
                 k, m = hit[0]
-                out.append(f"pose {k} overlaps box #{m} by {depth[k, m]:.4f} m")
-    return out
+                out.append(Problem(Violation.OVERLAP, None, f"overlaps box {names[m]} by "
+                                   f"{depth[hit[:, 0], hit[:, 1]].max():.4f} m at "
+                                   f"{np.round(poses[k], 3)}"))
+    return out, max(worst, 0.0)
 
 
-def _kinematic_problems(seg: Segment, radius: float, tol: ReplayTolerances) -> list[str]:
-    p = seg.path
-    if len(p) < 2:
-        return []
-    dxy = np.diff(p[:, :2], axis=0)
-    chord = np.hypot(dxy[:, 0], dxy[:, 1])
-    dyaw = wrap_to_pi(np.diff(p[:, 2]))
+def _bumper(seg: Segment, box: FloatArray, scenario: Scenario,
+            rules: ValidationRules) -> list[Problem]:
+    """The pushed box starts where it lies and stays flat at the middle of the bumper."""
+    if seg.box_path is None:
+        return [Problem(Violation.BOX_OFF_BUMPER, None, "a push without a box path")]
+    p, bp = seg.path, seg.box_path
+    reach = scenario.car.front + scenario.box_spec.size / 2.0
+    held = p[:, :2] + reach * np.stack([np.cos(p[:, 2]), np.sin(p[:, 2])], -1)
+    off = np.hypot(*(bp[:, :2] - held).T)
+    turn = yaw_error_mod(bp[:, 2], p[:, 2])
     out = []
-    moving = chord > 1e-9
-    if np.any(~moving & (np.abs(dyaw) > 1e-9)):
-        out.append("turns on the spot")
-    kappa = 2.0 * np.sin(np.abs(dyaw[moving]) / 2.0) / chord[moving]
-    if len(kappa) and kappa.max() > (1.0 + tol.curvature) / radius:
-        out.append(f"curvature {kappa.max():.4f} 1/m exceeds 1/{radius:.4f}")
-    mean_yaw = p[:-1, 2] + dyaw / 2.0
-    along = dxy[:, 0] * np.cos(mean_yaw) + dxy[:, 1] * np.sin(mean_yaw)
-    lateral = -dxy[:, 0] * np.sin(mean_yaw) + dxy[:, 1] * np.cos(mean_yaw)
-    # a curve with curvature <= 1/r deviates at most chord^2 / (2 r) from any tangent
-    # direction between its ends (S-shaped chords included); more is a sideways jump
-    if np.any(np.abs(lateral) > tol.lateral + chord**2 / (2.0 * radius)):
-        out.append(f"moves sideways by {np.abs(lateral).max():.4f} m")
-    sign = seg.direction[:-1].astype(np.float64)
-    if np.any(moving & (along * sign < -1e-9)):
-        out.append("driving direction disagrees with the motion")
+    if off.max() > rules.bumper or turn.max() > rules.bumper:
+        out.append(Problem(Violation.BOX_OFF_BUMPER, None, f"the box is {off.max():.4f} m / "
+                           f"{turn.max():.4f} rad off the bumper"))
+    start = float(np.hypot(*(held[0] - box[:2])))
+    if start > rules.bumper or yaw_error_mod(box[2], p[0, 2]) > rules.bumper:
+        out.append(Problem(Violation.BOX_OFF_BUMPER, None, f"the push starts {start:.4f} m "
+                           "from the box, not touching it flat"))
     return out
 
 
-def _push_problems(seg: Segment, box: FloatArray, scenario: Scenario,
-                   tol: ReplayTolerances) -> list[str]:
-    assert seg.box_path is not None
-    bp = seg.box_path
-    out = []
-    if np.hypot(*(bp[0, :2] - box[:2])) > tol.joint or yaw_error_mod(bp[0, 2], box[2]) > 1e-6:
-        out.append(f"push starts with the box at {bp[0]} but it is at {box}")
-    rigid = box_ahead(seg.path, contact_offset(scenario.car, scenario.box_spec))
-    if np.abs(rigid[:, :2] - bp[:, :2]).max() > tol.joint or np.abs(
-            wrap_to_pi(rigid[:, 2] - bp[:, 2])).max() > 1e-6:
-        out.append("box does not move rigidly with the bumper")
-    return out
-
-
-def _segment_problems(seg: Segment, boxes: FloatArray, idx: dict[str, int],
-                      scenario: Scenario, config: PlannerConfig,
-                      tol: ReplayTolerances) -> list[str]:
-    radius = config.r_push if seg.pushing else config.r_free
-    out = _kinematic_problems(seg, radius, tol)
-    others = boxes
-    if seg.pushing:
-        if seg.box not in idx:
-            return out + [f"pushes unknown box {seg.box!r}"]
-        b = idx[seg.box]
-        out += _push_problems(seg, boxes[b], scenario, tol)
-        others = np.delete(boxes, b, axis=0)
-    out += _footprint_problems(seg.path, others, scenario, seg.pushing, tol)
-    return out
-
-
-def _joint_problem(prev: FloatArray, start: FloatArray, tol: ReplayTolerances) -> str | None:
+def _joint(prev: FloatArray, start: FloatArray, rules: ValidationRules) -> list[Problem]:
     gap = float(np.hypot(*(start[:2] - prev[:2])))
     turn = abs(float(wrap_to_pi(start[2] - prev[2])))
-    if gap > tol.joint or turn > 1e-6:
-        return f"jump of {gap:.4f} m / {turn:.4f} rad from the previous pose"
-    return None
+    if gap > rules.joint or turn > rules.joint:
+        return [Problem(Violation.JOINT, None, f"jump of {gap:.4f} m / {turn:.4f} rad")]
+    return []
 
 
-def validate_plan(scenario: Scenario, plan: Plan, config: PlannerConfig | None = None,
-                  tolerances: ReplayTolerances | None = None) -> ValidationReport:
+def _segment(seg: Segment, boxes: FloatArray, names: list[str], scenario: Scenario,
+             rules: ValidationRules) -> tuple[list[Problem], float, int]:
+    car = scenario.car
+    steer = rules.push_steer if seg.pushing else rules.free_steer
+    out = _kinematics(seg, car.turning_radius(steer), rules)
+    keep = np.ones(len(boxes), dtype=bool)
+    if seg.pushing:
+        if seg.box not in names:
+            return out + [Problem(Violation.UNKNOWN_BOX, None, f"pushes {seg.box!r}")], 0.0, 0
+        b = names.index(str(seg.box))
+        out += _bumper(seg, boxes[b], scenario, rules)
+        keep[b] = False
+    poses = fill_in(seg.path, rules)
+    geo, worst = _geometry(poses, boxes[keep], [n for n, k in zip(names, keep, strict=True)
+                                                if k], scenario, seg.pushing, rules)
+    return out + geo, worst, len(poses)
+
+
+def validate_plan(scenario: Scenario, plan: Plan,
+                  goal_tolerance: GoalTolerance | None = None,
+                  rules: ValidationRules | None = None) -> ValidationReport:
     """Replay ``plan`` from ``scenario`` and list every violation found.
 
-    Checks: segments join (and the first starts at the robot), curvature <= 1/r_push while
-    pushing and <= 1/r_free otherwise, no sideways motion, the footprint (car, or car + box
-    while pushing) inside the walls and clear of every other box at its current pose, pushed
-    boxes at the bumper and moving rigidly with it, every box at its goal within the env's
-    tolerances, and ``plan.final_box_poses`` equal to the replayed poses.
+    Checks: segments join, the first at the robot; every step is an arc no tighter than the
+    turning limit (push or free) with its stored direction, pushes only forward; the pushed
+    box starts where it lies and stays flat at the bumper; on poses filled in every
+    <= 1 cm / 0.01 rad the car (and the held box) stays inside the walls and off every other
+    box; every box ends within ``goal_tolerance`` (default: the env's) of its goal; and
+    ``plan.final_box_poses`` equals the replay.
+
+    Raises:
+        TypeError: ``goal_tolerance`` is not a ``GoalTolerance`` (for example a planner
+            config, which earlier versions accepted here).
     """
-    cfg, tol = config or PlannerConfig(), tolerances or ReplayTolerances()
+    goal = env_goal_tolerance() if goal_tolerance is None else goal_tolerance
+    if not isinstance(goal, GoalTolerance):
+        raise TypeError(f"validate_plan: goal_tolerance must be a GoalTolerance, got "
+                        f"{type(goal).__name__}")
+    rules = rules or ValidationRules()
     boxes = scenario.box_poses().astype(np.float64).copy()
-    idx = {b.name: i for i, b in enumerate(scenario.boxes)}
+    names = [b.name for b in scenario.boxes]
     prev = np.asarray(scenario.robot, dtype=np.float64)
-    problems: list[str] = []
+    problems: list[Problem] = []
+    worst, n_poses = 0.0, 0
     for i, seg in enumerate(plan.segments):
-        where = f"segment {i} ({seg.kind.value}, {seg.box})"
-        joint = _joint_problem(prev, seg.path[0], tol)
-        found = ([joint] if joint else []) + _segment_problems(seg, boxes, idx, scenario, cfg, tol)
-        problems += [f"{where}: {p}" for p in found]
-        if seg.pushing and seg.box in idx and seg.box_path is not None:
-            boxes[idx[seg.box]] = seg.box_path[-1]
+        found, w, n = _segment(seg, boxes, names, scenario, rules)
+        found = _joint(prev, seg.path[0], rules) + found
+        problems += [Problem(p.violation, i, p.detail) for p in found]
+        worst, n_poses = max(worst, w), n_poses + n
+        if seg.pushing and seg.box in names:
+            p = seg.path[-1]
+            reach = scenario.car.front + scenario.box_spec.size / 2.0
+            boxes[names.index(str(seg.box))] = [p[0] + reach * math.cos(p[2]),
+                                                p[1] + reach * math.sin(p[2]), p[2]]
         prev = seg.path[-1]
-    at_goal = delivered_mask(boxes, scenario.goal_poses(), cfg.goal_tolerance, cfg.yaw_tolerance)
-    problems += [f"box {scenario.boxes[i].name} ends off its goal at {np.round(boxes[i], 3)}"
-                 for i in np.flatnonzero(~at_goal)]
+    goals = scenario.goal_poses()
+    dist = np.hypot(*(boxes[:, :2] - goals[:, :2]).T)
+    turn = yaw_error_mod(boxes[:, 2], goals[:, 2])
+    problems += [Problem(Violation.OFF_GOAL, None, f"box {names[k]} ends {dist[k]:.3f} m / "
+                         f"{math.degrees(turn[k]):.1f} deg from its goal")
+                 for k in np.flatnonzero((dist > goal.position) | (turn > goal.yaw))]
     final = np.asarray(plan.final_box_poses)
-    if final.shape != boxes.shape or np.abs(final[:, :2] - boxes[:, :2]).max() > tol.joint:
-        problems.append("final_box_poses disagree with the replay")
-    return ValidationReport(not problems, tuple(problems), boxes)
+    if final.shape != boxes.shape or np.abs(final[:, :2] - boxes[:, :2]).max() > 1e-6:
+        problems.append(Problem(Violation.FINAL_POSES, None,
+                                "final_box_poses disagree with the replay"))
+    return ValidationReport(not problems, tuple(problems), boxes, worst, n_poses,
+                            frozenset(p.violation for p in problems))

@@ -19,7 +19,7 @@ def test_baseline_returns_valid_plan_or_typed_failure(cls: type) -> None:
     scenario = load_scenarios("m3", (4.0, 5.2))[0]
     result = planner.plan(scenario, time_budget_s=30.0)
     if isinstance(result, Plan):
-        report = validate_plan(scenario, result, planner.config)
+        report = validate_plan(scenario, result)
         assert report.ok, report.problems[:5]
         assert result.metrics.n_prerelocations == 0
     else:
@@ -34,7 +34,7 @@ def test_mp_backs_off_after_each_delivery() -> None:
     planner = MPPlanner()
     result = planner.plan(scenario, time_budget_s=30.0)
     assert isinstance(result, Plan), result
-    assert validate_plan(scenario, result, planner.config).ok
+    assert validate_plan(scenario, result).ok
     segs = result.segments
     after_delivery = [b for a, b in zip(segs[:-1], segs[1:], strict=True)
                       if a.kind is SegmentKind.DELIVER]

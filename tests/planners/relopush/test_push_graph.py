@@ -10,7 +10,7 @@ from planners.geometry import dubins
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.relopush.push_graph import PushGraph, build_graph, edge_batch, round_vertices
 from planners.relopush.push_poses import contact_offset, vertex_poses
-from planners.validate import ReplayTolerances, _footprint_problems
+from planners.validate import ValidationRules, _geometry, fill_in
 
 
 def _graph(rng: np.random.Generator, m: int) -> PushGraph:
@@ -62,5 +62,8 @@ def test_free_edges_are_free_by_independent_replay() -> None:
         path = dubins.path(mo.q0, mo.q1, cfg.r_push, cfg.sample_step)
         skip = {int(g.owner[u])} | ({int(g.owner[v])} if not g.is_goal[v] else set())
         others = np.delete(boxes, sorted(skip), axis=0)
-        assert not _footprint_problems(path, others, sc, True, ReplayTolerances())
+        names = [f"x{k}" for k in range(len(others))]
+        problems, worst = _geometry(fill_in(path, ValidationRules()), others, names, sc, True,
+                                    ValidationRules())
+        assert not problems and worst <= ValidationRules().overlap
         assert np.isclose(mo.length, dubins.shortest_one(mo.q0, mo.q1, cfg.r_push)[0])

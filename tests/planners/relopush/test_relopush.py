@@ -24,7 +24,7 @@ def planner() -> ReloPushPlanner:
 def _valid_plan(planner: ReloPushPlanner, scenario: Scenario) -> Plan:
     result = planner.plan(scenario, time_budget_s=20.0)
     assert isinstance(result, Plan), result
-    report = validate_plan(scenario, result, planner.config)
+    report = validate_plan(scenario, result)
     assert report.ok, report.problems[:5]
     return result
 
@@ -138,7 +138,7 @@ def test_fuzzed_scenarios_plan_or_fail_typed_within_budget(planner: ReloPushPlan
         done += 1
         result = planner.plan(scenario, time_budget_s=3.0)
         if isinstance(result, Plan):
-            report = validate_plan(scenario, result, planner.config)
+            report = validate_plan(scenario, result)
             assert report.ok, report.problems[:5]
         else:
             assert isinstance(result.reason, FailureReason)
