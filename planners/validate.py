@@ -157,9 +157,10 @@ def fill_in(path: FloatArray, rules: ValidationRules) -> FloatArray:
 
 
 def _kinematics(seg: Segment, radius: float, rules: ValidationRules) -> list[Problem]:
-    p, out = seg.path, []
+    p = seg.path
+    out: list[tuple[Violation, str]] = []
     if len(p) < 2:
-        return out
+        return []
     kappa, sigma, dyaw, res = _arcs(p)
     moving = np.abs(sigma) > 1e-9
     if np.any(~moving & (np.abs(dyaw) > 1e-9)):
