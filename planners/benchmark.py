@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from planners import make_planner
+from planners.certificate import Certificate, Certifier
 from planners.config import PlannerConfig
 from planners.plan import Plan, PlanFailure
 from planners.validate import validate_plan
@@ -28,8 +29,8 @@ from relopush_gym.scenario import Scenario, fit_goals
 from relopush_gym.specs import Workspace
 
 RECORD_FIELDS = ("instance_file", "index", "planner", "success", "failure_reason",
-                 "planning_time_s", "total_length_m", "push_length_m", "n_prerelocations",
-                 "n_blocker_removals")
+                 "failure_class", "planning_time_s", "total_length_m", "push_length_m",
+                 "n_prerelocations", "n_blocker_removals")
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,6 +80,19 @@ def _planner(name: str, config: PlannerConfig) -> Any:
     return make_planner(name, config)
 
 
+@lru_cache(maxsize=4)
+def _certifier(config: PlannerConfig) -> Certifier:
+    return Certifier(config)
+
+
+def certify_failure(job: BenchJob, scenario: Scenario) -> Certificate:
+    """The certificate of a failed job: provably infeasible or a planner failure.
+
+    It always uses the default (improved) ReloPush settings, also for paper-mode jobs.
+    """
+    return _certifier(PlannerConfig(time_budget_s=job.time_budget_s)).certify(scenario)
+
+
 def plan_job(job: BenchJob) -> tuple[Scenario, Plan | PlanFailure, list[str]]:
     """Plan one job; returns the scenario, the result and the validation problems."""
     scenarios = load_scenarios(job.instance_file, job.workspace)
@@ -94,25 +108,36 @@ def plan_job(job: BenchJob) -> tuple[Scenario, Plan | PlanFailure, list[str]]:
     return scenario, result, problems
 
 
-def record(job: BenchJob, result: Plan | PlanFailure, problems: list[str]) -> dict[str, Any]:
-    """The JSON line of one job (exactly :data:`RECORD_FIELDS`)."""
+def record(job: BenchJob, result: Plan | PlanFailure, problems: list[str],
+           failure: str | None = None) -> dict[str, Any]:
+    """The JSON line of one job (exactly :data:`RECORD_FIELDS`).
+
+    ``failure`` is the failure class of a failed job (:func:`certify_failure`); an invalid
+    plan is always a ``planner_failure``.
+    """
     ok = isinstance(result, Plan) and not problems
     base = {"instance_file": job.instance_file, "index": job.index, "planner": job.planner}
     if isinstance(result, Plan):
         m = result.metrics
         return {**base, "success": ok, "failure_reason": None if ok else "invalid_plan",
+                "failure_class": None if ok else "planner_failure",
                 "planning_time_s": m.planning_time_s, "total_length_m": m.total_length_m,
                 "push_length_m": m.push_length_m, "n_prerelocations": m.n_prerelocations,
                 "n_blocker_removals": m.n_blocker_removals}
     return {**base, "success": False, "failure_reason": result.reason.value,
-            "planning_time_s": result.planning_time_s, "total_length_m": None,
-            "push_length_m": None, "n_prerelocations": None, "n_blocker_removals": None}
+            "failure_class": failure, "planning_time_s": result.planning_time_s,
+            "total_length_m": None, "push_length_m": None, "n_prerelocations": None,
+            "n_blocker_removals": None}
 
 
 def run_job(job: BenchJob) -> dict[str, Any]:
-    """Plan, validate and return the record of one job (used by the worker processes)."""
-    _, result, problems = plan_job(job)
-    return record(job, result, problems)
+    """Plan, validate, certify a failure and return the record of one job.
+
+    The certificate runs after the timed planning and is not part of its time.
+    """
+    scenario, result, problems = plan_job(job)
+    failure = None if result.success else certify_failure(job, scenario).failure_class.value
+    return record(job, result, problems, failure)
 
 
 def warm_up(planner: str = "relopush") -> float:
@@ -127,15 +152,27 @@ def _stat(values: list[float]) -> tuple[float, float]:
 
 
 def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per (instance file, planner): success rate over all; means/stds over successes."""
+    """Per (instance file, planner): success rate over all; means/stds over successes.
+
+    Also ``n_infeasible`` (provably infeasible failures) and ``success_feasible_pct``, the
+    success rate over the instances not provably infeasible.
+    """
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in records:
         groups.setdefault((r["instance_file"], r["planner"]), []).append(r)
     rows = []
     for (file, planner), rs in groups.items():
         ok = [r for r in rs if r["success"]]
+        infeasible = sum(r.get("failure_class") == "provably_infeasible" for r in rs)
+        feasible = len(rs) - infeasible
         row: dict[str, Any] = {"instance_file": file, "planner": planner, "n": len(rs),
-                               "success_pct": 100.0 * len(ok) / len(rs)}
+                               "success_pct": 100.0 * len(ok) / len(rs),
+                               "n_infeasible": infeasible,
+                               "success_feasible_pct": 100.0 * len(ok) / feasible
+                               if feasible else math.nan}
+        times = [1e3 * float(r["planning_time_s"]) for r in ok]
+        row["T_p_p95_ms"] = float(np.percentile(times, 95)) if times else math.nan
+        row["T_p_max_ms"] = max(times) if times else math.nan
         for key, out in (("planning_time_s", "T_p_ms"), ("total_length_m", "L_t_m"),
                          ("push_length_m", "L_p_m"), ("n_prerelocations", "N_pre"),
                          ("n_blocker_removals", "N_obs")):

@@ -78,11 +78,14 @@ def _fmt(pair: tuple[float, float], digits: int) -> str:
 def print_summary(rows: list[dict[str, Any]], header: str) -> None:
     """The Table I/II-style summary: mean (std) over successes, success over all."""
     print(header)
-    print(f"{'instances':<16}{'planner':<10}{'n':>4}{'S %':>7}{'T_p ms':>18}{'L_t m':>14}"
-          f"{'L_p m':>14}{'N_pre':>13}{'N_obs':>13}")
+    print(f"{'instances':<16}{'planner':<10}{'n':>4}{'S %':>7}{'infeas':>7}{'S % feas':>9}"
+          f"{'T_p ms':>18}{'p95':>7}{'max':>7}{'L_t m':>14}{'L_p m':>14}{'N_pre':>13}"
+          f"{'N_obs':>13}")
     for r in rows:
         print(f"{r['instance_file']:<16}{r['planner']:<10}{r['n']:>4}{r['success_pct']:>7.0f}"
-              f"{_fmt(r['T_p_ms'], 1):>18}{_fmt(r['L_t_m'], 1):>14}{_fmt(r['L_p_m'], 1):>14}"
+              f"{r['n_infeasible']:>7}{r['success_feasible_pct']:>9.1f}"
+              f"{_fmt(r['T_p_ms'], 1):>18}{r['T_p_p95_ms']:>7.0f}{r['T_p_max_ms']:>7.0f}"
+              f"{_fmt(r['L_t_m'], 1):>14}{_fmt(r['L_p_m'], 1):>14}"
               f"{_fmt(r['N_pre'], 2):>13}{_fmt(r['N_obs'], 2):>13}")
 
 

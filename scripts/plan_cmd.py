@@ -7,7 +7,14 @@ import json
 import sys
 
 from planners import PLANNER_NAMES
-from planners.benchmark import BenchJob, parse_workspace, plan_job, record, resolve_instances
+from planners.benchmark import (
+    BenchJob,
+    certify_failure,
+    parse_workspace,
+    plan_job,
+    record,
+    resolve_instances,
+)
 from planners.plan import Plan
 
 
@@ -35,7 +42,10 @@ def main(args: argparse.Namespace) -> int:
     except (ValueError, OSError, IndexError) as e:
         print(f"relopush plan: error: {e}", file=sys.stderr)
         return 2
-    rec = record(job, result, problems)
+    cert = None if result.success else certify_failure(job, scenario)
+    rec = record(job, result, problems, None if cert is None else cert.failure_class.value)
+    if cert is not None:
+        rec["failure_certificate"] = cert.detail
     if isinstance(result, Plan):
         rec["delivery_order"] = list(result.delivery_order)
     rec["validation_problems"] = problems
