@@ -258,3 +258,43 @@ def _swept_free(
         x, y, th = dubins_point(x0, y0, th0, w, seg, rho, s)
         g = pose_gap(x, y, th, rects, radii, obs, skip, bounds, 0.3)
     return g >= 0.0
+
+
+@njit(cache=True)
+def first_free_kernel(
+    starts: np.ndarray, counts: np.ndarray, cand_q0: np.ndarray, q1s: np.ndarray,
+    rho: float, step: float, need_long: bool, rects: np.ndarray, radii: np.ndarray,
+    obs: np.ndarray, bounds: np.ndarray, ignore: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per edge, the first candidate start whose Dubins edge to ``q1s[e]`` is free.
+
+    Edge ``e`` tries ``cand_q0[starts[e] : starts[e] + counts[e]]`` in order (nearest first),
+    skipping Short paths when ``need_long``, and stops at the first free one. Returns
+    ``(index (E,) or -1, length (E,) [m])``: the same choice as checking all and taking the
+    first free, without checking the rest.
+    """
+    n_e = q1s.shape[0]
+    best = np.full(n_e, -1, dtype=np.int64)
+    length = np.zeros(n_e)
+    skip = np.zeros(obs.shape[0], dtype=np.bool_)
+    seg = np.empty(3)
+    one = np.empty((1, 3))
+    for e in range(n_e):
+        for j in range(ignore.shape[1]):
+            if ignore[e, j] >= 0:
+                skip[ignore[e, j]] = True
+        x1, y1, t1 = q1s[e, 0], q1s[e, 1], q1s[e, 2]
+        for i in range(starts[e], starts[e] + counts[e]):
+            x0, y0, th0 = cand_q0[i, 0], cand_q0[i, 1], cand_q0[i, 2]
+            if need_long:
+                one[0, 0], one[0, 1], one[0, 2] = x0, y0, th0
+                if not long_path_batch(one, q1s[e:e + 1], rho)[0]:
+                    continue
+            w, seg[0], seg[1], seg[2] = dubins_solve(x0, y0, th0, x1, y1, t1, rho)
+            total = (seg[0] + seg[1] + seg[2]) * rho
+            if _samples_free(x0, y0, th0, w, seg, rho, total, step, rects, radii, obs, skip,
+                             bounds):
+                best[e], length[e] = i, total
+                break
+        skip[:] = False
+    return best, length

@@ -175,6 +175,29 @@ def edges_free(
     return free, length
 
 
+def first_free(
+    starts: ArrayLike, counts: ArrayLike, cand_q0: ArrayLike, q1s: ArrayLike, rho: float,
+    step: float, world: CollisionWorld, footprint: Footprint, ignore: ArrayLike,
+    need_long: bool = False,
+) -> tuple[NDArray[np.int64], FloatArray]:
+    """Per edge ``e``, the first free Dubins edge from its run of candidate starts.
+
+    Edge ``e`` tries ``cand_q0[starts[e]:starts[e] + counts[e]]`` in order (optionally only
+    Long paths, :func:`is_long_path`), with
+    the checks of :func:`edges_free` and the per-edge ``ignore`` ``(E, k)``; the search stops
+    at the first free one. Returns ``(candidate index or -1 (E,), length (E,) [m])``.
+    """
+    q0 = check_poses(cand_q0, "cand_q0")
+    q1 = check_poses(q1s, "q1s")
+    ign = np.asarray(ignore, dtype=np.int64).reshape(len(q1), -1)
+    rects, radii, obs, bounds = world.kernel_args(footprint)
+    best, length = K.first_free_kernel(
+        np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(counts, dtype=np.int64),
+        q0, q1, _check_rho(rho), _check_step(step), need_long, rects, radii, obs, bounds,
+        np.ascontiguousarray(ign))
+    return best, length
+
+
 def is_long_path(q0: ArrayLike, q1: ArrayLike, rho: float) -> NDArray[np.bool_]:
     """Shkel/Lim Long-path test: ``|sin a| + |sin b| + sqrt(4 - (cos a + cos b)^2) - d < 0``.
 

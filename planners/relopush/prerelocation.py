@@ -18,15 +18,16 @@ from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.geometry.dubins import edges_free, is_long_path
+from planners.geometry.dubins import edges_free, first_free, is_long_path
 from planners.relopush.push_graph import EdgeBatch, EdgeMotion, PreRelocation, PushGraph
 from planners.relopush.push_poses import axle_behind, straight_poses
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-#: rank windows of the nearest-first search; each window is one batched kernel call
-_WINDOWS = ((0, 2), (2, 8), (8, 32), (32, 10**9))
+#: candidate ranks where the graph's tie order changes (kept from the windowed search)
+_WINDOW_STARTS = np.array([2, 8, 32])
+
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,39 +144,6 @@ class PreRelocator:
             self._all = (table, start, count)
         return self._all
 
-    def _rows(self, graph: PushGraph, batch: EdgeBatch, edges: IntArray, lo: int, hi: int
-              ) -> tuple[IntArray, IntArray]:
-        """(edge, global candidate index) rows of one rank window, edge-major, nearest first."""
-        _, start, count = self._table(graph)
-        v = batch.src[edges]
-        n = np.clip(count[v] - lo, 0, hi - lo)
-        ee = np.repeat(edges, n)
-        rank = lo + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
-        return ee, np.repeat(start[v], n) + rank
-
-    def _window(self, graph: PushGraph, batch: EdgeBatch, edges: IntArray, lo: int, hi: int
-                ) -> dict[int, EdgeMotion]:
-        table = self._table(graph)[0]
-        ee, ci = self._rows(graph, batch, edges, lo, hi)
-        if not self.extended and len(ee):
-            keep = is_long_path(table.q0[ci], batch.q1[ee], self.config.r_push)
-            ee, ci = ee[keep], ci[keep]
-        if len(ee) == 0:
-            return {}
-        free, length = edges_free(table.q0[ci], batch.q1[ee], self.config.r_push,
-                                  self.config.sample_step, self.world, self.push_fp,
-                                  batch.ignore[ee])
-        hit = np.flatnonzero(free)
-        _, first = np.unique(ee[hit], return_index=True)
-        out: dict[int, EdgeMotion] = {}
-        for row in hit[first]:
-            e, i = int(ee[row]), int(ci[row])
-            pre = PreRelocation(float(table.heading[i]), float(table.distance[i]),
-                                table.centre[i])
-            out[e] = EdgeMotion(table.q0[i], batch.q1[e],
-                                float(length[row] + table.distance[i]), pre)
-        return out
-
     def __call__(self, graph: PushGraph, batch: EdgeBatch, invalid: IntArray
                  ) -> dict[int, EdgeMotion]:
         """Repair the ``invalid`` edges of ``batch`` where a prerelocation makes them free."""
@@ -187,12 +155,23 @@ class PreRelocator:
             end_free, _ = edges_free(q1, q1, self.config.r_push, self.config.sample_step,
                                      self.world, self.push_fp, batch.ignore[edges])
             edges = edges[end_free]
-        out: dict[int, EdgeMotion] = {}
+        if len(edges) == 0:
+            return {}
+        table, start, count = self._table(graph)
+        v = batch.src[edges]
         tries = self.config.max_prereloc_tries
-        cap = 10**9 if tries == 0 else tries
-        for lo, hi in _WINDOWS:
-            todo = edges[~np.isin(edges, np.fromiter(out, dtype=np.int64, count=len(out)))]
-            if len(todo) == 0 or lo >= cap:
-                break
-            out.update(self._window(graph, batch, todo, lo, min(hi, cap)))
+        n = count[v] if tries == 0 else np.minimum(count[v], tries)
+        best, length = first_free(start[v], n, table.q0, batch.q1[edges], self.config.r_push,
+                                  self.config.sample_step, self.world, self.push_fp,
+                                  batch.ignore[edges], need_long=not self.extended)
+        # insertion order as the former rank-window search: window of the rank, then edge
+        hit = np.flatnonzero(best >= 0)
+        window = np.searchsorted(_WINDOW_STARTS, best[hit] - start[v][hit], side="right")
+        hit = hit[np.lexsort((edges[hit], window))]
+        out: dict[int, EdgeMotion] = {}
+        for e, i, d in zip(edges[hit], best[hit], length[hit], strict=True):
+            pre = PreRelocation(float(table.heading[i]), float(table.distance[i]),
+                                table.centre[i])
+            out[int(e)] = EdgeMotion(table.q0[i], batch.q1[e], float(d + table.distance[i]),
+                                     pre)
         return out

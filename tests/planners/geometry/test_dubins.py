@@ -202,3 +202,30 @@ def test_is_long_path_matches_numpy_formula(pairs: tuple[np.ndarray, np.ndarray]
     got = D.is_long_path(q0, q1, RHO)
     np.testing.assert_array_equal(got[margin], (thres - d < 0)[margin])
     assert 0.1 < got.mean() < 0.9
+
+
+def test_first_free_matches_checking_every_candidate(rng: np.random.Generator) -> None:
+    world = CollisionWorld(Workspace(4.0, 5.2), np.column_stack(
+        [rng.uniform(0.5, 3.5, 5), rng.uniform(0.5, 4.7, 5), np.zeros(5)]),
+        sweep_tolerance=0.0004)
+    fp = Footprint.pushing(CarSpec(), BoxSpec())
+    cand = np.column_stack([rng.uniform(0.6, 3.4, 60), rng.uniform(0.6, 4.6, 60),
+                            rng.uniform(-np.pi, np.pi, 60)])
+    q1 = np.column_stack([rng.uniform(0.6, 3.4, 6), rng.uniform(0.6, 4.6, 6),
+                          rng.uniform(-np.pi, np.pi, 6)])
+    starts, counts = np.arange(6) * 10, np.full(6, 10)
+    ignore = np.full((6, 1), -1)
+    for need_long in (False, True):
+        best, length = D.first_free(starts, counts, cand, q1, 1.5496, 0.05, world, fp,
+                                         ignore, need_long)
+        for e in range(6):
+            rows = np.arange(starts[e], starts[e] + counts[e])
+            free, lens = D.edges_free(cand[rows], np.repeat(q1[e:e + 1], 10, axis=0),
+                                           1.5496, 0.05, world, fp)
+            if need_long:
+                free &= D.is_long_path(cand[rows], np.repeat(q1[e:e + 1], 10, axis=0),
+                                            1.5496)
+            hits = np.flatnonzero(free)
+            assert best[e] == (rows[hits[0]] if len(hits) else -1)
+            if len(hits):
+                assert length[e] == pytest.approx(lens[hits[0]])
