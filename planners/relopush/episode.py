@@ -178,6 +178,11 @@ class Mover:
             parts.append(back)
             start = back[-1]
         pre = axle_behind(contact, self.config.standoff)[0]
+        push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
+        # checked first: it is cheap, and a blocked push-in makes the search pointless
+        # driving straight at the target face cannot hit the target (it may be inflated)
+        if not world.path_free(push_in, self.car_fp, ignore=[box]):
+            raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
         res = self.plan_reach(start, pre, state.boxes)
         if res.status is not SearchStatus.FOUND:
             raise MotionFailed(FailureReason.APPROACH_FAILED,
@@ -187,10 +192,6 @@ class Mover:
         # the stored poses are what an executor follows: check their own motion as well
         if not world.path_free(reach, self.car_fp):
             raise MotionFailed(FailureReason.APPROACH_FAILED, "reaching path collides")
-        push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
-        # driving straight at the target face cannot hit the target (it may be inflated)
-        if not world.path_free(push_in, self.car_fp, ignore=[box]):
-            raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
         parts += [reach, push_in]
         path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
         self._append(state, Segment(SegmentKind.APPROACH, self.scenario.boxes[box].name, path,
