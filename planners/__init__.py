@@ -3,9 +3,10 @@
 Subpackages by concept: ``geometry`` (Dubins, Reeds-Shepp, collision, the OMPL adapter),
 ``search`` (Hybrid A*), ``relopush`` (the ReloPush algorithm). At the top: ``config``
 (PlannerConfig), ``plan`` (Plan, Segment, PlanFailure), ``validate`` (validate_plan),
-``baselines`` (NPR, MP) and ``benchmark`` (Tables I-II runs). The public names are imported
-lazily (PEP 562) so ``import planners`` stays cheap: the planner classes pull in the numba
-kernels only when first used.
+``certificate`` (is a failed instance provably infeasible), ``baselines`` (NPR, MP) and
+``benchmark`` (Tables I-II runs). The public names are imported lazily (PEP 562) so
+``import planners`` stays cheap: the planner classes pull in the numba kernels only when
+first used.
 
 ``planners.ReloPushExpert`` and ``planners.ExpertConfig`` are deprecated aliases of
 ``agents.ReloPushExpert`` and ``agents.ExpertConfig`` (the expert is a policy, so it moved
@@ -20,10 +21,11 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from planners.baselines import MPPlanner, NPRPlanner
+    from planners.certificate import Certificate, Certifier, FailureClass
     from planners.config import PlannerConfig
     from planners.plan import FailureReason, Plan, PlanFailure, PlanMetrics, Segment, SegmentKind
     from planners.relopush.planner import GraphPlanner, ReloPushPlanner
-    from planners.validate import ValidationReport, validate_plan
+    from planners.validate import ValidationReport, Violation, validate_plan
 
 _EXPORTS = {
     "PlannerConfig": "planners.config",
@@ -38,15 +40,19 @@ _EXPORTS = {
     "MPPlanner": "planners.baselines",
     "validate_plan": "planners.validate",
     "ValidationReport": "planners.validate",
+    "Violation": "planners.validate",
+    "Certifier": "planners.certificate",
+    "Certificate": "planners.certificate",
+    "FailureClass": "planners.certificate",
 }
 #: Deprecated aliases (one release): name -> where it lives now.
 _MOVED = {"ReloPushExpert": "agents.expert.policy", "ExpertConfig": "agents.expert.config"}
 PLANNER_NAMES = ("relopush", "npr", "mp")
 
 __all__ = [
-    "FailureReason", "MPPlanner", "NPRPlanner", "PLANNER_NAMES", "Plan", "PlanFailure",
-    "PlanMetrics", "PlannerConfig", "ReloPushPlanner", "Segment", "SegmentKind",
-    "ValidationReport", "make_planner", "validate_plan",
+    "Certificate", "Certifier", "FailureClass", "FailureReason", "MPPlanner", "NPRPlanner",
+    "PLANNER_NAMES", "Plan", "PlanFailure", "PlanMetrics", "PlannerConfig", "ReloPushPlanner",
+    "Segment", "SegmentKind", "ValidationReport", "Violation", "make_planner", "validate_plan",
 ]
 
 
