@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free
+from planners.geometry._collision_kernels import pose_free, pose_gap
 
 # Segment letters per word, in OMPL's order LSL, RSR, RSL, LSR, RLR, LRL (0 = L, 1 = S, 2 = R).
 WORD_LETTERS = np.array(
@@ -222,11 +222,15 @@ def _samples_free(
     step: float, rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
     bounds: np.ndarray,
 ) -> bool:
-    """Check the samples ``k = 0..n`` of one edge, coarse to fine.
+    """Check one edge: swept (``bounds[4]`` > 0) or its samples ``k = 0..n``, coarse to fine.
 
-    Every 4th sample and the end first, then the rest: the same sample set as a sequential
-    scan (identical results), but a collision (most edges have one) is met about 4x sooner.
+    Swept: conservative advancement along the exact curve (see
+    ``_collision_kernels.swept_path_free``). Samples: every 4th sample and the end first,
+    then the rest: the same sample set as a sequential scan (identical results), but a
+    collision (most edges have one) is met about 4x sooner.
     """
+    if bounds[4] > 0.0:
+        return _swept_free(x0, y0, th0, w, seg, rho, total, rects, radii, obs, skip, bounds)
     n = max(1, int(math.ceil(total / step - 1e-9)))
     for phase in range(2):
         for k in range(n + 1):
@@ -237,3 +241,60 @@ def _samples_free(
             if not pose_free(x, y, th, rects, radii, obs, skip, bounds):
                 return False
     return True
+
+
+@njit(cache=True)
+def _swept_free(
+    x0: float, y0: float, th0: float, w: int, seg: np.ndarray, rho: float, total: float,
+    rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+    bounds: np.ndarray,
+) -> bool:
+    """Conservative advancement along a Dubins curve (points move <= 1 + reach / rho per m)."""
+    rate, eps = 1.0 + radii[0, 3] / rho, bounds[4]
+    g = pose_gap(x0, y0, th0, rects, radii, obs, skip, bounds, 0.3)
+    s = 0.0
+    while g >= 0.0 and s < total:
+        s = min(total, s + (g + 2.0 * eps) / rate)
+        x, y, th = dubins_point(x0, y0, th0, w, seg, rho, s)
+        g = pose_gap(x, y, th, rects, radii, obs, skip, bounds, 0.3)
+    return g >= 0.0
+
+
+@njit(cache=True)
+def first_free_kernel(
+    starts: np.ndarray, counts: np.ndarray, cand_q0: np.ndarray, q1s: np.ndarray,
+    rho: float, step: float, need_long: bool, rects: np.ndarray, radii: np.ndarray,
+    obs: np.ndarray, bounds: np.ndarray, ignore: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per edge, the first candidate start whose Dubins edge to ``q1s[e]`` is free.
+
+    Edge ``e`` tries ``cand_q0[starts[e] : starts[e] + counts[e]]`` in order (nearest first),
+    skipping Short paths when ``need_long``, and stops at the first free one. Returns
+    ``(index (E,) or -1, length (E,) [m])``: the same choice as checking all and taking the
+    first free, without checking the rest.
+    """
+    n_e = q1s.shape[0]
+    best = np.full(n_e, -1, dtype=np.int64)
+    length = np.zeros(n_e)
+    skip = np.zeros(obs.shape[0], dtype=np.bool_)
+    seg = np.empty(3)
+    one = np.empty((1, 3))
+    for e in range(n_e):
+        for j in range(ignore.shape[1]):
+            if ignore[e, j] >= 0:
+                skip[ignore[e, j]] = True
+        x1, y1, t1 = q1s[e, 0], q1s[e, 1], q1s[e, 2]
+        for i in range(starts[e], starts[e] + counts[e]):
+            x0, y0, th0 = cand_q0[i, 0], cand_q0[i, 1], cand_q0[i, 2]
+            if need_long:
+                one[0, 0], one[0, 1], one[0, 2] = x0, y0, th0
+                if not long_path_batch(one, q1s[e:e + 1], rho)[0]:
+                    continue
+            w, seg[0], seg[1], seg[2] = dubins_solve(x0, y0, th0, x1, y1, t1, rho)
+            total = (seg[0] + seg[1] + seg[2]) * rho
+            if _samples_free(x0, y0, th0, w, seg, rho, total, step, rects, radii, obs, skip,
+                             bounds):
+                best[e], length[e] = i, total
+                break
+        skip[:] = False
+    return best, length
