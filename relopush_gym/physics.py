@@ -9,8 +9,12 @@ Design (``physics_and_reliability.md`` section 2.4):
   ``PivotJoint`` (at the rear axle) and ``GearJoint``, pymunk's tank idiom. The control body
   carries the bicycle-model velocity; contacts still act on the car, so it stalls against
   a wall instead of driving through it (a kinematic pusher tunnels).
-* Top-down floor friction of each box: a ``PivotJoint`` and a ``GearJoint`` to the static body
-  with ``max_bias = 0`` and force / torque limited to the Coulomb values.
+* Top-down floor friction of each box: a ``PivotJoint`` (at the centre) and a ``GearJoint``
+  to the static body with ``max_bias = 0``. Every physics step, the force and torque limits
+  of an awake box are set from its current twist on the ellipsoidal limit surface of a
+  uniformly loaded square (:mod:`.friction`), so sliding and turning share one Coulomb
+  budget; the solver then applies the saturated impulses against the centre velocity and
+  the yaw rate, exactly the ellipsoid's wrench direction (docs/physics.md).
 * Walls are thick static boxes outside the workspace.
 
 Speed: the substep loop and :meth:`PushWorld.state` call Chipmunk through pymunk's cffi
@@ -28,6 +32,7 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk import lib as _cp
 
+from relopush_gym.friction import SQUARE_TORQUE_ARM, BoxMaterials, limit_split
 from relopush_gym.geometry import outside_depth, square_corners, wrap_to_pi
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
@@ -60,13 +65,13 @@ class PhysicsParams:
             the kinematic control body). About 3x faster physics with 8 resting boxes;
             replay stays deterministic. ``inf`` disables sleeping.
         idle_speed: Speed [m/s] below which a body counts as idle.
-        torque_arm: Floor-friction torque limit per unit of ``mu m g * size`` [m/m]. A
-            uniformly loaded square spinning in place resists with 0.383 (its mean radius),
-            but Coulomb friction couples force and torque: a box that slides while turning
-            (as when pushed along an arc) feels far less torque. The two joints limit force
-            and torque independently, so 0.2 stands in for that coupling; with it a box stays
-            on the bumper along the paper's 1.55 m push radius and slides off at 0.45 rad
-            steering (tests/relopush_gym/test_physics.py, docs/env.md).
+        torque_arm: Pure-spin floor-friction torque per unit of ``mu m g * size`` [m/m]:
+            0.3826, the mean radius of a uniformly loaded square; the limit surface couples
+            it with the force (:mod:`.friction`).
+        speed_deadband: ``(zero_below, bump_below, bump_to)`` [m/s] of the motor, or None:
+            the rate-limited speed ``v`` drives the car as 0 if ``|v| < zero_below``, as
+            ``bump_to * sign(v)`` if ``|v| < bump_below``, else unchanged (the MuSHR VESC
+            driver raises any ``0 < |erpm| < 900`` to 920; docs/env.md).
     """
 
     dt: float = 0.005
@@ -80,7 +85,8 @@ class PhysicsParams:
     gravity: float = 9.81
     sleep_time: float = 0.5
     idle_speed: float = 0.005
-    torque_arm: float = 0.2
+    torque_arm: float = SQUARE_TORQUE_ARM
+    speed_deadband: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,9 +114,16 @@ class PushWorld:
         params: Solver settings.
     """
 
-    def __init__(self, scenario: Scenario, params: PhysicsParams | None = None) -> None:
+    def __init__(self, scenario: Scenario, params: PhysicsParams | None = None,
+                 materials: BoxMaterials | None = None) -> None:
         self.scenario = scenario
         self.params = params or PhysicsParams()
+        spec = scenario.box_spec
+        self.materials = materials or BoxMaterials.uniform(
+            scenario.n_boxes, spec.mass, spec.floor_friction, spec.bumper_friction)
+        if self.materials.mass.shape != (scenario.n_boxes,):
+            raise ValueError(f"materials for {self.materials.mass.shape[0]} boxes, scenario "
+                             f"has {scenario.n_boxes}")
         self._space = pymunk.Space()
         self._space.iterations = self.params.iterations
         self._space.collision_slop = self.params.collision_slop
@@ -121,19 +134,30 @@ class PushWorld:
         self._steer = 0.0
         self._add_walls()
         self._car, self._control = self._add_car()
-        self._boxes = [self._add_box(p) for p in scenario.box_poses()]
+        self._boxes: list[pymunk.Body] = []
+        self._floor: list[tuple[pymunk.Constraint, pymunk.Constraint, float, float]] = []
+        for i, pose in enumerate(scenario.box_poses()):
+            self._add_box(i, pose)
         self._box_index = {next(iter(b.shapes)): i for i, b in enumerate(self._boxes)}
-        self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
+        self._floor_split = [(1.0, 1.0)] * len(self._boxes)  # limits last written
+        self._bind()
         self._flushed = False
+
+    def _bind(self) -> None:
+        """Bind the cffi pointers of bodies and friction joints (unpicklable; rebuilt on load)."""
+        self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
+        self._floor_ptrs = [(b._body, slide._constraint, spin._constraint, f_max, arm)
+                            for b, (slide, spin, f_max, arm)
+                            in zip(self._boxes, self._floor, strict=True)]
 
     def __getstate__(self) -> dict[str, object]:
         state = dict(self.__dict__)
-        del state["_body_ptrs"]  # cffi pointers; rebuilt from the unpickled bodies
+        del state["_body_ptrs"], state["_floor_ptrs"]
         return state
 
     def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
-        self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
+        self._bind()
 
     @property
     def t(self) -> float:
@@ -162,7 +186,7 @@ class PushWorld:
         hull = _rect(body, -car.back, car.front - p.bumper_depth, -hw, hw)
         hull.friction, hull.collision_type = p.car_friction, _CAR
         bumper = _rect(body, car.front - p.bumper_depth, car.front, -hw, hw)
-        bumper.friction = self.scenario.box_spec.bumper_friction / p.box_friction
+        bumper.friction = self.materials.bumper_friction / p.box_friction
         bumper.collision_type = _BUMPER
         control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         control.position, control.angle = body.position, body.angle
@@ -173,20 +197,22 @@ class PushWorld:
         self._space.add(body, hull, bumper, control, pivot, gear)
         return body, control
 
-    def _add_box(self, pose: np.ndarray) -> pymunk.Body:
-        spec, p = self.scenario.box_spec, self.params
-        body = pymunk.Body(spec.mass, pymunk.moment_for_box(spec.mass, (spec.size, spec.size)))
+    def _add_box(self, index: int, pose: np.ndarray) -> None:
+        size, p, m = self.scenario.box_spec.size, self.params, self.materials
+        mass = float(m.mass[index])
+        body = pymunk.Body(mass, pymunk.moment_for_box(mass, (size, size)))
         body.angle, body.position = float(pose[2]), (float(pose[0]), float(pose[1]))
-        shape = pymunk.Poly.create_box(body, (spec.size, spec.size))
+        shape = pymunk.Poly.create_box(body, (size, size))
         shape.friction, shape.collision_type = p.box_friction, _BOX
         static = self._space.static_body
         slide = pymunk.PivotJoint(static, body, (0.0, 0.0), (0.0, 0.0))
         spin = pymunk.GearJoint(static, body, 0.0, 1.0)
-        normal = spec.floor_friction * spec.mass * p.gravity
-        slide.max_bias, slide.max_force = 0.0, normal
-        spin.max_bias, spin.max_force = 0.0, normal * p.torque_arm * spec.size
+        f_max, arm = float(m.floor_friction[index]) * mass * p.gravity, p.torque_arm * size
+        slide.max_bias, slide.max_force = 0.0, f_max
+        spin.max_bias, spin.max_force = 0.0, f_max * arm
         self._space.add(body, shape, slide, spin)
-        return body
+        self._boxes.append(body)
+        self._floor.append((slide, spin, f_max, arm))
 
     def step(self, command: DriveCommand, n_steps: int) -> None:
         """Advance ``n_steps`` physics steps while the actuators chase ``command``.
@@ -208,15 +234,38 @@ class PushWorld:
             _cp.cpBodyGetAngle, _cp.cpBodySetVelocity, _cp.cpBodySetAngularVelocity,
             _cp.cpSpaceStep)
         cos, sin, tan = math.cos, math.sin, math.tan
+        zero, bump, bump_to = self.params.speed_deadband or (0.0, 0.0, 0.0)
         for _ in range(n_steps):
             v = v + dv if v_t > v + dv else (v - dv if v_t < v - dv else v_t)
             d = d + dd if d_t > d + dd else (d - dd if d_t < d - dd else d_t)
+            u = v if abs(v) >= bump else (0.0 if abs(v) < zero else math.copysign(bump_to, v))
             yaw = get_angle(body)
-            set_vel(control, (v * cos(yaw), v * sin(yaw)))
-            set_omega(control, v * tan(d) * inv_l)
+            set_vel(control, (u * cos(yaw), u * sin(yaw)))
+            set_omega(control, u * tan(d) * inv_l)
+            self._update_floor_friction()
             space_step(space, dt)
         self._speed, self._steer = v, d
         self._n_steps += n_steps
+
+    def _update_floor_friction(self) -> None:
+        """Set each awake box's friction-joint limits from its twist (:func:`limit_split`).
+
+        A limit is only written when it changes: Chipmunk wakes a joint's bodies on every
+        write, which would keep resting boxes from ever falling asleep.
+        """
+        sleeping, get_v, get_w, set_max = (_cp.cpBodyIsSleeping, _cp.cpBodyGetVelocity,
+                                           _cp.cpBodyGetAngularVelocity,
+                                           _cp.cpConstraintSetMaxForce)
+        last = self._floor_split
+        for i, (body, slide, spin, f_max, arm) in enumerate(self._floor_ptrs):
+            if sleeping(body):
+                continue
+            vel = get_v(body)
+            split = limit_split(math.hypot(vel.x, vel.y), arm * abs(get_w(body)))
+            if split != last[i]:
+                last[i] = split
+                set_max(slide, f_max * split[0])
+                set_max(spin, f_max * arm * split[1])
 
     def state(self) -> WorldState:
         """The current snapshot; raises :class:`PhysicsDivergence` on any non-finite value."""

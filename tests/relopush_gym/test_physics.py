@@ -55,12 +55,8 @@ def test_box_stays_on_bumper_along_push_stable_radius(speed: float) -> None:
     assert r["contact"], r
 
 
-@pytest.mark.parametrize("speed", [0.3, 0.5])
-def test_tight_turn_loses_the_box(speed: float) -> None:
-    stable = _push_arc(math.atan(0.29 / 1.55), speed)
-    tight = _push_arc(0.45, speed)
-    lost = tight["lat"] > CarSpec().half_width or not tight["contact"]
-    assert lost or tight["lat"] > 5 * stable["lat"] + 0.02, (stable, tight)
+# Where the box is lost (a radius below the quasi-static limit, the corner contact) is
+# tested against theory in test_push_stability.py.
 
 
 def test_straight_drive_covers_speed_times_time() -> None:
