@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from relopush_gym.randomization import Randomization
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
 from relopush_gym.validation import require_finite
 
@@ -54,6 +55,16 @@ class EnvConfig:
         render_scale: Pixels per metre of ``render()`` frames.
         pixel_scale: Pixels per metre of ``"pixels"`` observations.
         max_generation_tries: Rejection-sampling attempts for random layouts.
+        randomization: None (off) or a preset of :data:`~.randomization.PRESETS`
+            (``"real_robot"``); the fields below, when not None, override it.
+        floor_friction_range: ``[low, high]`` of each box's floor coefficient per episode.
+        bumper_friction_range: ``[low, high]`` of the box-bumper coefficient per episode.
+        box_mass_range: ``[low, high]`` of each box's mass [kg] per episode.
+        position_noise: Std of the noise on observed x, y [m].
+        yaw_noise: Std of the noise on observed yaws [rad].
+        action_latency: Control steps by which every action is delayed.
+        vesc_deadband: Apply the MuSHR VESC's speed deadband.
+        noisy_state_source: The expert's state source reads the noisy observed poses.
     """
 
     scenario: str = "m3"
@@ -79,10 +90,20 @@ class EnvConfig:
     render_scale: float = 100.0
     pixel_scale: float = 24.0
     max_generation_tries: int = 100
+    randomization: str | None = None
+    floor_friction_range: tuple[float, float] | None = None
+    bumper_friction_range: tuple[float, float] | None = None
+    box_mass_range: tuple[float, float] | None = None
+    position_noise: float | None = None
+    yaw_noise: float | None = None
+    action_latency: int | None = None
+    vesc_deadband: bool | None = None
+    noisy_state_source: bool | None = None
 
     def __post_init__(self) -> None:
         self._check_choices()
         self._check_numbers()
+        self._check_randomization()
         if abs(self.substeps * self.physics_dt - self.control_dt) > 1e-9:
             raise ConfigError(
                 f"control_dt={self.control_dt} must be a multiple of physics_dt={self.physics_dt}"
@@ -110,6 +131,22 @@ class EnvConfig:
         require_finite(self, non_negative, strict=False, error=ConfigError)
         if self.physics_dt > 0.005:
             raise ConfigError(f"physics_dt={self.physics_dt} must be <= 0.005 s (penetration)")
+
+    def _check_randomization(self) -> None:
+        for name in _RANGE_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, list):  # JSON gives lists; keep the config hashable
+                object.__setattr__(self, name, tuple(value))
+        try:
+            self.randomization_settings  # noqa: B018 - validates
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+
+    @property
+    def randomization_settings(self) -> Randomization:
+        """The resolved noise and domain randomization (all off by default)."""
+        overrides = {field: getattr(self, name) for name, field in _RANDOMIZATION.items()}
+        return Randomization.resolve(self.randomization, overrides)
 
     @classmethod
     def from_kwargs(cls, kwargs: dict[str, Any]) -> EnvConfig:
@@ -144,3 +181,12 @@ class EnvConfig:
     def box_spec(self) -> BoxSpec:
         """The cubes with this config's friction coefficients."""
         return BoxSpec(floor_friction=self.floor_friction, bumper_friction=self.bumper_friction)
+
+
+#: EnvConfig field -> Randomization field.
+_RANDOMIZATION = {"floor_friction_range": "floor_friction",
+                  "bumper_friction_range": "bumper_friction", "box_mass_range": "box_mass",
+                  "position_noise": "position_noise", "yaw_noise": "yaw_noise",
+                  "action_latency": "action_latency", "vesc_deadband": "vesc_deadband",
+                  "noisy_state_source": "noisy_state_source"}
+_RANGE_FIELDS = ("floor_friction_range", "bumper_friction_range", "box_mass_range")

@@ -46,6 +46,7 @@ from relopush_gym.observation import (
     state_vector,
 )
 from relopush_gym.physics import PhysicsParams, PushWorld
+from relopush_gym.randomization import CommandDelay
 from relopush_gym.render import Colour, Overlay, Palette, Renderer, normalize_overlays
 from relopush_gym.reward import GoalStatus, goal_reward, goal_status, robot_reward_terms
 from relopush_gym.scenario import Scenario, fit_goals
@@ -80,7 +81,10 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
                         else len(NOMINAL[cfg.scenario].boxes))
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.observation_space = observation_space(cfg, self.n_boxes)
-        self._physics = PhysicsParams(dt=cfg.physics_dt)
+        self._random = cfg.randomization_settings
+        self._physics = PhysicsParams(dt=cfg.physics_dt, speed_deadband=self._random.speed_deadband)
+        self._delay = CommandDelay(0)
+        self._observed: WorldState | None = None
         self._world: PushWorld | None = None
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
@@ -99,6 +103,13 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         if self._scenario is None:
             raise gym.error.ResetNeeded("call reset() first")
         return self._scenario
+
+    @property
+    def observed_state(self) -> WorldState:
+        """The world as the last observation reported it (pose noise included, if any)."""
+        if self._observed is None:
+            raise gym.error.ResetNeeded("call reset() first")
+        return self._observed
 
     @property
     def world_state(self) -> WorldState:
@@ -145,7 +156,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         explicit = self._check_options(options)
         super().reset(seed=seed)
         scenario = explicit if explicit is not None else self._draw_scenario()
-        self._world = PushWorld(scenario, self._physics)
+        materials = self._random.materials(scenario.box_spec, scenario.n_boxes, self.np_random)
+        self._world = PushWorld(scenario, self._physics, materials)
+        self._delay = CommandDelay(self._random.action_latency)
         self._scenario = scenario
         self._goal_poses = scenario.goal_poses()
         self._goal_feat = box_features(self._goal_poses)
@@ -163,6 +176,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         if self._world is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         command = DriveCommand(a0 * self.car.max_speed, a1 * self.car.max_steer)
+        command = self._delay.push(command)
         self._world.step(command, self.config.substeps)
         self._state = self._world.state()
         obs, reward, success, info = self._evaluate(self._state, clipped)
@@ -192,7 +206,13 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
                 "box_yaw_errors": g.yaw_err.copy(), "car_wall_contact": contacts.car_wall,
                 "bumper_contacts": contacts.bumper, "action_clipped": clipped, **g.terms,
                 **robot_terms}
-        return self._observe(state, g.features), reward, success, info
+        seen = self._observed = self._random.observe(state, self.np_random)
+        if seen is state:
+            return self._observe(state, g.features), reward, success, info
+        obs = self._observe(seen, box_features(seen.boxes))
+        if self.config.obs_mode == "goal":  # HER: the reward must equal compute_reward
+            obs["achieved_goal"] = g.features.ravel().copy()
+        return obs, reward, success, info
 
     def _observe(self, state: WorldState, boxes: np.ndarray) -> Any:
         robot = robot_features(state, self.config)

@@ -70,6 +70,7 @@ class EnvStateSource:
 
     def __init__(self, env: Any) -> None:
         self._base = env.unwrapped
+        self._noisy = bool(self._base.config.randomization_settings.noisy_state_source)
 
     @property
     def scenario(self) -> Scenario:
@@ -78,8 +79,13 @@ class EnvStateSource:
 
     @property
     def world_state(self) -> WorldState:
-        """The env's world after the last reset or step."""
-        return self._base.world_state
+        """The env's world after the last reset or step.
+
+        With the env kwarg ``noisy_state_source`` (on in the ``"real_robot"`` preset) it is
+        the observation's noisy poses (``observed_state``), as a real robot's motion
+        capture would report them; otherwise the exact simulated state.
+        """
+        return self._base.observed_state if self._noisy else self._base.world_state
 
     @property
     def car(self) -> CarSpec:
