@@ -39,7 +39,8 @@ SQUARE_TORQUE_ARM = (math.sqrt(2.0) + math.log(1.0 + math.sqrt(2.0))) / 6.0
 #: Below this ``n = sqrt(|v|^2 + c^2 w^2)`` [m/s] a box counts as resting (sticking): any
 #: wrench with ``|f| <= f_max`` and ``|tau| <= tau_max`` holds it (the ellipsoid's bounding
 #: box, so breakaway is up to sqrt(2) too strong in combined loading; sliding is exact).
-REST_SPEED = 1e-3
+#: The physics passes its sleep idle speed, which is this value by default.
+REST_SPEED = 0.005
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,20 +81,22 @@ class BoxMaterials:
                    float(bumper_friction))
 
 
-def limit_split(speed: float, spin: float) -> tuple[float, float]:
+def limit_split(speed: float, spin: float, rest_speed: float = REST_SPEED
+                ) -> tuple[float, float]:
     """Fractions of ``f_max`` for the force limit and of ``f_max c`` for the torque limit.
 
     Args:
         speed: ``|v|`` of the box centre [m/s].
         spin: ``c |w|`` [m/s], the yaw rate times the torque arm.
+        rest_speed: Resting threshold on ``n`` [m/s].
 
     Returns:
-        ``(|v| / n, c |w| / n)`` on the ellipsoid, or ``(1, 1)`` when resting (``n <``
-        :data:`REST_SPEED`) or non-finite (Chipmunk aborts on a NaN limit; the world's
+        ``(|v| / n, c |w| / n)`` on the ellipsoid, or ``(1, 1)`` when resting (``n <
+        rest_speed``) or non-finite (Chipmunk aborts on a NaN limit; the world's
         state check raises ``PhysicsDivergence`` instead).
     """
     n = math.sqrt(speed * speed + spin * spin)
-    if not REST_SPEED <= n < math.inf:
+    if not rest_speed <= n < math.inf:
         return 1.0, 1.0
     return speed / n, spin / n
 

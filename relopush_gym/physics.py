@@ -32,7 +32,7 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk import lib as _cp
 
-from relopush_gym.friction import SQUARE_TORQUE_ARM, BoxMaterials, limit_split
+from relopush_gym.friction import REST_SPEED, SQUARE_TORQUE_ARM, BoxMaterials, limit_split
 from relopush_gym.geometry import outside_depth, square_corners, wrap_to_pi
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
@@ -64,7 +64,11 @@ class PhysicsParams:
             contacts until an awake body touches them (the car never sleeps, being joined to
             the kinematic control body). About 3x faster physics with 8 resting boxes;
             replay stays deterministic. ``inf`` disables sleeping.
-        idle_speed: Speed [m/s] below which a body counts as idle.
+        idle_speed: Speed [m/s] below which a body counts as idle; also the floor friction's
+            resting speed (so a box about to sleep holds the resting limits).
+        wake_check: Physics steps between two checks for boxes that woke up (every step
+            for boxes already awake): a woken box keeps its resting friction limits for at
+            most this many steps (4: 20 ms). Checking every step costs 1.3x env speed.
         torque_arm: Pure-spin floor-friction torque per unit of ``mu m g * size`` [m/m]:
             0.3826, the mean radius of a uniformly loaded square; the limit surface couples
             it with the force (:mod:`.friction`).
@@ -84,9 +88,10 @@ class PhysicsParams:
     wall_friction: float = 0.5
     gravity: float = 9.81
     sleep_time: float = 0.5
-    idle_speed: float = 0.005
+    idle_speed: float = REST_SPEED
     torque_arm: float = SQUARE_TORQUE_ARM
     speed_deadband: tuple[float, float, float] | None = None
+    wake_check: int = 4
 
 
 @dataclass(frozen=True, slots=True)
@@ -235,37 +240,44 @@ class PushWorld:
             _cp.cpSpaceStep)
         cos, sin, tan = math.cos, math.sin, math.tan
         zero, bump, bump_to = self.params.speed_deadband or (0.0, 0.0, 0.0)
-        for _ in range(n_steps):
+        awake, recheck = self._awake_boxes(), self.params.wake_check
+        for k in range(n_steps):
+            if k % recheck == 0 and k:
+                awake = self._awake_boxes()
             v = v + dv if v_t > v + dv else (v - dv if v_t < v - dv else v_t)
             d = d + dd if d_t > d + dd else (d - dd if d_t < d - dd else d_t)
             u = v if abs(v) >= bump else (0.0 if abs(v) < zero else math.copysign(bump_to, v))
             yaw = get_angle(body)
             set_vel(control, (u * cos(yaw), u * sin(yaw)))
             set_omega(control, u * tan(d) * inv_l)
-            self._update_floor_friction()
+            if awake:
+                self._update_floor_friction(awake)
             space_step(space, dt)
         self._speed, self._steer = v, d
         self._n_steps += n_steps
 
-    def _update_floor_friction(self) -> None:
-        """Set each awake box's friction-joint limits from its twist (:func:`limit_split`).
+    def _awake_boxes(self) -> list[int]:
+        """Indices of the boxes Chipmunk is simulating (not asleep)."""
+        sleeping = _cp.cpBodyIsSleeping
+        return [i for i, f in enumerate(self._floor_ptrs) if not sleeping(f[0])]
+
+    def _update_floor_friction(self, awake: list[int]) -> None:
+        """Set the friction-joint limits of boxes ``awake`` from their twists.
 
         A limit is only written when it changes: Chipmunk wakes a joint's bodies on every
-        write, which would keep resting boxes from ever falling asleep.
+        write, which would keep resting boxes from ever falling asleep. A box idle enough to
+        sleep has ``n < idle_speed``, hence the resting limits, before it falls asleep.
         """
-        sleeping, get_v, get_w, set_max = (_cp.cpBodyIsSleeping, _cp.cpBodyGetVelocity,
-                                           _cp.cpBodyGetAngularVelocity,
-                                           _cp.cpConstraintSetMaxForce)
-        last = self._floor_split
-        for i, (body, slide, spin, f_max, arm) in enumerate(self._floor_ptrs):
-            if sleeping(body):
-                continue
-            vel = get_v(body)
-            split = limit_split(math.hypot(vel.x, vel.y), arm * abs(get_w(body)))
+        last, floor, rest = self._floor_split, self._floor_ptrs, self.params.idle_speed
+        for i in awake:
+            body, slide, spin, f_max, arm = floor[i]
+            vel = _cp.cpBodyGetVelocity(body)
+            split = limit_split(math.hypot(vel.x, vel.y),
+                                arm * abs(_cp.cpBodyGetAngularVelocity(body)), rest)
             if split != last[i]:
                 last[i] = split
-                set_max(slide, f_max * split[0])
-                set_max(spin, f_max * arm * split[1])
+                _cp.cpConstraintSetMaxForce(slide, f_max * split[0])
+                _cp.cpConstraintSetMaxForce(spin, f_max * arm * split[1])
 
     def state(self) -> WorldState:
         """The current snapshot; raises :class:`PhysicsDivergence` on any non-finite value."""

@@ -31,7 +31,8 @@ class PushOutcome:
 
     slide: float  # largest lateral displacement from its start along the bumper [m]
     turn: float  # largest |yaw| relative to the car, mod 90 deg [rad]
-    on: bool  # still touching the bumper with its centre in front of it, at the end
+    contact: bool  # touching the bumper at the end
+    on: bool  # ... with its centre in front of the bumper
 
 
 def push(radius: float, offset: float = 0.0, yaw: float = 0.0,
@@ -57,8 +58,8 @@ def push(radius: float, offset: float = 0.0, yaw: float = 0.0,
         lat = -math.sin(heading) * (s.boxes[0, 0] - x) + math.cos(heading) * (s.boxes[0, 1] - y)
         rel = (s.boxes[0, 2] - heading + math.pi / 4) % (math.pi / 2) - math.pi / 4
         slide, turn = max(slide, abs(lat - offset)), max(turn, abs(rel))
-    on = bool(world.contacts().bumper[0]) and abs(lat) < CAR.half_width
-    return PushOutcome(slide, turn, on)
+    contact = bool(world.contacts().bumper[0])
+    return PushOutcome(slide, turn, contact, contact and abs(lat) < CAR.half_width)
 
 
 def _sim_min_radius(holds: Callable[[float], bool], lo: float = 0.3, hi: float = 1.0,
@@ -105,7 +106,7 @@ def test_corner_contact_turns_the_box_off_the_bumper() -> None:
     corner = CAR.half_width + 0.075 - 0.055
     outcome = push(math.inf, corner, distance=0.9)
     assert not sticks(BumperPush(CAR, BoxSpec(), corner), math.inf)
-    assert not outcome.on and outcome.turn > math.radians(4.0), outcome
+    assert not outcome.contact and outcome.turn > math.radians(20.0), outcome
 
 
 @pytest.mark.parametrize("offset", [0.10, 0.13, 0.14, 0.145, 0.16])
@@ -114,4 +115,6 @@ def test_straight_push_holds_exactly_while_the_centre_is_in_front_of_the_bumper(
     """Theory: a straight push sticks iff the contact covers the box centre (|e| <= 0.1425)."""
     theory = sticks(BumperPush(CAR, BoxSpec(), offset), math.inf)
     assert theory == (offset <= CAR.half_width)
-    assert push(math.inf, offset, distance=0.9).on == theory
+    outcome = push(math.inf, offset, distance=0.9)
+    assert (outcome.slide < 0.001 and outcome.turn < math.radians(0.5)) == theory, outcome
+    assert (outcome.turn > math.radians(20.0) and not outcome.contact) == (not theory), outcome
