@@ -4,6 +4,8 @@ Example::
 
     relopush eval --policy expert --env ReloPush-m3-v0 --instances m3 --workers 2 \
         --out out/eval_m3.jsonl
+    relopush eval --env ReloPush-m8-v0 --instances m8 --episodes 10 \
+        --env-kwargs '{"randomization": "real_robot"}' --out out/eval_m8_rr.jsonl
 
 With ``--instances``, episode k plays line k of the file (``m2`` .. ``m8`` name the bundled
 paper files). One JSON line per episode is written to ``--out`` (a ``.part`` file that is
@@ -17,6 +19,7 @@ import json
 import os
 import platform
 from pathlib import Path
+from typing import Any
 
 from tqdm import tqdm
 
@@ -56,7 +59,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the first plan without re-planning (as the paper's robot)")
     parser.add_argument("--disturb", action="store_true",
                         help="knock the first pushed box off the bumper halfway (robustness)")
+    parser.add_argument("--env-kwargs", type=env_kwargs, default={},
+                        help='extra gym.make kwargs as a JSON object, e.g. '
+                             '\'{"randomization": "real_robot"}\'')
     parser.add_argument("--out", type=Path, required=True, help="results JSONL path")
+
+
+def env_kwargs(text: str) -> dict[str, Any]:
+    """Parse ``--env-kwargs``: a JSON object of ``gym.make`` keyword arguments."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"not JSON ({e}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object, got {text!r}")
+    return value
 
 
 def resolve_instances(name: str | None) -> str | None:
@@ -116,14 +133,26 @@ def format_summary(s: EvalSummary, label: str) -> str:
     return "\n".join(rows)
 
 
+def _check_env_kwargs(env_id: str, kwargs: dict[str, Any]) -> None:
+    """Build the env once so that a bad id or kwarg stops the run with its message."""
+    import gymnasium as gym
+
+    try:
+        gym.make(env_id, **kwargs).close()
+    except (gym.error.Error, ValueError, TypeError) as e:
+        raise SystemExit(f"relopush eval: {type(e).__name__}: {e}") from None
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the evaluation, write the JSONL, print the summary."""
     instances = resolve_instances(args.instances)
+    _check_env_kwargs(args.env, args.env_kwargs)
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
                     instances=instances, planner=args.planner,
                     expert=expert_config(args.time_budget, args.max_replans, args.margin,
                                          args.cruise_speed, not args.open_loop),
-                    disturbance=Disturbance() if args.disturb else None)
+                    disturbance=Disturbance() if args.disturb else None,
+                    env_kwargs=tuple(sorted(args.env_kwargs.items())))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     part = args.out.with_name(args.out.name + ".part")
     results: list[EpisodeMetrics] = []

@@ -49,3 +49,20 @@ def test_eval_writes_one_line_per_episode_and_a_table(tmp_path: Path,
         assert isinstance(r["success"], bool) and isinstance(r["n_replans"], int)
     assert "N_loss" in out and "T_e (s)" in out and "execution success" in out
     assert not (tmp_path / "res.jsonl.part").exists()
+
+
+def test_eval_passes_env_kwargs(tmp_path: Path) -> None:
+    out_file = tmp_path / "rr.jsonl"
+    rc = main(["eval", "--env", "ReloPush-m3-v0", "--instances", "m3", "--episodes", "1",
+               "--env-kwargs", '{"randomization": "real_robot"}', "--out", str(out_file)])
+    assert rc == 0 and len(out_file.read_text().splitlines()) == 1
+
+
+@pytest.mark.parametrize(("text", "match"), [('{"randomization": "nope"}', "randomization"),
+                                             ("[1, 2]", "JSON object"), ("{bad", "not JSON")])
+def test_eval_rejects_bad_env_kwargs(tmp_path: Path, text: str, match: str,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:
+        main(["eval", "--env", "ReloPush-m3-v0", "--env-kwargs", text,
+              "--out", str(tmp_path / "x.jsonl")])
+    assert match in str(e.value) + capsys.readouterr().err
