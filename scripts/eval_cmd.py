@@ -24,9 +24,9 @@ from typing import Any
 from tqdm import tqdm
 
 from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec, evaluate
+from agents.expert import expert_config
 from agents.summary import EvalSummary, summarize
 from planners import PLANNER_NAMES
-from planners.expert import expert_config
 
 
 def add_expert_arguments(parser: argparse.ArgumentParser) -> None:
