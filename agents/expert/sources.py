@@ -50,8 +50,13 @@ class VecEnvStateSource:
 
     @property
     def world_state(self) -> WorldState:
-        """The env's world after its last reset or step."""
-        world: WorldState = self._get("world_state")
+        """The env's world after its last reset or step.
+
+        With the env kwarg ``noisy_state_source`` it is the noisy observed poses, as in
+        :class:`EnvStateSource`.
+        """
+        noisy = self._env_config().randomization_settings.noisy_state_source
+        world: WorldState = self._get("observed_state" if noisy else "world_state")
         if world.t < self._t:
             self._scenario = None
         self._t = world.t
