@@ -32,7 +32,8 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk import lib as _cp
 
-from relopush_gym.friction import REST_SPEED, SQUARE_TORQUE_ARM, BoxMaterials, limit_split
+from relopush_gym.floor import FloorJoints
+from relopush_gym.friction import REST_SPEED, SQUARE_TORQUE_ARM, BoxMaterials
 from relopush_gym.geometry import outside_depth, square_corners, wrap_to_pi
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
@@ -140,29 +141,21 @@ class PushWorld:
         self._add_walls()
         self._car, self._control = self._add_car()
         self._boxes: list[pymunk.Body] = []
-        self._floor: list[tuple[pymunk.Constraint, pymunk.Constraint, float, float]] = []
+        self.floor = FloorJoints(self._space, self.params.idle_speed)
         for i, pose in enumerate(scenario.box_poses()):
             self._add_box(i, pose)
         self._box_index = {next(iter(b.shapes)): i for i, b in enumerate(self._boxes)}
-        self._floor_split = [(1.0, 1.0)] * len(self._boxes)  # limits last written
-        self._bind()
-        self._flushed = False
-
-    def _bind(self) -> None:
-        """Bind the cffi pointers of bodies and friction joints (unpicklable; rebuilt on load)."""
         self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
-        self._floor_ptrs = [(b._body, slide._constraint, spin._constraint, f_max, arm)
-                            for b, (slide, spin, f_max, arm)
-                            in zip(self._boxes, self._floor, strict=True)]
+        self._flushed = False
 
     def __getstate__(self) -> dict[str, object]:
         state = dict(self.__dict__)
-        del state["_body_ptrs"], state["_floor_ptrs"]
+        del state["_body_ptrs"]  # cffi pointers; rebuilt from the unpickled bodies
         return state
 
     def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
-        self._bind()
+        self._body_ptrs = [b._body for b in (self._car, *self._boxes)]
 
     @property
     def t(self) -> float:
@@ -209,15 +202,10 @@ class PushWorld:
         body.angle, body.position = float(pose[2]), (float(pose[0]), float(pose[1]))
         shape = pymunk.Poly.create_box(body, (size, size))
         shape.friction, shape.collision_type = p.box_friction, _BOX
-        static = self._space.static_body
-        slide = pymunk.PivotJoint(static, body, (0.0, 0.0), (0.0, 0.0))
-        spin = pymunk.GearJoint(static, body, 0.0, 1.0)
-        f_max, arm = float(m.floor_friction[index]) * mass * p.gravity, p.torque_arm * size
-        slide.max_bias, slide.max_force = 0.0, f_max
-        spin.max_bias, spin.max_force = 0.0, f_max * arm
-        self._space.add(body, shape, slide, spin)
+        self._space.add(body, shape)
+        self.floor.add(body, float(m.floor_friction[index]) * mass * p.gravity,
+                       p.torque_arm * size)
         self._boxes.append(body)
-        self._floor.append((slide, spin, f_max, arm))
 
     def step(self, command: DriveCommand, n_steps: int) -> None:
         """Advance ``n_steps`` physics steps while the actuators chase ``command``.
@@ -240,10 +228,11 @@ class PushWorld:
             _cp.cpSpaceStep)
         cos, sin, tan = math.cos, math.sin, math.tan
         zero, bump, bump_to = self.params.speed_deadband or (0.0, 0.0, 0.0)
-        awake, recheck = self._awake_boxes(), self.params.wake_check
+        floor = self.floor
+        awake, recheck = floor.awake(), self.params.wake_check
         for k in range(n_steps):
             if k % recheck == 0 and k:
-                awake = self._awake_boxes()
+                awake = floor.awake()
             v = v + dv if v_t > v + dv else (v - dv if v_t < v - dv else v_t)
             d = d + dd if d_t > d + dd else (d - dd if d_t < d - dd else d_t)
             u = v if abs(v) >= bump else (0.0 if abs(v) < zero else math.copysign(bump_to, v))
@@ -251,33 +240,10 @@ class PushWorld:
             set_vel(control, (u * cos(yaw), u * sin(yaw)))
             set_omega(control, u * tan(d) * inv_l)
             if awake:
-                self._update_floor_friction(awake)
+                floor.update(awake)
             space_step(space, dt)
         self._speed, self._steer = v, d
         self._n_steps += n_steps
-
-    def _awake_boxes(self) -> list[int]:
-        """Indices of the boxes Chipmunk is simulating (not asleep)."""
-        sleeping = _cp.cpBodyIsSleeping
-        return [i for i, f in enumerate(self._floor_ptrs) if not sleeping(f[0])]
-
-    def _update_floor_friction(self, awake: list[int]) -> None:
-        """Set the friction-joint limits of boxes ``awake`` from their twists.
-
-        A limit is only written when it changes: Chipmunk wakes a joint's bodies on every
-        write, which would keep resting boxes from ever falling asleep. A box idle enough to
-        sleep has ``n < idle_speed``, hence the resting limits, before it falls asleep.
-        """
-        last, floor, rest = self._floor_split, self._floor_ptrs, self.params.idle_speed
-        for i in awake:
-            body, slide, spin, f_max, arm = floor[i]
-            vel = _cp.cpBodyGetVelocity(body)
-            split = limit_split(math.hypot(vel.x, vel.y),
-                                arm * abs(_cp.cpBodyGetAngularVelocity(body)), rest)
-            if split != last[i]:
-                last[i] = split
-                _cp.cpConstraintSetMaxForce(slide, f_max * split[0])
-                _cp.cpConstraintSetMaxForce(spin, f_max * arm * split[1])
 
     def state(self) -> WorldState:
         """The current snapshot; raises :class:`PhysicsDivergence` on any non-finite value."""

@@ -116,9 +116,9 @@ def test_a_woken_box_gets_coupled_limits_while_pushed_along_an_arc() -> None:
                   robot=(2.0, 1.0, math.pi / 2))
     world = PushWorld(sc)
     world.step(DriveCommand(0.0, 0.0), 200)  # 1 s: the box falls asleep
-    assert world._boxes[0].is_sleeping and world._floor_split[0] == (1.0, 1.0)
+    assert world._boxes[0].is_sleeping and world.floor.split[0] == (1.0, 1.0)
     for _ in range(30):  # 0.2 m to the box, then an arc at the planner's 1.55 m radius
         world.step(DriveCommand(0.3, math.atan(0.29 / 1.55)), 20)
-    force, torque = world._floor_split[0]
+    force, torque = world.floor.split[0]
     assert world.contacts().bumper[0]
     assert force > 0.99 and torque < 0.1  # sliding: nearly no resistance to turning
