@@ -51,6 +51,7 @@ from relopush_gym.observation import (
 )
 from relopush_gym.physics import PhysicsDivergence, PhysicsParams, PushWorld
 from relopush_gym.push_geometry import contact_offset
+from relopush_gym.randomization import CommandDelay
 from relopush_gym.render import Colour, Overlay, Palette, Renderer, crop_around, normalize_overlays
 from relopush_gym.reward import (
     GoalStatus,
@@ -95,7 +96,10 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self.n_boxes = cfg.box_count
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.observation_space = observation_space(cfg, self.n_boxes)
-        self._physics = PhysicsParams(dt=cfg.physics_dt)
+        self._random = cfg.randomization_settings
+        self._physics = PhysicsParams(dt=cfg.physics_dt, speed_deadband=self._random.speed_deadband)
+        self._delay = CommandDelay(0)
+        self._observed: WorldState | None = None
         self._world: PushWorld | None = None
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
@@ -120,6 +124,13 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         if self._scenario is None:
             raise gym.error.ResetNeeded("call reset() first")
         return self._scenario
+
+    @property
+    def observed_state(self) -> WorldState:
+        """The world as the last observation reported it (pose noise included, if any)."""
+        if self._observed is None:
+            raise gym.error.ResetNeeded("call reset() first")
+        return self._observed
 
     @property
     def world_state(self) -> WorldState:
@@ -170,7 +181,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         explicit = self._check_options(options)
         super().reset(seed=seed)
         scenario = explicit if explicit is not None else self._draw_scenario()
-        self._world = PushWorld(scenario, self._physics)
+        materials = self._random.materials(scenario.box_spec, scenario.n_boxes, self.np_random)
+        self._world = PushWorld(scenario, self._physics, materials)
+        self._delay = CommandDelay(self._random.action_latency)
         self._scenario = scenario
         self._goal_poses = scenario.goal_poses()
         self._goal_feat = box_features(self._goal_poses)
@@ -195,6 +208,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         if self._world is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         command = DriveCommand(a0 * self.car.max_speed, a1 * self.car.max_steer)
+        command = self._delay.push(command)
         try:
             self._world.step(command, self.config.substeps)
             self._state = self._world.state()
@@ -232,7 +246,8 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
                 "box_yaw_rates": rate, "car_wall_contact": contacts.car_wall,
                 "bumper_contacts": contacts.bumper, "car_box_contacts": contacts.car,
                 "action_clipped": clipped, "physics_diverged": False, **terms}
-        return self._observe(state, g, contacts.car), reward, g.success, info
+        seen = self._observed = self._random.observe(state, self.np_random)
+        return self._observe(state, seen, g, contacts.car), reward, g.success, info
 
     def _box_rates(self, state: WorldState, first: bool) -> tuple[np.ndarray, np.ndarray]:
         """Mean centre speed [m/s] and yaw rate [rad/s] of each box over the last step."""
@@ -270,11 +285,21 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         return {"reward_progress": gamma * phi[0] - prev[0],
                 "reward_approach": gamma * phi[1] - prev[1]}
 
-    def _observe(self, state: WorldState, g: GoalStatus, contact: np.ndarray) -> Any:
+    def _observe(self, state: WorldState, seen: WorldState, g: GoalStatus,
+                 contact: np.ndarray) -> Any:
+        """The observation of ``seen`` (``state`` with pose noise under randomization).
+
+        Pixels are not noised. HER's ``achieved_goal`` stays exact, so the step reward
+        equals ``compute_reward`` (docs/env.md).
+        """
         if self.config.obs_mode == "pixels":
             return self._pixels(state)
-        return vector_observation(state, BoxView(g.features, g.settled, contact),
-                                  self._goal_poses, self._goal_feat, self.config, self._desired)
+        feats = g.features if seen is state else box_features(seen.boxes)
+        obs = vector_observation(seen, BoxView(feats, g.settled, contact), self._goal_poses,
+                                 self._goal_feat, self.config, self._desired)
+        if seen is not state and self.config.goal_mode:
+            obs["achieved_goal"] = goal_features(g.features, g.settled)
+        return obs
 
     # ----------------------------------------------------------------- rendering
     def _renderer(self, key: str, scale: float) -> Renderer:
