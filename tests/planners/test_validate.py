@@ -175,10 +175,14 @@ def test_jump_sideways_and_goal_are_rejected() -> None:
 
 
 def test_goal_tolerance_is_the_envs_and_config_is_refused() -> None:
-    tol = env_goal_tolerance()
-    assert tol.position == pytest.approx(0.10) and tol.yaw == pytest.approx(np.radians(15))
-    near = validate_plan(_scenario(), _plan(push=1.42))  # 8 cm short: within 0.10 m
+    from relopush_gym.config import EnvConfig
+
+    tol, cfg = env_goal_tolerance(), EnvConfig()
+    assert (tol.position, tol.yaw) == (cfg.position_tolerance, cfg.yaw_tolerance)
+    near = validate_plan(_scenario(), _plan(push=1.5 - 0.8 * tol.position))  # short, within
     assert near.ok
+    far = validate_plan(_scenario(), _plan(push=1.5 - 1.5 * tol.position))
+    assert not far.ok
     with pytest.raises(TypeError, match="GoalTolerance"):
         validate_plan(_scenario(), _plan(), PlannerConfig())  # type: ignore[arg-type]
 
