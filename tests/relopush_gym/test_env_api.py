@@ -238,12 +238,13 @@ def test_time_limit_truncates() -> None:
     assert flags == [False] * 4 + [True]
 
 
-def test_goal_mode_trains_with_sb3_her() -> None:
+@pytest.mark.parametrize("env_id,mode", [("ReloPush-m2-v0", "goal"),
+                                         ("ReloPush-Reach-v0", "ego_goal")])
+def test_goal_mode_trains_with_sb3_her(env_id: str, mode: str) -> None:
     sb3 = pytest.importorskip("stable_baselines3")
     from stable_baselines3 import HerReplayBuffer
 
-    env = gym.make("ReloPush-m2-v0", obs_mode="goal", reward_type="sparse",
-                   max_episode_steps=20)
+    env = gym.make(env_id, obs_mode=mode, reward_type="sparse", max_episode_steps=20)
     model = sb3.SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
                     replay_buffer_kwargs={"n_sampled_goal": 4,
                                           "goal_selection_strategy": "future"},
