@@ -1,0 +1,34 @@
+"""The car side of the project: the same drive commands for the simulator and a real MuSHR car.
+
+This subpackage owns everything between a policy's :class:`~relopush_gym.state.DriveCommand`
+(built by the one conversion :meth:`DriveCommand.from_action`) and a car:
+
+* :mod:`.interface`: the :class:`CarInterface` protocol (read state, send a command, stop),
+  the latched :class:`Fault` values, and :func:`send_action` (normalised action -> car).
+* :mod:`.safety`: :class:`CommandLimits` and :class:`CommandFilter` (clamp speed, steering,
+  acceleration and steering rate to the car's limits; the VESC speed deadband).
+* :mod:`.watchdog`: :class:`Watchdog`, the pure fault logic (stale, frozen, jumping or
+  non-finite pose, command loss, lost master, geofence), latched until re-armed.
+* :mod:`.frames`: the mocap -> workspace transform and ``PoseStamped`` <-> SE(2) poses.
+* :mod:`.sim`: :class:`SimCar`, the env as the car (in-process, no ROS).
+* :mod:`.source`: :class:`CarStateSource`, the :class:`~relopush_gym.state_source.StateSource`
+  of a car that is not the env (the scenario plus the car's current world state).
+* :mod:`.ros_msgs`, :mod:`.mushr`, :mod:`.sim_node`: ROS 1 (imported lazily, optional extra
+  ``ros``; rospy comes from Debian's apt packages, see ``docs/hardware.md``): the
+  ``AckermannDriveStamped`` class generated at run time, :class:`MushrRos1Car`, and a
+  simulated car node that runs the env's physics behind the real topics.
+
+Importing this package never imports ROS.
+"""
+
+from __future__ import annotations
+
+from relopush_gym.car.frames import MocapFrame
+from relopush_gym.car.interface import CarFaultError, CarInterface, Fault, send_action
+from relopush_gym.car.safety import CommandFilter, CommandLimits
+from relopush_gym.car.sim import SimCar
+from relopush_gym.car.source import CarStateSource
+from relopush_gym.car.watchdog import Watchdog, WatchdogConfig
+
+__all__ = ["CarFaultError", "CarInterface", "CarStateSource", "CommandFilter", "CommandLimits",
+           "Fault", "MocapFrame", "SimCar", "Watchdog", "WatchdogConfig", "send_action"]
