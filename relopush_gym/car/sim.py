@@ -59,7 +59,10 @@ class SimCar:
         return float(self._base.world_state.t)
 
     def _observe(self) -> None:
-        self._dog.on_pose(self._now(), self._base.world_state.robot)
+        world, now = self._base.world_state, self._now()
+        self._dog.on_pose(now, world.robot)
+        for i, pose in enumerate(world.boxes):
+            self._dog.on_box(now, i, pose)
 
     def read_state(self) -> WorldState:
         """The env's world after the last step."""

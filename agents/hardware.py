@@ -1,0 +1,226 @@
+"""The hardware runner: one policy drives any :class:`~relopush_gym.car.CarInterface`.
+
+The loop is the evaluation loop of :mod:`agents.evaluation` with the env replaced by a car:
+at every tick of the env's control period the policy's ``predict`` gives a normalised
+action, :func:`~relopush_gym.car.send_action` turns it into a
+:class:`~relopush_gym.state.DriveCommand` through the one conversion and sends it, and the
+episode ends on success (the env's own goal test on the measured boxes), on the policy
+giving up, on the time limit or on a latched car fault. The record is the same
+:class:`~agents.evaluation.EpisodeMetrics` as ``relopush eval`` writes.
+
+On a real-time car the policy runs in a worker thread: while it thinks longer than one
+period (a re-plan), the runner sends zero "hold" commands, so the command stream never
+stops and the car brakes instead of running on its last command. Whatever ends the loop,
+the car is stopped.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from agents.evaluation import EpisodeMetrics
+from relopush_gym.car.interface import CarFaultError, CarInterface, send_action
+from relopush_gym.config import EnvConfig
+from relopush_gym.observation import box_features, goal_dict, robot_features, state_vector
+from relopush_gym.reward import GoalStatus, goal_status
+from relopush_gym.state import DriveCommand, WorldState
+from relopush_gym.state_source import StateSource
+
+logger = logging.getLogger(__name__)
+HOLD = DriveCommand(0.0, 0.0)
+
+
+class Policy(Protocol):
+    """SB3's ``predict`` (the expert and SB3 models both have it)."""
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The action for ``observation``."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class Tick:
+    """What one control tick did (for a live status line).
+
+    Attributes:
+        step: Ticks so far.
+        world: The measured world state the action was computed from.
+        sent: The command sent after the safety limits.
+        status: The goal test on ``world``.
+        holds: Hold commands sent so far while the policy was thinking.
+    """
+
+    step: int
+    world: WorldState
+    sent: DriveCommand
+    status: GoalStatus
+    holds: int
+
+
+@dataclass(slots=True)
+class HardwareResult:
+    """An episode on a car: the record and what happened beyond it.
+
+    Attributes:
+        metrics: The same per-episode record as ``relopush eval``.
+        fault: The car's latched fault that ended the episode, if any.
+        holds: Hold commands sent while the policy was thinking.
+        robot_path: ``(T, 3)`` measured rear-axle poses, one per tick.
+    """
+
+    metrics: EpisodeMetrics
+    fault: str | None = None
+    holds: int = 0
+    robot_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def to_json(self) -> dict[str, Any]:
+        """``metrics.to_json()`` followed by the hardware fields."""
+        return self.metrics.to_json() | {"fault": self.fault, "hold_ticks": self.holds}
+
+
+class Observer:
+    """Builds the env's observation from a measured world state (``state``/``goal`` modes).
+
+    Args:
+        config: The env's config (observation mode and bounds).
+        goal_poses: ``(N, 3)`` goals in box order.
+    """
+
+    def __init__(self, config: EnvConfig, goal_poses: np.ndarray) -> None:
+        if config.obs_mode == "pixels":
+            raise ValueError("pixel observations need the renderer; use obs_mode state or goal")
+        self.config = config
+        self.goal_flat = box_features(goal_poses).ravel()
+        self._goal_feat = box_features(goal_poses)
+
+    def status(self, world: WorldState) -> GoalStatus:
+        """The env's goal test on the measured boxes."""
+        return goal_status(world.boxes, self.goal_flat, self.config)
+
+    def __call__(self, world: WorldState, status: GoalStatus) -> Any:
+        """The observation the env would return in ``world``."""
+        robot = robot_features(world, self.config)
+        if self.config.obs_mode == "goal":
+            return goal_dict(robot, status.features, self._goal_feat)
+        return state_vector(robot, status.features, self._goal_feat)
+
+
+def _predict(policy: Policy, obs: Any, first: bool) -> np.ndarray:
+    action, _ = policy.predict(obs, episode_start=np.array([first]), deterministic=True)
+    return np.asarray(action)
+
+
+class _Thinker:
+    """Runs ``predict`` in a worker thread on a real-time car; inline otherwise."""
+
+    def __init__(self, realtime: bool) -> None:
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="policy") if realtime else None
+
+    def start(self, policy: Policy, obs: Any, first: bool) -> Future[np.ndarray]:
+        if self._pool is not None:
+            return self._pool.submit(_predict, policy, obs, first)
+        done: Future[np.ndarray] = Future()
+        done.set_result(_predict(policy, obs, first))
+        return done
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def run_on_car(car: CarInterface, source: StateSource, policy: Policy, observer: Observer,
+               max_time_s: float, episode: int = 0,
+               on_tick: Callable[[Tick], None] | None = None) -> HardwareResult:
+    """Drive one episode of ``policy`` on ``car``; the car is stopped however it ends.
+
+    Args:
+        car: The car (armed).
+        source: What the policy's planner reads (the car's measured world).
+        policy: Anything with SB3's ``predict``; the expert's ``failed``/``finished`` and
+            ``stats`` are used when present.
+        observer: The env's observation and goal test for ``source``'s scenario.
+        max_time_s: Time limit of the episode [s] (the env's episode length).
+        episode: Episode number for the record.
+        on_tick: Called after every tick.
+    """
+    start_wall, dt = time.perf_counter(), float(source.control_dt)
+    thinker = _Thinker(car.realtime)
+    path: list[np.ndarray] = []
+    t0 = source.world_state.t
+    n, holds, walls, fault, first, solved = 0, 0, 0, None, True, False
+    world, status = source.world_state, observer.status(source.world_state)
+    next_tick = time.monotonic()
+    try:
+        while status.n_at_goal < len(status.pos_err) and world.t - t0 < max_time_s:
+            future = thinker.start(policy, observer(world, status), first)
+            while car.realtime and not _ready(future, next_tick + dt):
+                next_tick += dt
+                car.send(HOLD)
+                holds += 1
+            action = future.result()
+            if first:
+                solved, first = not getattr(policy, "failed", False), False
+            if getattr(policy, "failed", False) or getattr(policy, "finished", False):
+                break
+            sent = send_action(car, action)
+            n += 1
+            walls += bool(getattr(car, "last_info", {}).get("car_wall_contact", False))
+            path.append(np.array(world.robot))
+            if on_tick is not None:
+                on_tick(Tick(n, world, sent, status, holds))
+            if car.realtime:
+                next_tick += dt
+                time.sleep(max(0.0, next_tick - time.monotonic()))
+            world = source.world_state
+            status = observer.status(world)
+    except CarFaultError as e:
+        fault = str(e)
+        logger.warning("episode ended by a car fault: %s", e)
+    finally:
+        thinker.close()
+        car.stop()
+    path.append(np.array(world.robot))
+    metrics = _metrics(policy, world, status, t0, (n, walls), solved,
+                       time.perf_counter() - start_wall, episode, np.asarray(path).reshape(-1, 3))
+    return HardwareResult(metrics, fault, holds, np.asarray(path).reshape(-1, 3))
+
+
+def _ready(future: Future[np.ndarray], deadline: float) -> bool:
+    """Wait for ``future`` until the monotonic ``deadline``; whether it finished."""
+    try:
+        future.exception(timeout=max(0.0, deadline - time.monotonic()))
+    except TimeoutError:
+        return False
+    return True
+
+
+def _metrics(policy: Policy, world: WorldState, status: GoalStatus, t0: float,
+             steps: tuple[int, int], solved: bool, wall: float, episode: int,
+             path: np.ndarray) -> EpisodeMetrics:
+    stats = getattr(policy, "stats", None)
+    driven = float(np.hypot(*np.diff(path[:, :2], axis=0).T).sum()) if len(path) > 1 else 0.0
+    return EpisodeMetrics(
+        success=bool(status.n_at_goal == len(status.pos_err)),
+        execution_time_s=float(world.t - t0),
+        n_contact_losses=int(getattr(stats, "n_contact_losses", 0)),
+        n_replans=int(getattr(stats, "n_replans", 0)),
+        driven_length_m=driven,
+        max_box_error_m=float(getattr(stats, "max_box_error_m", 0.0)),
+        planning_time_s=float(getattr(stats, "planning_time_s", 0.0)),
+        planner_solved=solved,
+        n_steps=steps[0],
+        wall_contact_steps=steps[1],
+        final_position_errors_m=tuple(float(v) for v in status.pos_err),
+        final_yaw_errors_rad=tuple(float(v) for v in status.yaw_err),
+        wall_time_s=float(wall),
+        episode=episode,
+        replan_reasons=tuple(getattr(stats, "replan_reasons", ())),
+    )
