@@ -18,6 +18,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("bench_cmd", "benchmark planners on instance files (Tables I and II)"),
     "eval": ("eval_cmd", "evaluate a policy in the env over many episodes (Table III)"),
     "env-bench": ("env_bench_cmd", "measure env control steps/s and render frames/s"),
+    "hardware": ("hardware_cmd", "drive a policy on a MuSHR car over ROS 1 (or --dry-run)"),
+    "sim-car": ("sim_car_cmd", "serve a simulated MuSHR car over ROS 1 (env physics)"),
+    "hardware-bench": ("hardware_bench_cmd", "watchdog fault-to-zero times on a loopback master"),
 }
 
 

@@ -190,20 +190,25 @@ class MushrRos1Car:
         atexit.unregister(self.close)
 
     def wait_ready(self, timeout: float | None = None) -> None:
-        """Wait until the car and every box have a pose, then arm.
+        """Wait until the car and every box have fresh poses, then arm.
 
         Raises:
-            CarFaultError: Some pose topic stayed silent (named in the detail).
+            CarFaultError: Still faulted at the timeout (a silent topic is named).
         """
         deadline = time.monotonic() + (self._ready_timeout if timeout is None else timeout)
-        while time.monotonic() < deadline:
+        while True:
             with self._lock:
                 ok = bool(self._robot) and bool(np.isfinite(self._boxes).all())
-            if ok:
-                self.rearm()
-                return
+            try:
+                if ok:
+                    self.rearm()
+                    return
+            except CarFaultError:
+                if time.monotonic() >= deadline:
+                    raise
+            if time.monotonic() >= deadline:
+                raise CarFaultError(Fault.STALE_POSE, f"no pose on {self._silent()}")
             time.sleep(0.02)
-        raise CarFaultError(Fault.STALE_POSE, f"no pose within the timeout on {self._silent()}")
 
     # ---- internals -----------------------------------------------------------------------
     def _silent(self) -> list[str]:
@@ -218,7 +223,11 @@ class MushrRos1Car:
         pose = offset_pose(pose, -self.config.marker_offset)
         with self._lock:
             self._robot.append((now, pose))
+            was = self._dog.fault
             self._dog.on_pose(now, pose)
+            tripped = was is None and self._dog.fault is not None
+        if tripped:
+            self._publish_zero()  # geofence, jump, bad pose: zero now, not at the next tick
 
     def _on_box(self, msg: Any, index: int) -> None:
         now = time.monotonic()

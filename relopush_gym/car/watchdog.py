@@ -88,11 +88,16 @@ class Watchdog:
         return self._fault
 
     def rearm(self, now: float) -> None:
-        """Clear the latch and restart the command clock; the next :meth:`check` decides."""
+        """Clear the latch and restart the command clock.
+
+        The last pose must be inside the geofence; the next :meth:`check` tests every age.
+        """
         self._fault = None
         self._cmd_t = None
         self._same = 0
         self._moving = False
+        if self._pose is not None:
+            self._geofence(self._pose)
 
     def on_command(self, now: float, speed: float, steer: float) -> None:
         """A command was sent at ``now``; a non-finite one trips at once."""
@@ -106,6 +111,7 @@ class Watchdog:
         if not np.isfinite(pose).all():
             self.trip(Fault.BAD_POSE, f"pose {pose.tolist()}")
             return
+        self._geofence(pose)
         prev, prev_t = self._pose, self._pose_t
         if prev is not None and prev_t is not None:
             step = float(math.hypot(pose[0] - prev[0], pose[1] - prev[1]))
@@ -114,7 +120,6 @@ class Watchdog:
                 self.trip(Fault.POSE_JUMP, f"{step:.3f} m in {now - prev_t:.3f} s")
             self._same = self._same + 1 if np.array_equal(pose, prev) else 0
         self._pose, self._pose_t = pose.copy(), now
-        self._geofence(pose)
 
     def on_box(self, now: float, index: int, pose: np.ndarray) -> None:
         """Box ``index``'s pose arrived at ``now``."""
