@@ -224,7 +224,7 @@ class MushrRos1Car:
         with self._lock:
             self._robot.append((now, pose))
             was = self._dog.fault
-            self._dog.on_pose(now, pose)
+            self._dog.on_pose(now, pose, msg.header.stamp.to_sec())
             tripped = was is None and self._dog.fault is not None
         if tripped:
             self._publish_zero()  # geofence, jump, bad pose: zero now, not at the next tick

@@ -70,6 +70,7 @@ class Watchdog:
         self._car, self._workspace = car, workspace
         self._pose_t: float | None = None
         self._pose: np.ndarray | None = None
+        self._stamp: float | None = None
         self._same = 0
         self._box_t = np.full(n_boxes, -math.inf)
         self._cmd_t: float | None = None
@@ -106,8 +107,13 @@ class Watchdog:
             return
         self._cmd_t, self._moving = now, speed != 0.0
 
-    def on_pose(self, now: float, pose: np.ndarray) -> None:
-        """The car's workspace pose ``(3,)`` arrived at ``now``."""
+    def on_pose(self, now: float, pose: np.ndarray, stamp: float | None = None) -> None:
+        """The car's workspace pose ``(3,)`` arrived at ``now``.
+
+        ``stamp`` is the message's own time [s] (mocap stamps its frames): the jump test
+        allows the longer of the stamp and arrival intervals, since frames delayed in
+        transit arrive bunched.
+        """
         if not np.isfinite(pose).all():
             self.trip(Fault.BAD_POSE, f"pose {pose.tolist()}")
             return
@@ -115,11 +121,14 @@ class Watchdog:
         prev, prev_t = self._pose, self._pose_t
         if prev is not None and prev_t is not None:
             step = float(math.hypot(pose[0] - prev[0], pose[1] - prev[1]))
-            bound = self.config.jump_speed * max(now - prev_t, 0.0) + self.config.jump_slack
-            if step > bound:
-                self.trip(Fault.POSE_JUMP, f"{step:.3f} m in {now - prev_t:.3f} s")
-            self._same = self._same + 1 if np.array_equal(pose, prev) else 0
-        self._pose, self._pose_t = pose.copy(), now
+            dt = max(now - prev_t, 0.0)
+            if stamp is not None and self._stamp is not None:
+                dt = max(dt, stamp - self._stamp)
+            if step > self.config.jump_speed * dt + self.config.jump_slack:
+                self.trip(Fault.POSE_JUMP, f"{step:.3f} m in {dt:.3f} s")
+            same = self._moving and np.array_equal(pose, prev)
+            self._same = self._same + 1 if same else 0  # counted only while commanded to move
+        self._pose, self._pose_t, self._stamp = pose.copy(), now, stamp
 
     def on_box(self, now: float, index: int, pose: np.ndarray) -> None:
         """Box ``index``'s pose arrived at ``now``."""
