@@ -230,43 +230,14 @@ class UnsupportedPolicyError(ValueError):
     """A ``--policy`` spec this runner cannot build (it names what is supported)."""
 
 
-class _SourceView:
-    """The env-like view of a StateSource that the current expert reads (``unwrapped``).
-
-    Temporary until the expert takes a ``StateSource`` itself (issue 7).
-    """
-
-    def __init__(self, source: StateSource, env: Any) -> None:
-        self._source, self._env = source, env.unwrapped
-        self.config = self._env.config
-        self.observation_space = self._env.observation_space
-
-    @property
-    def unwrapped(self) -> _SourceView:
-        return self
-
-    @property
-    def scenario(self) -> Any:
-        return self._source.scenario
-
-    @property
-    def world_state(self) -> WorldState:
-        return self._source.world_state
-
-    @property
-    def car(self) -> Any:
-        return self._source.car
-
-
-def make_policy(spec: str, source: StateSource, env: Any, expert: Any = None,
-                planner: Any = None) -> Policy:
+def make_policy(spec: str, source: StateSource, expert: Any = None, planner: Any = None
+                ) -> Policy:
     """Build the policy named by ``spec`` to act on ``source``.
 
     Args:
         spec: ``"expert"`` (the ReloPush expert). Learned policies (``sac:PATH``) need the
             RL issue's policy-spec parser, which is not there yet.
-        source: What the policy reads.
-        env: The env of the episode (config and observation space; never stepped here).
+        source: What the policy reads (the env's or the car's world).
         expert: ``ExpertConfig`` (default settings if None).
         planner: Planner for the expert (default: ReloPush with the expert's margin).
 
@@ -276,8 +247,6 @@ def make_policy(spec: str, source: StateSource, env: Any, expert: Any = None,
     if spec != "expert":
         raise UnsupportedPolicyError(f"--policy {spec!r}: only 'expert' is supported so far "
                                      "(learned policies need the SB3 policy-spec parser)")
-    from planners.expert import ExpertConfig, ReloPushExpert, execution_planner
+    from agents.expert import ExpertConfig, ReloPushExpert
 
-    cfg = expert or ExpertConfig()
-    return ReloPushExpert(_SourceView(source, env), planner or execution_planner("relopush", cfg),
-                          cfg)
+    return ReloPushExpert(planner=planner, config=expert or ExpertConfig(), source=source)

@@ -121,8 +121,8 @@ class _Status:
 
 
 def _episode(args: argparse.Namespace, scenario: Any) -> Any:
+    from agents.expert import execution_planner, expert_config
     from agents.hardware import Observer, make_policy, run_on_car
-    from planners.expert import execution_planner, expert_config
 
     env: Any = gym.make(args.env)
     base = env.unwrapped
@@ -130,7 +130,7 @@ def _episode(args: argparse.Namespace, scenario: Any) -> Any:
     try:
         cfg = expert_config(time_budget_s=args.time_budget, planner_margin=args.margin,
                             cruise_speed=args.cruise_speed)
-        policy = make_policy(args.policy, source, env, cfg, execution_planner(args.planner, cfg))
+        policy = make_policy(args.policy, source, cfg, execution_planner(args.planner, cfg))
         steps = env.spec.max_episode_steps if env.spec else 9000
         max_time = args.max_time or steps * float(base.config.control_dt)
         status = _Status(round(max_time / float(base.config.control_dt)))

@@ -92,7 +92,7 @@ def _run_in_sim(index: int) -> dict:
     import gymnasium as gym
 
     from agents.evaluation import run_episode
-    from planners.expert import ReloPushExpert, execution_planner, expert_config
+    from agents.expert import ReloPushExpert, execution_planner, expert_config
     from relopush_gym.instances import load_instances, paper_instance_path
 
     env = gym.make("ReloPush-m3-v0")
