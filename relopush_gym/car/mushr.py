@@ -69,6 +69,9 @@ class MushrRos1Car:
         scenario: The episode's problem (box names select the box topics; specs, workspace).
         config: Topics, frames, limits.
         ready_timeout: How long :meth:`wait_ready` waits for every pose by default [s].
+
+    Raises:
+        CarFaultError: The master (``ROS_MASTER_URI``) does not answer.
     """
 
     def __init__(self, scenario: Scenario, config: MushrConfig | None = None,
@@ -87,6 +90,9 @@ class MushrRos1Car:
         self._t0 = time.monotonic()
         self._ready_timeout = ready_timeout
         self._running = threading.Event()
+        ok, detail = probe_master(self._master_uri(), cfg.watchdog.master_timeout)
+        if not ok:  # rospy.init_node would wait for it forever
+            raise CarFaultError(Fault.MASTER_LOST, detail)
         if not rospy.core.is_initialized():
             rospy.init_node(cfg.node_name, anonymous=True, disable_signals=True)
         stamped, _ = ackermann_classes()
