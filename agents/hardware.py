@@ -26,7 +26,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from agents.evaluation import EpisodeMetrics
-from relopush_gym.car.interface import CarFaultError, CarInterface, send_action
+from relopush_gym.car.interface import CarFaultError, CarInterface, Fault, send_action
 from relopush_gym.config import EnvConfig
 from relopush_gym.observation import box_features, goal_dict, robot_features, state_vector
 from relopush_gym.reward import GoalStatus, goal_status
@@ -184,6 +184,12 @@ def run_on_car(car: CarInterface, source: StateSource, policy: Policy, observer:
     except CarFaultError as e:
         fault = str(e)
         logger.warning("episode ended by a car fault: %s", e)
+    except KeyboardInterrupt:
+        car.trip(Fault.SHUTDOWN, "interrupted (SIGINT/SIGTERM)")
+        raise
+    except Exception as e:
+        car.trip(Fault.EXCEPTION, f"{type(e).__name__}: {e}")
+        raise
     finally:
         thinker.close()
         car.stop()

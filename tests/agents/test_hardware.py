@@ -159,7 +159,7 @@ def test_policy_exception_still_stops_the_car(scenario: Any) -> None:
     with pytest.raises(RuntimeError, match="boom"):
         run_on_car(car, _Source(car, scenario), Broken(1),
                    Observer(env.config, scenario.goal_poses()), 10.0)
-    assert car.stopped == 1
+    assert car.stopped == 1 and car.fault == (Fault.EXCEPTION, "RuntimeError: boom")
 
 
 def test_only_the_expert_is_supported_so_far(scenario: Any) -> None:

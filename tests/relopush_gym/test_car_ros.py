@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -72,6 +71,15 @@ def test_command_and_pose_round_trip(master) -> None:
     assert got["fault"] is None  # armed the whole time
 
 
+def test_sigint_while_driving_sends_zeros(master) -> None:
+    out = subprocess.run([sys.executable, str(SCRIPTS / "sigint.py")], env=_env(master),
+                         cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr[-2000:]
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["interrupted"] and got["fault"] == "SHUTDOWN"
+    assert got["first_zero_s"] is not None and got["first_zero_s"] < 0.05
+
+
 def test_watchdog_trials(tmp_path: Path) -> None:
     """Five trials of each fault (the 100-trial figures come from the benchmark script)."""
     out_json = tmp_path / "watchdog.json"
@@ -128,4 +136,3 @@ def test_expert_drives_the_simulated_car_over_ros(master, tmp_path: Path) -> Non
     np.testing.assert_allclose(got["final_position_errors_m"], ref["final_position_errors_m"],
                                atol=0.02)
     assert got["execution_time_s"] == pytest.approx(ref["execution_time_s"], rel=0.2)
-    _ = time
