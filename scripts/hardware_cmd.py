@@ -69,18 +69,21 @@ def add_car_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--deadband", type=float, default=0.02, help="speeds below -> 0")
     parser.add_argument("--min-speed", type=float, default=0.0,
                         help="nonzero speeds raised to this (VESC minimum) [m/s]")
+    parser.add_argument("--pose-timeout", type=float, default=0.1,
+                        help="watchdog: largest car pose age [s] (raise only for rehearsals "
+                             "on a loaded machine)")
 
 
 def mushr_config(args: argparse.Namespace) -> Any:
     """The :class:`~relopush_gym.car.mushr_config.MushrConfig` of the arguments."""
-    from relopush_gym.car import CommandLimits, MocapFrame
+    from relopush_gym.car import CommandLimits, MocapFrame, WatchdogConfig
     from relopush_gym.car.mushr_config import MushrConfig
 
     limits = CommandLimits(max_speed=args.max_speed, max_steer=args.max_steer,
                            deadband=args.deadband, min_speed=args.min_speed)
     return MushrConfig(car_pose_topic=args.car_topic, box_topic=args.box_topic,
                        frame=MocapFrame(*args.frame), marker_offset=args.marker_offset,
-                       limits=limits)
+                       limits=limits, watchdog=WatchdogConfig(pose_timeout=args.pose_timeout))
 
 
 def scenario_of(args: argparse.Namespace) -> Any:

@@ -21,6 +21,7 @@ from relopush_gym.car.interface import Fault
 from relopush_gym.geometry import outside_depth
 from relopush_gym.scenario import robot_corners
 from relopush_gym.specs import CarSpec, Workspace
+from relopush_gym.validation import require_finite
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,6 +53,14 @@ class WatchdogConfig:
     rate_hz: float = 50.0
     master_period: float = 0.25
     master_timeout: float = 0.3
+
+    def __post_init__(self) -> None:
+        require_finite(self, ("pose_timeout", "box_timeout", "command_timeout", "jump_speed",
+                              "rate_hz", "master_period", "master_timeout"))
+        require_finite(self, ("jump_slack", "geofence_margin"), strict=False)
+        if isinstance(self.frozen_frames, bool) or self.frozen_frames < 1:
+            raise ValueError(f"WatchdogConfig.frozen_frames must be >= 1, got "
+                             f"{self.frozen_frames!r}")
 
 
 class Watchdog:

@@ -122,9 +122,13 @@ def test_expert_drives_the_simulated_car_over_ros(master, tmp_path: Path) -> Non
         assert node.stdout is not None
         assert "serving" in node.stdout.readline()
         record = tmp_path / "hw.json"
+        # --pose-timeout 0.5: this test is about driving, not watchdog timing (measured by
+        # test_watchdog_trials at the real 0.1 s); on a loaded 2-core CI machine a starved
+        # process can miss 0.1 s of poses, which would correctly stop the car.
         run = subprocess.run([sys.executable, "-m", "scripts.cli", "hardware", *scenario,
-                              "--out", str(record), "--max-time", "200"], env=env, cwd=ROOT,
-                             capture_output=True, text=True, timeout=400)
+                              "--out", str(record), "--max-time", "200", "--pose-timeout",
+                              "0.5"], env=env, cwd=ROOT, capture_output=True, text=True,
+                             timeout=400)
     finally:
         node.terminate()
         node.wait(timeout=20)
