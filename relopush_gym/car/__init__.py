@@ -13,10 +13,13 @@ This subpackage owns everything between a policy's :class:`~relopush_gym.state.D
 * :mod:`.sim`: :class:`SimCar`, the env as the car (in-process, no ROS).
 * :mod:`.source`: :class:`CarStateSource`, the :class:`~relopush_gym.state_source.StateSource`
   of a car that is not the env (the scenario plus the car's current world state).
+* :mod:`.mushr_config`: :class:`MushrConfig` (topics, frame, limits; no ROS needed).
 * :mod:`.ros_msgs`, :mod:`.mushr`, :mod:`.sim_node`: ROS 1 (imported lazily, optional extra
   ``ros``; rospy comes from Debian's apt packages, see ``docs/hardware.md``): the
   ``AckermannDriveStamped`` class generated at run time, :class:`MushrRos1Car`, and a
   simulated car node that runs the env's physics behind the real topics.
+* :mod:`.loopback`, :mod:`.watchdog_trials`: a private rosmaster on 127.0.0.1 and the
+  fault-injection trials behind ``relopush hardware-bench`` and the ROS tests.
 
 Importing this package never imports ROS.
 """
