@@ -53,6 +53,11 @@ for path in $entries; do
     fi
 done
 echo "$target" > "$pth"
+# Debian's yaml has a compiled part for CPython 3.11; any other venv Python gets pip's.
+if ! "$PY" -c "import yaml" 2>/dev/null; then
+    rm -f "$target/yaml" "$target/_yaml"
+    "$PY" -m pip install -q "pyyaml>=6"
+fi
 echo "install_ros.sh: $pth -> $target ($(ls "$target" | tr '\n' ' '))"
 "$PY" - <<'PY'
 import genpy, rosgraph, rosmaster, rospy, yaml
