@@ -28,6 +28,8 @@ from scripts.eval_cmd import machine
 BOUNDS = {
     "command_loss": (0.25, "COMMAND_TIMEOUT", "first zero within 0.25 s"),
     "pose_loss": (0.15, "STALE_POSE", "within 0.15 s"),
+    "frozen_pose": (0.15, "FROZEN_POSE", "10 identical frames: within 0.15 s"),
+    "pose_jump": (0.15, "POSE_JUMP", "0.5 m jump: within 0.15 s"),
     "master_kill": (1.0, "MASTER_LOST", "within 1 s"),
     "nan_command": (0.02, "NAN_COMMAND", "immediate (before the next 50 Hz tick)"),
     "geofence": (0.02, "GEOFENCE", "immediate (before the next 50 Hz tick)"),

@@ -228,9 +228,10 @@ class MushrRos1Car:
         pose = self.config.frame.to_workspace(pose_of(msg))[0]
         pose = offset_pose(pose, -self.config.marker_offset)
         with self._lock:
-            self._robot.append((now, pose))
             was = self._dog.fault
             self._dog.on_pose(now, pose, msg.header.stamp.to_sec())
+            if np.isfinite(pose).all():
+                self._robot.append((now, pose))
             tripped = was is None and self._dog.fault is not None
         if tripped:
             self._publish_zero()  # geofence, jump, bad pose: zero now, not at the next tick
@@ -239,8 +240,13 @@ class MushrRos1Car:
         now = time.monotonic()
         pose = self.config.frame.to_workspace(pose_of(msg))[0]
         with self._lock:
-            self._boxes[index] = pose
+            was = self._dog.fault
             self._dog.on_box(now, index, pose)
+            if np.isfinite(pose).all():
+                self._boxes[index] = pose
+            tripped = was is None and self._dog.fault is not None
+        if tripped:
+            self._publish_zero()
 
     def _message(self, command: DriveCommand) -> Any:
         msg = self._msg()

@@ -26,7 +26,8 @@ from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand
 
 #: Trial name -> the RigTrial method that runs it.
-TRIALS = ("command_loss", "pose_loss", "master_kill", "nan_command", "geofence")
+TRIALS = ("command_loss", "pose_loss", "frozen_pose", "pose_jump", "master_kill", "nan_command",
+          "geofence")
 
 
 class _Loop(threading.Thread):
@@ -75,7 +76,7 @@ class TrialRig:
         topics = [cfg.car_pose_topic, *cfg.box_topics(scenario)]
         self._pubs = [rospy.Publisher(t, pose_cls, queue_size=1) for t in topics]
         self._mocap = cfg.frame.to_mocap(np.vstack([scenario.robot, scenario.box_poses()]))
-        self.outside, self.outside_t = False, 0.0
+        self.mode, self.mode_t = "", 0.0  # "", "outside", "frozen" or "jump"
         self._zeros: list[float] = []
         self._zero_lock = threading.Lock()
         self._sub = rospy.Subscriber(cfg.safety_topic, stamped, self._on_safety)
@@ -98,9 +99,14 @@ class TrialRig:
 
     def _publish_poses(self) -> None:
         poses = self._mocap + self._rng.normal(scale=1e-4, size=self._mocap.shape)
-        if self.outside:
+        if self.mode == "outside":
             poses[0, :2] = self.config.frame.to_mocap([[-1.0, -1.0, 0.0]])[0, :2]
-            self.outside_t = self.outside_t or time.monotonic()
+        elif self.mode == "frozen":
+            poses = self._mocap.copy()  # bit-identical frames, as from a hung tracker
+        elif self.mode == "jump":
+            poses[0, 0] += 0.5
+        if self.mode and not self.mode_t:
+            self.mode_t = time.monotonic()
         for pub, (x, y, yaw) in zip(self._pubs, poses.tolist(), strict=True):
             msg = self._pose_cls()
             msg.header.stamp = self._rospy.Time.now()
@@ -121,7 +127,7 @@ class TrialRig:
 
     def arm(self) -> None:
         """Poses on, fault cleared, commands flowing for 0.3 s."""
-        self.outside, self.outside_t = False, 0.0
+        self.mode, self.mode_t = "", 0.0
         self.mocap.enabled.set()
         time.sleep(0.05)  # the pose is back where it belongs before re-arming
         self.car.wait_ready(timeout=10.0)
@@ -171,15 +177,27 @@ class TrialRig:
             pass
         return self.first_zero_after(t)
 
-    def geofence(self) -> float:
-        """The car's pose jumps outside the workspace; timed from that pose's publication."""
+    def _corrupt(self, mode: str) -> float:
+        """Publish poses in ``mode``; timed from the first such frame."""
         self.arm()
-        self.outside = True
-        while not self.outside_t:
+        self.mode = mode
+        while not self.mode_t:
             time.sleep(0.001)
-        latency = self.first_zero_after(self.outside_t)
+        latency = self.first_zero_after(self.mode_t)
         self.feeder.pause()
         return latency
+
+    def geofence(self) -> float:
+        """The car's pose jumps outside the workspace; timed from that pose's publication."""
+        return self._corrupt("outside")
+
+    def frozen_pose(self) -> float:
+        """Mocap repeats one pose bit for bit while the car is commanded to move."""
+        return self._corrupt("frozen")
+
+    def pose_jump(self) -> float:
+        """The car's pose jumps 0.5 m inside the workspace."""
+        return self._corrupt("jump")
 
     def close(self) -> None:
         """Stop the loops and the car."""
