@@ -28,8 +28,10 @@ import numpy as np
 from agents.evaluation import EpisodeMetrics
 from relopush_gym.car.interface import CarFaultError, CarInterface, Fault, send_action
 from relopush_gym.config import EnvConfig
-from relopush_gym.observation import box_features, goal_dict, robot_features, state_vector
+from relopush_gym.geometry import polygons_overlap_depth, square_corners
+from relopush_gym.observation import BoxView, box_features, goal_features, vector_observation
 from relopush_gym.reward import GoalStatus, goal_status
+from relopush_gym.scenario import robot_corners
 from relopush_gym.state import DriveCommand, WorldState
 from relopush_gym.state_source import StateSource
 
@@ -87,30 +89,59 @@ class HardwareResult:
 
 
 class Observer:
-    """Builds the env's observation from a measured world state (``state``/``goal`` modes).
+    """The env's observation and goal test from measured world states (not pixels).
+
+    The same functions as the env build both (:func:`~relopush_gym.reward.goal_status`,
+    :func:`~relopush_gym.observation.vector_observation`); what the env gets from pymunk is
+    measured instead: a box is at rest when its mean speed and yaw rate since the previous
+    world state are below the env's rest thresholds, and touches the car when its square,
+    grown by ``touch_margin`` on every side, overlaps the car body.
 
     Args:
-        config: The env's config (observation mode and bounds).
+        config: The env's config (observation mode, tolerances, car and box specs).
         goal_poses: ``(N, 3)`` goals in box order.
+        touch_margin: Gap [m] under which a box counts as touching (mocap noise).
     """
 
-    def __init__(self, config: EnvConfig, goal_poses: np.ndarray) -> None:
+    def __init__(self, config: EnvConfig, goal_poses: np.ndarray,
+                 touch_margin: float = 0.005) -> None:
         if config.obs_mode == "pixels":
-            raise ValueError("pixel observations need the renderer; use obs_mode state or goal")
-        self.config = config
-        self.goal_flat = box_features(goal_poses).ravel()
-        self._goal_feat = box_features(goal_poses)
+            raise ValueError("pixel observations need the renderer; use a vector obs_mode")
+        self.config, self.touch_margin = config, touch_margin
+        self._goal_poses = np.asarray(goal_poses, dtype=np.float64)
+        self._goal_feat = box_features(self._goal_poses)
+        self._desired = goal_features(self._goal_feat, np.ones(len(self._goal_feat), bool))
+        self._prev: WorldState | None = None
+        self._touch = np.zeros(len(self._goal_feat), dtype=bool)
 
     def status(self, world: WorldState) -> GoalStatus:
-        """The env's goal test on the measured boxes."""
-        return goal_status(world.boxes, self.goal_flat, self.config)
+        """The env's goal test on the measured boxes (rest from the last call's state)."""
+        tol = self.config.goal_tolerance
+        speed, rate = self._rates(world)
+        self._touch = self._touching(world)
+        settled = (speed < tol.rest_speed) & (rate < tol.rest_yaw_rate) & ~self._touch
+        return goal_status(box_features(world.boxes), self._goal_feat, settled, self.config)
 
     def __call__(self, world: WorldState, status: GoalStatus) -> Any:
         """The observation the env would return in ``world``."""
-        robot = robot_features(world, self.config)
-        if self.config.obs_mode == "goal":
-            return goal_dict(robot, status.features, self._goal_feat)
-        return state_vector(robot, status.features, self._goal_feat)
+        view = BoxView(status.features, status.settled, self._touch)
+        return vector_observation(world, view, self._goal_poses, self._goal_feat, self.config,
+                                  self._desired)
+
+    def _rates(self, world: WorldState) -> tuple[np.ndarray, np.ndarray]:
+        prev, self._prev = self._prev, world
+        dt = world.t - prev.t if prev is not None else 0.0
+        if prev is None or dt <= 0.0:
+            inf = np.full(world.n_boxes, np.inf)  # unknown until two measurements
+            return inf, inf.copy()
+        d = world.boxes - prev.boxes
+        turn = np.abs((d[:, 2] + np.pi) % (2.0 * np.pi) - np.pi)
+        return np.hypot(d[:, 0], d[:, 1]) / dt, turn / dt
+
+    def _touching(self, world: WorldState) -> np.ndarray:
+        car = robot_corners(world.robot[None, :], self.config.car)[0]
+        squares = square_corners(world.boxes, self.config.box_spec.size + 2 * self.touch_margin)
+        return np.array([polygons_overlap_depth(car, sq) > 0.0 for sq in squares], dtype=bool)
 
 
 def _predict(policy: Policy, obs: Any, first: bool) -> np.ndarray:
@@ -159,7 +190,7 @@ def run_on_car(car: CarInterface, source: StateSource, policy: Policy, observer:
     world, status = source.world_state, observer.status(source.world_state)
     next_tick = time.monotonic()
     try:
-        while status.n_at_goal < len(status.pos_err) and world.t - t0 < max_time_s:
+        while not status.success and world.t - t0 < max_time_s:
             future = thinker.start(policy, observer(world, status), first)
             while car.realtime and not _ready(future, next_tick + dt):
                 next_tick += dt
@@ -214,7 +245,7 @@ def _metrics(policy: Policy, world: WorldState, status: GoalStatus, t0: float,
     stats = getattr(policy, "stats", None)
     driven = float(np.hypot(*np.diff(path[:, :2], axis=0).T).sum()) if len(path) > 1 else 0.0
     return EpisodeMetrics(
-        success=bool(status.n_at_goal == len(status.pos_err)),
+        success=status.success,
         execution_time_s=float(world.t - t0),
         n_contact_losses=int(getattr(stats, "n_contact_losses", 0)),
         n_replans=int(getattr(stats, "n_replans", 0)),

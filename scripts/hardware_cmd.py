@@ -115,7 +115,7 @@ class _Status:
         w = tick.world
         self._bar.set_postfix_str(
             f"t={w.t:6.1f}s x={w.robot[0]:.2f} y={w.robot[1]:.2f} v={tick.sent.speed:+.2f} "
-            f"steer={tick.sent.steer:+.2f} at_goal={tick.status.n_at_goal}/"
+            f"steer={tick.sent.steer:+.2f} at_goal={tick.status.n_counted}/"
             f"{len(tick.status.pos_err)} holds={tick.holds}", refresh=False)
         self._bar.update(1)
 

@@ -46,20 +46,26 @@ def test_dry_run_is_the_evaluators_episode(scenario: Any) -> None:
     assert list(got.to_json())[-2:] == ["fault", "hold_ticks"]
 
 
-@pytest.mark.parametrize("obs_mode", ["state", "goal"])
+@pytest.mark.parametrize("obs_mode", ["state", "goal", "ego", "ego_goal"])
 def test_observer_builds_the_envs_observation(scenario: Any, obs_mode: str) -> None:
+    """Fed the world at every step, the observer gives the env's observation and success."""
     env = gym.make("ReloPush-m3-v0", obs_mode=obs_mode)
     obs, _ = env.reset(seed=0, options={"scenario": scenario})
-    for _ in range(5):
-        obs, *_ = env.step(np.array([0.5, 0.3], dtype=np.float32))
     base: Any = env.unwrapped
     observer = Observer(base.config, base.scenario.goal_poses())
-    got = observer(base.world_state, observer.status(base.world_state))
-    if obs_mode == "goal":
-        for key in obs:
-            np.testing.assert_array_equal(got[key], obs[key])
-    else:
-        np.testing.assert_array_equal(got, obs)
+    observer.status(base.world_state)
+    touched = moved = 0
+    for _ in range(40):  # a full-left turn into box b2: the contact and rest flags change
+        obs, _, _, _, info = env.step(np.array([0.5, 1.0], np.float32))
+        status = observer.status(base.world_state)
+        got = observer(base.world_state, status)
+        np.testing.assert_array_equal(status.settled, info["boxes_settled"])
+        touched += bool(info["car_box_contacts"].any())
+        moved += not info["boxes_settled"].all()
+        for key in obs if isinstance(obs, dict) else [None]:
+            np.testing.assert_array_equal(got if key is None else got[key],
+                                          obs if key is None else obs[key])
+    assert touched > 0 and moved > 0
 
 
 class _FakeCar:
