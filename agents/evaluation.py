@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from agents.disturbance import Disturbance, Knocker
 from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
+from agents.expert.config import for_actuation
 from planners.config import PlannerConfig
 from relopush_gym.state_source import EnvStateSource
 
@@ -239,6 +240,20 @@ def _options(spec: EvalSpec, k: int) -> dict[str, Any] | None:
     return {"scenario": scenarios[k]}
 
 
+def expert_for_env(config: ExpertConfig, env: gym.Env) -> ExpertConfig:
+    """``config`` told the env's actuation model (command latency, motor deadband).
+
+    Under the ``real_robot`` randomization the car applies commands a step late and cannot
+    hold speeds inside the VESC's deadband; the expert is told both, as it would be after
+    measuring them on the real car (docs/hardware.md).
+    """
+    rand = env.unwrapped.config.randomization_settings  # type: ignore[attr-defined]
+    band = rand.speed_deadband
+    if not rand.action_latency and band is None:
+        return config
+    return for_actuation(config, rand.action_latency, band[2] if band is not None else 0.0)
+
+
 def _run_job(spec: EvalSpec, k: int) -> EpisodeMetrics:
     from planners import make_planner
 
@@ -249,7 +264,7 @@ def _run_job(spec: EvalSpec, k: int) -> EpisodeMetrics:
                    if spec.planner_config is None
                    else make_planner(spec.planner, spec.planner_config.with_(
                        goal_tolerance=tolerance.position, yaw_tolerance=tolerance.yaw)))
-        expert = ReloPushExpert(env, planner, spec.expert)
+        expert = ReloPushExpert(env, planner, expert_for_env(spec.expert, env))
         return run_episode(env, expert, spec.seed + k, _options(spec, k), episode=k,
                            disturbance=spec.disturbance).metrics
     finally:

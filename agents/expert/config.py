@@ -33,6 +33,9 @@ class ExpertConfig:
         settle_step: Boxes count as at rest when none moved more than this in a step [m].
         settle_time_s: Longest wait for the boxes to come to rest before a re-plan [s].
         max_replans: Give up (stop the car) after this many re-plans in one episode.
+        latency_steps: Control steps by which the car applies a command late (0: none).
+            The tracker then steers and stops the pose predicted after the commands still
+            in flight (a Smith predictor), not the measured one.
         closed_loop: Re-plan on the triggers above. False runs the first plan open loop, as
             the paper's robot did; contact losses are still counted (once per push).
     """
@@ -50,6 +53,7 @@ class ExpertConfig:
     settle_step: float = 5e-4
     settle_time_s: float = 2.0
     max_replans: int = 8
+    latency_steps: int = 0
     closed_loop: bool = True
 
     def __post_init__(self) -> None:
@@ -57,6 +61,8 @@ class ExpertConfig:
                               "drift_tolerance", "bystander_tolerance", "yaw_tolerance",
                               "retreat", "settle_step", "settle_time_s"))
         require_finite(self, ("planner_margin", "planner_wall_margin"), strict=False)
+        if self.latency_steps < 0:
+            raise ValueError(f"ExpertConfig.latency_steps must be >= 0, got {self.latency_steps}")
         if self.max_replans < 0:
             raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
 
@@ -93,3 +99,14 @@ def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
     return ExpertConfig(tracker=tracker, planner_margin=planner_margin,
                         time_budget_s=time_budget_s, max_replans=max_replans,
                         closed_loop=closed_loop)
+
+
+def for_actuation(config: ExpertConfig, latency_steps: int, min_speed: float) -> ExpertConfig:
+    """``config`` told the car's actuation: command latency [steps] and motor deadband [m/s].
+
+    On the real car both are measured at bring-up (docs/hardware.md); in simulation
+    :func:`agents.evaluation.expert_for_env` reads them off the env's randomization.
+    """
+    tracker = replace(config.tracker, min_speed=float(min_speed))
+    return replace(config, tracker=tracker, latency_steps=int(latency_steps))
+

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections import deque
 from dataclasses import replace
 
 import numpy as np
@@ -35,6 +36,7 @@ from relopush_gym.geometry import yaw_error_mod
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 from relopush_gym.state_source import StateSource
+from relopush_gym.vehicle import bicycle_step
 
 logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
@@ -63,8 +65,11 @@ class ExpertController:
         self._pending, self._pending_since = False, 0.0
         self._lost_segment: Segment | None = None
         self._released = self._verified = False
+        self._coasting, self._coast_since = -1, 0.0
         self._last_t = math.inf
         self._episode_start = True
+        self._in_flight: deque[DriveCommand] = deque(maxlen=max(config.latency_steps, 1))
+        self._robot = np.zeros(3)
 
     @property
     def push_progress(self) -> tuple[Segment, float] | None:
@@ -100,9 +105,24 @@ class ExpertController:
             self._start_episode(source.scenario)
         self._episode_start = False
         self._last_t = world.t
+        self._robot = self._predicted_robot(world)
         cmd = self._control(world)
         self._prev_boxes = world.boxes.copy()
+        if self.config.latency_steps:
+            self._in_flight.append(cmd.clipped(source.car))
         return cmd.to_action(source.car)
+
+    def _predicted_robot(self, world: WorldState) -> FloatArray:
+        """Where the car will be when the next command takes effect [rear-axle pose (3,)].
+
+        With ``latency_steps`` the commands still in flight are driven forward through the
+        bicycle model; without latency this is the measured pose.
+        """
+        pose = world.robot
+        car, dt = self.source.car, self.source.control_dt
+        for cmd in self._in_flight:
+            pose = bicycle_step(pose, cmd.speed, cmd.steer, car.wheelbase, dt)[0]
+        return pose
 
     def _start_episode(self, scenario: Scenario) -> None:
         self._scenario = scenario
@@ -110,6 +130,8 @@ class ExpertController:
         self.plan, self._runs, self._pending = None, [], False
         self._lost_segment = None
         self._released = self._verified = False
+        self._coasting = -1
+        self._in_flight.clear()
         self._tracker = PathTracker(scenario.car, self._tracker_config())
         self._expected = scenario.box_poses()
         self._prev_boxes = self._expected.copy()
@@ -157,7 +179,7 @@ class ExpertController:
         tracker = self._tracker
         assert tracker is not None
         for _ in range(len(self._runs) + 2):
-            cmd = tracker.command(world.robot)
+            cmd = tracker.command(self._robot)
             if not tracker.done or not self._runs:
                 if tracker.done and self._released and not self._verified:
                     return self._verify(world) or cmd
@@ -194,7 +216,7 @@ class ExpertController:
             poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
             if poses is not None:
                 tracker.reset(poses, -1, False)
-                return tracker.command(world.robot)
+                return tracker.command(self._robot)
         logger.info("no room to back off the last box at t=%.1f s", world.t)
         return None
 
@@ -203,12 +225,12 @@ class ExpertController:
         tracker = self._tracker
         assert tracker is not None and self._scenario is not None
         if not tracker.done:
-            cmd = tracker.command(world.robot)
+            cmd = tracker.command(self._robot)
             if not tracker.done:
                 return cmd
         waited = world.t - self._pending_since
         if self._boxes_moving(world) and waited < self.config.settle_time_s:
-            return tracker.command(world.robot)  # a rate-limited stop
+            return tracker.command(self._robot)  # a rate-limited stop
         self._pending = False
         self._expected = world.boxes.copy()
         if not self._plan_from(self._scenario.with_state(world.robot, world.boxes)):
@@ -237,6 +259,7 @@ class ExpertController:
         if seg is not None and seg.pushing and run.last_of_segment:
             i = self._box_index(seg.box)
             self._expected[i] = world.boxes[i]
+            self._coasting, self._coast_since = i, world.t
             if self._ends_at_goal(seg, i) and not self._at_goal(world.boxes)[i]:
                 return "goal"
         if not self._runs and not self._at_goal(world.boxes).all():
@@ -254,6 +277,7 @@ class ExpertController:
             reason = self._check_push(world, run, active)
             if reason is not None:
                 return reason
+        self._follow_coasting_box(world)
         moved = np.hypot(*(world.boxes[:, :2] - self._expected[:, :2]).T)
         turned = yaw_error_mod(world.boxes[:, 2], self._expected[:, 2])
         if active >= 0:
@@ -267,6 +291,24 @@ class ExpertController:
                          world.robot)
             return "bystander"
         return None
+
+    def _follow_coasting_box(self, world: WorldState) -> None:
+        """A box just released from a push is expected where it comes to rest.
+
+        A released box slides on for a few centimetres (its momentum against floor
+        friction, more with a late command), so until it first stops (or ``settle_time_s``
+        passes) its motion is its own push's follow-through, not a bystander moved; where it
+        stops is checked against its goal as usual.
+        """
+        i = self._coasting
+        if i < 0 or self._prev_boxes.shape != world.boxes.shape:
+            return
+        step = float(np.abs(world.boxes[i] - self._prev_boxes[i]).max())
+        if step > self.config.settle_step and \
+                world.t - self._coast_since < self.config.settle_time_s:
+            self._expected[i] = world.boxes[i]
+        else:
+            self._coasting = -1
 
     def _check_push(self, world: WorldState, run: Run, box: int) -> str | None:
         assert run.box_path is not None and self._tracker is not None

@@ -39,6 +39,10 @@ class TrackerConfig:
         free_speed: Cruise speed when driving forward without a box [m/s].
         reverse_speed: Cruise speed when reversing [m/s].
         creep_speed: Speed at which a run's end is approached [m/s]; sets stop precision.
+        min_speed: Slowest speed the motor holds [m/s]; 0 for none. A motor with a deadband
+            (the MuSHR VESC: 0.263 m/s) turns slower targets into this speed, so the
+            profile rounds them: up to ``min_speed`` while at least half a step at it
+            remains, else to a stop (the run ends within ``min_speed * control_dt / 2``).
         decel: Planned deceleration towards a run's end [m/s^2], well below the car's limit
             so the box (floor friction ~3.9 m/s^2) never slides off the bumper.
         lookahead_min: Look-ahead distance at standstill [m].
@@ -60,6 +64,7 @@ class TrackerConfig:
     free_speed: float = 0.6
     reverse_speed: float = 0.45
     creep_speed: float = 0.03
+    min_speed: float = 0.0
     decel: float = 0.6
     lookahead_min: float = 0.12
     lookahead_time: float = 0.4
@@ -74,7 +79,8 @@ class TrackerConfig:
     def __post_init__(self) -> None:
         if self.law not in ("pure_pursuit", "rear_wheel"):
             raise ValueError(f"TrackerConfig.law must be pure_pursuit or rear_wheel: {self.law!r}")
-        require_finite(self, (name for name in self.__slots__ if name != "law"))
+        require_finite(self, (n for n in self.__slots__ if n not in ("law", "min_speed")))
+        require_finite(self, ("min_speed",), strict=False)
 
 
 def run_slices(direction: NDArray[np.int8]) -> list[tuple[int, int, int]]:
@@ -184,7 +190,10 @@ class PathTracker:
         if remaining <= self.config.stop_tolerance:
             self.done = True
             return self._limited(DriveCommand(self._dir * self._end_speed, self._last.steer))
-        speed = self._speed_profile(remaining)
+        speed = self._deadband(self._speed_profile(remaining), remaining)
+        if speed == 0.0:
+            self.done = True
+            return self._limited(DriveCommand(0.0, self._last.steer))
         steer = self._steer(p, speed)
         return self._limited(DriveCommand(self._dir * speed, steer))
 
@@ -226,6 +235,13 @@ class PathTracker:
             # never plan to pass the end within one control period: lands on it, not past it
             profile = min(profile, max(cfg.creep_speed, remaining / cfg.control_dt))
         return float(min(cruise, profile))
+
+    def _deadband(self, speed: float, remaining: float) -> float:
+        """Round a target below the motor's ``min_speed`` to it, or to 0 near the end."""
+        m = self.config.min_speed
+        if m <= 0.0 or speed >= m:
+            return speed
+        return m if remaining >= 0.5 * m * self.config.control_dt else 0.0
 
     def _steer(self, p: FloatArray, speed: float) -> float:
         cfg = self.config
