@@ -51,6 +51,9 @@ class PlannerConfig:
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
         retry_orders: On a dead end, retry with another first delivery (an improvement).
+        max_parks: With ``retry_orders``, a round whose deliveries all fail may push one
+            remaining box straight out of the way and go on, at most this many times per
+            attempt (an improvement; 0 = never).
         goal_tolerance: Position tolerance [m] of a delivered box (the env's).
         yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
         fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so
@@ -86,6 +89,7 @@ class PlannerConfig:
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
+    max_parks: int = 4
     goal_tolerance: float = 0.10
     yaw_tolerance: float = math.radians(15.0)
     fit_safety: float = 0.02

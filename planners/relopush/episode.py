@@ -54,12 +54,13 @@ class EpisodeState:
     segments: list[Segment] = field(default_factory=list)
     tail: FloatArray | None = None
     order: list[str] = field(default_factory=list)
+    parks: int = 0
 
     def copy(self) -> EpisodeState:
         """An independent snapshot (segments are immutable and shared)."""
         tail = None if self.tail is None else self.tail.copy()
         return EpisodeState(self.boxes.copy(), self.robot.copy(), self.delivered.copy(),
-                            list(self.segments), tail, list(self.order))
+                            list(self.segments), tail, list(self.order), self.parks)
 
 
 def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:

@@ -194,6 +194,30 @@ class ReloPushPlanner(GraphPlanner):
                 if path_blockers(graph, list(key)):
                     yield partial(self.deliver, mover, graph=graph, verts=list(key),
                                   choice=choice)
+        if state.parks < self.config.max_parks:
+            yield from self.parkings(mover, state)
+
+    def parkings(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
+        """Last resort of a round: push one remaining box straight out of the way.
+
+        Every remaining box gets its 2 nearest straight targets that keep
+        ``blocker_clearance`` from the other boxes and from every remaining goal; the search
+        then goes on from the new state (at most ``max_parks`` parkings per attempt).
+        """
+        cfg, sc = self.config, mover.scenario
+        keep_clear = sc.goal_poses()[~state.delivered, :2]
+        for b in np.flatnonzero(~state.delivered):
+            targets = blocker_targets(state.boxes, int(b), keep_clear, sc.workspace,
+                                      sc.box_spec.size, cfg.blocker_clearance, cfg.blocker_step,
+                                      cfg.wall_margin, cfg.blocker_spread)
+            for heading, dist in targets[:2]:
+                yield partial(self.park, mover, box=int(b), heading=heading, dist=dist)
+
+    def park(self, mover: Mover, state: EpisodeState, *, box: int, heading: float,
+             dist: float) -> None:
+        """Push ``box`` straight ``dist`` [m] along ``heading`` (it stays undelivered)."""
+        mover.straight_push(state, box, SegmentKind.CLEAR_BLOCKER, heading, dist)
+        state.parks += 1
 
     def _graph(self, mover: Mover, state: EpisodeState, extended: bool) -> PushGraph:
         """The round's graph, cached by world state (restarts and backtracks revisit states)."""

@@ -165,3 +165,25 @@ def test_replan_starting_in_contact_backs_out_first(planner: ReloPushPlanner) ->
     mid = scenario.with_state(seg.path[-1], boxes)  # the car touches the box it pushed
     again = _valid_plan(ReloPushPlanner(PlannerConfig(obstacle_margin=0.03)), mid)
     assert again.segments[0].direction[0] == -1
+
+
+# a random layout (relopush_gym.layouts, seed [9, 3], #14) whose boxes each reach their goals
+# alone, but every delivery order dead-ends until one box is pushed out of the way
+_PARK_LINE = ("mo:b1,2.0360651534756515,4.552141884798222,0.0,4;b2,3.0469168851573767,"
+              "1.1415527536951837,0.0,4;b3,3.2012619980940915,2.009758350307891,0.0,4!robot:"
+              "1.472705723621822,2.330759501477203,1.0072229092372043!goal:d1,"
+              "1.8362666428399494,2.753573616020777,0.0,4;d2,1.6449954783828455,"
+              "3.9963692759915537,0.0,4;d3,0.7078002578357717,4.7733265663849265,0.0,4!"
+              "assign:b1,d1;b2,d2;b3,d3")
+
+
+def test_parking_a_box_solves_a_dead_end() -> None:
+    from relopush_gym.instances import parse_line
+
+    scenario = parse_line(_PARK_LINE)
+    stuck = ReloPushPlanner(PlannerConfig(max_parks=0)).plan(scenario)
+    assert not stuck.success
+    result = ReloPushPlanner(PlannerConfig()).plan(scenario)
+    assert result.success
+    assert validate_plan(scenario, result).ok
+    assert result.metrics.n_blocker_removals >= 1
