@@ -76,6 +76,7 @@ class GraphPlanner:
         self._stuck: list[int] = []
         self._graphs: dict[tuple[bytes, bytes, bool], PushGraph] = {}
         self._backtracks = 0
+        self._allow_parks = False
 
     # --- subclass hooks -------------------------------------------------------------------
     def options(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
@@ -122,6 +123,23 @@ class GraphPlanner:
         return EpisodeState(boxes, np.asarray(sc.robot, dtype=np.float64), done)
 
     def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:
+        """The attempts without parking; if all dead-end, the same again with parking.
+
+        Parking comes only after the plain search has failed, so it can add solutions but
+        never change a plan the plain search finds.
+        """
+        try:
+            return self._attempts(mover, state)
+        except _DeadEnd:
+            if not (self.config.use_retry_orders and self.config.max_parks > 0):
+                raise
+        self._allow_parks, self._priority = True, []
+        try:
+            return self._attempts(mover, state)
+        finally:
+            self._allow_parks = False
+
+    def _attempts(self, mover: Mover, state: EpisodeState) -> EpisodeState:
         """Greedy search; with retries, restart with the stuck boxes delivered first."""
         restarts = len(state.delivered) if self.config.use_retry_orders else 0
         for attempt in range(restarts + 1):
@@ -194,7 +212,7 @@ class ReloPushPlanner(GraphPlanner):
                 if path_blockers(graph, list(key)):
                     yield partial(self.deliver, mover, graph=graph, verts=list(key),
                                   choice=choice)
-        if state.parks < self.config.max_parks:
+        if self._allow_parks and state.parks < self.config.max_parks:
             yield from self.parkings(mover, state)
 
     def parkings(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
