@@ -54,6 +54,7 @@ class PlannerConfig:
         max_parks: With ``retry_orders``, a round whose deliveries all fail may push one
             remaining box straight out of the way and go on, at most this many times per
             attempt (an improvement; 0 = never).
+        park_targets: Straight targets offered per box when parking, nearest first.
         goal_tolerance: Position tolerance [m] of a delivered box (the env's).
         yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
         fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so
@@ -90,6 +91,7 @@ class PlannerConfig:
     blocker_clearance: float = 0.62
     retry_orders: bool = True
     max_parks: int = 4
+    park_targets: int = 3
     goal_tolerance: float = 0.10
     yaw_tolerance: float = math.radians(15.0)
     fit_safety: float = 0.02
@@ -107,6 +109,9 @@ class PlannerConfig:
         require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
                               "sweep_tolerance", "blocker_clearance", "fit_safety"),
                        strict=False)
+        if self.max_parks < 0 or self.park_targets < 0:
+            raise ValueError(f"PlannerConfig.max_parks and park_targets must be >= 0, got "
+                             f"{self.max_parks}, {self.park_targets}")
         if self.max_prereloc_tries < 0:
             raise ValueError(f"PlannerConfig.max_prereloc_tries must be >= 0, "
                              f"got {self.max_prereloc_tries}")

@@ -218,7 +218,7 @@ class ReloPushPlanner(GraphPlanner):
     def parkings(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
         """Last resort of a round: push one remaining box straight out of the way.
 
-        Every remaining box gets its 2 nearest straight targets that keep
+        Every remaining box gets its ``park_targets`` nearest straight targets that keep
         ``blocker_clearance`` from the other boxes and from every remaining goal; the search
         then goes on from the new state (at most ``max_parks`` parkings per attempt).
         """
@@ -228,7 +228,7 @@ class ReloPushPlanner(GraphPlanner):
             targets = blocker_targets(state.boxes, int(b), keep_clear, sc.workspace,
                                       sc.box_spec.size, cfg.blocker_clearance, cfg.blocker_step,
                                       cfg.wall_margin, cfg.blocker_spread)
-            for heading, dist in targets[:2]:
+            for heading, dist in targets[:cfg.park_targets]:
                 yield partial(self.park, mover, box=int(b), heading=heading, dist=dist)
 
     def park(self, mover: Mover, state: EpisodeState, *, box: int, heading: float,

@@ -32,3 +32,10 @@ def test_non_positive_budget_is_an_invalid_scenario_failure() -> None:
     result = ReloPushPlanner().plan(load_scenarios("m3", (4.0, 5.2))[0], time_budget_s=0.0)
     assert isinstance(result, PlanFailure)
     assert result.reason is FailureReason.INVALID_SCENARIO
+
+
+def test_negative_parking_settings_are_rejected() -> None:
+    with pytest.raises(ValueError, match="max_parks"):
+        PlannerConfig(max_parks=-1)
+    with pytest.raises(ValueError, match="park_targets"):
+        PlannerConfig(park_targets=-1)
