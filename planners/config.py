@@ -52,6 +52,10 @@ class PlannerConfig:
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
         retry_orders: On a dead end, retry with another first delivery (an improvement).
+        max_parks: With ``retry_orders``, a round whose deliveries all fail may push one
+            remaining box straight out of the way and go on, at most this many times per
+            attempt (an improvement; 0 = never).
+        park_targets: Straight targets offered per box when parking, nearest first.
         goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
             (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
             env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
@@ -89,6 +93,8 @@ class PlannerConfig:
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
+    max_parks: int = 4
+    park_targets: int = 3
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
@@ -106,6 +112,9 @@ class PlannerConfig:
         require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
                               "sweep_tolerance", "blocker_clearance", "fit_safety"),
                        strict=False)
+        if self.max_parks < 0 or self.park_targets < 0:
+            raise ValueError(f"PlannerConfig.max_parks and park_targets must be >= 0, got "
+                             f"{self.max_parks}, {self.park_targets}")
         if self.max_prereloc_tries < 0:
             raise ValueError(f"PlannerConfig.max_prereloc_tries must be >= 0, "
                              f"got {self.max_prereloc_tries}")
