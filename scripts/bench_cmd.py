@@ -1,112 +1,84 @@
-"""``relopush bench``: run planners over instance files; JSON lines + a Table I/II summary."""
+"""``relopush bench``: run planners over instance files on the runner; a Table I/II summary.
+
+Each job plans one instance line with one planner and validates the plan (an invalid plan
+counts as a failure). Records stream to ``--out`` as JSON lines (``agents.runner``); the
+summary gives S %, mean (std), median, p95 and max over successes, and failures by reason.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import sys
-from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, TextIO
+from typing import Any
 
-from tqdm import tqdm
-
+from agents.runner import run_jobs
+from agents.runner.builtin import plan_jobs
+from agents.runner.provenance import machine_line
+from agents.runner.summary import Group, summarize
 from planners import PLANNER_NAMES
-from planners.benchmark import (
-    BenchJob,
-    load_scenarios,
-    machine_info,
-    parse_workspace,
-    resolve_instances,
-    run_job,
-    summarize,
-    warm_up,
-)
+from scripts import args as a
+from scripts.progress import Progress
+
+#: Table I/II columns: name -> (record field, scale), digits.
+METRICS = {"T_p ms": ("planning_time_s", 1e3), "L_t m": ("total_length_m", 1.0),
+           "L_p m": ("push_length_m", 1.0), "N_pre": ("n_prerelocations", 1.0),
+           "N_obs": ("n_blocker_removals", 1.0)}
+DIGITS = {"T_p ms": 1, "L_t m": 1, "L_p m": 1, "N_pre": 2, "N_obs": 2}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush bench``."""
-    parser.add_argument("--instances", nargs="+", required=True,
+    parser.add_argument("--instances", nargs="+", required=True, type=a.instances,
                         help="instance files, or m2..m8 for the bundled paper files")
     parser.add_argument("--planner", nargs="+", choices=PLANNER_NAMES, default=["relopush"])
-    parser.add_argument("--limit", type=int, help="first N lines of each file")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes")
-    parser.add_argument("--out", required=True, help="JSON-lines output file")
-    parser.add_argument("--workspace", default="4x5.2", help="walls WIDTHxHEIGHT in metres")
-    parser.add_argument("--time-budget", type=float, default=10.0, help="seconds per instance")
+    parser.add_argument("--limit", type=a.count, help="first N lines of each file")
+    parser.add_argument("--workspace", type=a.workspace, default=(4.0, 5.2),
+                        help="walls WIDTHxHEIGHT in metres (default 4x5.2)")
+    parser.add_argument("--time-budget", type=a.positive, default=10.0,
+                        help="seconds per instance")
     parser.add_argument("--paper-mode", action="store_true",
                         help="switch off the improvements beyond the paper")
+    a.add_run_arguments(parser)
 
 
-def _jobs(args: argparse.Namespace) -> list[BenchJob]:
-    ws = parse_workspace(args.workspace)
-    jobs = []
-    for name in args.instances:
-        resolve_instances(name)
-        n = len(load_scenarios(name, ws))
-        n = n if args.limit is None else min(n, args.limit)
-        jobs += [BenchJob(name, k, p, ws, args.time_budget, args.paper_mode)
-                 for p in args.planner for k in range(n)]
-    return jobs
+def check(args: argparse.Namespace) -> None:
+    """Output and worker checks (everything else is checked as it is parsed)."""
+    a.check_run_arguments(args)
 
 
-def _worker_init() -> None:
-    warm_up()
+def bench_groups(records: list[dict[str, Any]]) -> list[Group]:
+    """Per (instance file, planner) summaries of bench records."""
+    return summarize(records, ("instance_file", "planner"), METRICS)
 
 
-def _results(jobs: list[BenchJob], workers: int) -> Iterator[dict[str, Any]]:
-    if workers <= 1:
-        for job in jobs:
-            yield run_job(job)
-        return
-    with ProcessPoolExecutor(workers, initializer=_worker_init) as pool:
-        for fut in as_completed([pool.submit(run_job, j) for j in jobs]):
-            yield fut.result()
-
-
-def _write(out: TextIO, rec: dict[str, Any]) -> None:
-    out.write(json.dumps(rec) + "\n")
-    out.flush()
-    os.fsync(out.fileno())
-
-
-def _fmt(pair: tuple[float, float], digits: int) -> str:
-    return f"{pair[0]:.{digits}f} ({pair[1]:.{digits}f})"
-
-
-def print_summary(rows: list[dict[str, Any]], header: str) -> None:
-    """The Table I/II-style summary: mean (std) over successes, success over all."""
-    print(header)
-    print(f"{'instances':<16}{'planner':<10}{'n':>4}{'S %':>7}{'T_p ms':>18}{'L_t m':>14}"
-          f"{'L_p m':>14}{'N_pre':>13}{'N_obs':>13}")
-    for r in rows:
-        print(f"{r['instance_file']:<16}{r['planner']:<10}{r['n']:>4}{r['success_pct']:>7.0f}"
-              f"{_fmt(r['T_p_ms'], 1):>18}{_fmt(r['L_t_m'], 1):>14}{_fmt(r['L_p_m'], 1):>14}"
-              f"{_fmt(r['N_pre'], 2):>13}{_fmt(r['N_obs'], 2):>13}")
+def format_groups(groups: list[Group]) -> list[str]:
+    """The plain-text table: S %, T_p mean (std) / median / p95 / max, lengths, counts."""
+    lines = [f"{'instances':<12}{'planner':<10}{'n':>4}{'S %':>6}{'T_p ms':>16}{'med':>8}"
+             f"{'p95':>8}{'max':>8}{'L_t m':>13}{'L_p m':>13}{'N_pre':>13}{'N_obs':>13}"
+             f"  failures"]
+    for g in groups:
+        t = g.stats["T_p ms"]
+        cells = "".join(f"{g.stats[k].cell(DIGITS[k]):>13}" for k in list(METRICS)[1:])
+        lines.append(f"{g.key[0]:<12}{g.key[1]:<10}{g.n:>4}{g.success_pct:>6.0f}"
+                     f"{t.cell(1):>16}{t.value('median', 0):>8}{t.value('p95', 0):>8}"
+                     f"{t.value('max', 0):>8}{cells}  {g.failures_text()}")
+    return lines
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run every job, writing one fsynced JSON line each, then print the summary."""
-    try:
-        jobs = _jobs(args)
-    except (ValueError, OSError) as e:
-        print(f"relopush bench: error: {e}", file=sys.stderr)
-        return 2
-    info = machine_info()
-    print("machine: " + "; ".join(f"{k}={v}" for k, v in info.items()))
-    jit = warm_up() if args.workers <= 1 else float("nan")
-    print(f"one-off warm-up (numba JIT/caches) in this process: {jit:.2f} s "
-          f"(workers warm up in their initializer, untimed)")
-    records = []
-    with open(args.out, "w", encoding="utf-8") as out:
-        for rec in tqdm(_results(jobs, args.workers), total=len(jobs), desc="bench",
-                        unit="plan"):
-            _write(out, rec)
-            records.append(rec)
-    key = {(j.instance_file, j.index, j.planner): n for n, j in enumerate(jobs)}
-    records.sort(key=lambda r: key[(r["instance_file"], r["index"], r["planner"])])
-    header = (f"workspace {args.workspace} m, budget {args.time_budget} s, "
-              f"paper_mode={args.paper_mode}, loadavg after: {machine_info()['loadavg']}")
-    print_summary(summarize(records), header)
+    """Run every job on the runner, then print the summary."""
+    ws = args.workspace
+    jobs = plan_jobs(args.instances, args.planner, args.limit, ws, args.time_budget,
+                     args.paper_mode)
+    print(f"machine: {machine_line()}")
+    print(f"{len(jobs)} plans on the {args.backend} backend, {args.workers} worker(s); numba "
+          f"warm-up once per worker, untimed")
+    with Progress(len(jobs), "bench", "plan") as bar:
+        summary = run_jobs(jobs, args.out, args.backend, args.workers, args.resume,
+                           args.force, on_record=bar.update)
+    print(f"workspace {ws[0]:g}x{ws[1]:g} m, budget {args.time_budget} s, "
+          f"paper_mode={args.paper_mode}; {summary.n_ran} run, {summary.n_resumed} resumed, "
+          f"{summary.wall_time_s:.1f} s wall")
+    print("\n".join(format_groups(bench_groups(summary.records))))
+    print(f"machine after: {machine_line()}")
+    print(f"wrote {len(summary.records)} records to {summary.out}")
     return 0

@@ -1,15 +1,19 @@
 """The ``relopush`` command: one subcommand per module in :mod:`scripts`.
 
-Each subcommand module defines ``add_arguments(parser)`` and ``main(args) -> int``; it is
-imported only when its subcommand runs, so ``relopush --help`` stays fast.
+Each subcommand module defines ``add_arguments(parser)`` and ``main(args) -> int``, and may
+define ``check(args)``, which validates the arguments before anything runs. Every bad
+argument ends in one line on stderr and exit code 2 (``scripts.args``); Ctrl-C ends in one
+line and 130, keeping what finished. A module is imported only when its subcommand runs, so
+``relopush --help`` stays fast.
 """
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import logging
 import sys
+
+from scripts.args import OneLineParser, UsageError
 
 #: subcommand -> (module under ``scripts``, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -18,12 +22,15 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("bench_cmd", "benchmark planners on instance files (Tables I and II)"),
     "eval": ("eval_cmd", "evaluate a policy in the env over many episodes (Table III)"),
     "env-bench": ("env_bench_cmd", "measure env control steps/s and render frames/s"),
+    "sweep": ("sweep_cmd", "training sweep: one SB3 run per hyperparameter point and seed"),
+    "reproduce": ("reproduce_cmd", "rerun the paper's tables and figures into docs/results.md"),
 }
+EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> OneLineParser:
     """The top-level parser; subcommand arguments are added lazily in :func:`main`."""
-    parser = argparse.ArgumentParser(prog="relopush", description=__doc__)
+    parser = OneLineParser(prog="relopush", description=__doc__)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (_, help_text) in COMMANDS.items():
@@ -35,14 +42,28 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``relopush`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
     known, rest = build_parser().parse_known_args(argv)
+    prog = f"relopush {known.command}"
     module = importlib.import_module(f"scripts.{COMMANDS[known.command][0]}")
-    sub = argparse.ArgumentParser(prog=f"relopush {known.command}",
-                                  description=COMMANDS[known.command][1])
+    sub = OneLineParser(prog=prog, description=COMMANDS[known.command][1])
     module.add_arguments(sub)
     args = sub.parse_args(rest)
     level = logging.WARNING - 10 * known.verbose
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    return int(module.main(args))
+    from agents.runner import OutputError, RunInterrupted
+
+    try:
+        if hasattr(module, "check"):
+            module.check(args)
+        return int(module.main(args))
+    except (UsageError, OutputError) as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except RunInterrupted as e:
+        print(f"{prog}: {e}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -13,11 +13,10 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import os
 import statistics
 from collections.abc import Callable
 from dataclasses import asdict
-
-from tqdm import tqdm
 
 from relopush_gym.benchmark import (
     Machine,
@@ -27,20 +26,33 @@ from relopush_gym.benchmark import (
     render_rate,
     step_rate,
 )
+from scripts import args as a
+from scripts.progress import Progress
 
 PUSHT = "PushT-v0 (gym-pusht, state) steps/s"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the command's options."""
-    parser.add_argument("--steps", type=int, default=3000, help="control steps per repeat")
-    parser.add_argument("--frames", type=int, default=300, help="rendered frames per repeat")
-    parser.add_argument("--repeats", type=int, default=5,
+    parser.add_argument("--steps", type=a.int_range(5), default=3000,
+                        help="control steps per repeat (>= 5)")
+    parser.add_argument("--frames", type=a.count, default=300,
+                        help="rendered frames per repeat")
+    parser.add_argument("--repeats", type=a.count, default=5,
                         help="round-robin rounds over all cases; the median is kept")
-    parser.add_argument("--ids", nargs="*", default=None, help="env ids (default: all)")
+    parser.add_argument("--ids", nargs="*", type=a.env_id, default=None,
+                        help="env ids (default: all)")
     parser.add_argument("--pusht-python", default=None,
                         help="interpreter of a venv with gym-pusht (it needs pymunk<7)")
-    parser.add_argument("--json", default=None, help="also write the figures to this file")
+    parser.add_argument("--json", type=a.media_path, default=None,
+                        help="also write the figures to this file")
+
+
+def check(args: argparse.Namespace) -> None:
+    """``--pusht-python`` must be an executable file."""
+    p = args.pusht_python
+    if p is not None and not (os.path.isfile(p) and os.access(p, os.X_OK)):
+        raise a.UsageError(f"--pusht-python {p!r} is not an executable file")
 
 
 def _measurements(args: argparse.Namespace) -> list[tuple[str, Callable[[], float]]]:
@@ -66,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
     print(f"machine: {machine.platform}, Python {machine.python}, {machine.cpu}, "
           f"{machine.cores} cores, loadavg {machine.loadavg}")
     cases = _measurements(args)
-    with tqdm(total=len(cases) * args.repeats, desc="env-bench", unit="run") as bar:
+    with Progress(len(cases) * args.repeats, "env-bench", "run") as bar:
         rates = interleaved(cases, args.repeats, progress=lambda _: bar.update())
     width = max(len(r.name) for r in rates)
     for r in rates:
@@ -81,7 +93,9 @@ def main(args: argparse.Namespace) -> int:
               f"(range {per_round[0]:.2f}-{per_round[-1]:.2f}; floor 1x, aim 2x)")
     print(f"loadavg after: {Machine.current().loadavg}")
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
-            json.dump({"machine": asdict(machine), "rates": [asdict(r) for r in rates]}, f,
-                      indent=2)
+        part = args.json.with_name(args.json.name + ".part")
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        part.write_text(json.dumps({"machine": asdict(machine),
+                                    "rates": [asdict(r) for r in rates]}, indent=2))
+        os.replace(part, args.json)
     return 0

@@ -7,34 +7,39 @@ Example::
 
 With ``--instances``, episode k plays line k of the file (``m2`` .. ``m8`` name the bundled
 paper files). One JSON line per episode is written to ``--out`` (a ``.part`` file that is
-renamed when the run completes).
+renamed when the run completes); each episode is one job of the experiment runner
+(``agents.runner``), so ``--resume``, ``--force``, ``--workers`` and ``--backend`` work as in
+``relopush bench``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
+import math
 from pathlib import Path
+from typing import Any
 
-from tqdm import tqdm
-
-from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec, evaluate
+from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec
 from agents.expert import expert_config
+from agents.runner import run_jobs
+from agents.runner.builtin import episode_jobs
+from agents.runner.provenance import machine_line
+from agents.runner.summary import summarize as summarize_records
 from agents.summary import EvalSummary, summarize
 from planners import PLANNER_NAMES
+from scripts import args as a
+from scripts.progress import Progress
 
 
 def add_expert_arguments(parser: argparse.ArgumentParser) -> None:
     """The planner and expert settings shared by ``relopush run`` and ``relopush eval``."""
     parser.add_argument("--planner", default="relopush", choices=PLANNER_NAMES,
                         help="planner the expert uses")
-    parser.add_argument("--time-budget", type=float, default=10.0,
+    parser.add_argument("--time-budget", type=a.positive, default=10.0,
                         help="planning budget per plan call [s]")
-    parser.add_argument("--margin", type=float, default=0.03,
+    parser.add_argument("--margin", type=a.float_range(0.0, 0.5), default=0.03,
                         help="planner obstacle inflation for execution [m]")
-    parser.add_argument("--cruise-speed", type=float, default=None,
+    parser.add_argument("--cruise-speed", type=a.cruise_speed, default=None,
                         help="one cruise speed [m/s] for pushing, driving and reversing "
                              "(e.g. 0.36, the original's speed_limit); default 0.4/0.6/0.45")
 
@@ -43,20 +48,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush eval``."""
     parser.add_argument("--policy", choices=["expert"], default="expert",
                         help="policy to evaluate (the ReloPush expert)")
-    parser.add_argument("--env", default="ReloPush-m3-v0", help="registered env id")
-    parser.add_argument("--episodes", type=int, default=None,
+    parser.add_argument("--env", type=a.env_id, default="ReloPush-m3-v0",
+                        help="registered env id")
+    parser.add_argument("--episodes", type=a.count, default=None,
                         help="episodes (default: every instance line, or 10)")
-    parser.add_argument("--instances", default=None,
+    parser.add_argument("--instances", type=a.instances, default=None,
                         help="instance file or m2..m8 for the bundled paper files")
-    parser.add_argument("--seed", type=int, default=0, help="episode k resets with seed+k")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes")
+    parser.add_argument("--seed", type=a.seed, default=0, help="episode k resets with seed+k")
     add_expert_arguments(parser)
-    parser.add_argument("--max-replans", type=int, default=8, help="re-plans per episode")
+    parser.add_argument("--max-replans", type=a.int_range(0), default=8,
+                        help="re-plans per episode")
     parser.add_argument("--open-loop", action="store_true",
                         help="run the first plan without re-planning (as the paper's robot)")
     parser.add_argument("--disturb", action="store_true",
                         help="knock the first pushed box off the bumper halfway (robustness)")
-    parser.add_argument("--out", type=Path, required=True, help="results JSONL path")
+    a.add_run_arguments(parser)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Output, workers, and enough instance lines for ``--episodes``."""
+    a.check_run_arguments(args)
+    if args.instances is not None and args.episodes is not None \
+            and args.episodes > args.instances.n_lines:
+        raise a.UsageError(f"--episodes {args.episodes} needs {args.episodes} lines; "
+                           f"{args.instances.name} has {args.instances.n_lines}")
 
 
 def resolve_instances(name: str | None) -> str | None:
@@ -72,32 +87,22 @@ def resolve_instances(name: str | None) -> str | None:
     return name
 
 
-def _n_episodes(args: argparse.Namespace, instances: str | None) -> int:
+def _n_episodes(args: argparse.Namespace, instances: Any) -> int:
     if args.episodes is not None:
         return int(args.episodes)
-    if instances is None:
-        return 10
-    from relopush_gym.instances import load_instances
-
-    return len(load_instances(instances))
+    return 10 if instances is None else int(instances.n_lines)
 
 
 def machine() -> str:
     """One line naming the machine: platform, CPU model, cores and load average."""
-    model = "unknown CPU"
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            model = next(line.split(":", 1)[1].strip() for line in f
-                         if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    return f"{platform.platform()}; {model}; {os.cpu_count()} cores; load average {load}"
+    return machine_line()
 
 
 def format_summary(s: EvalSummary, label: str) -> str:
     """The summary in the layout of the paper's Table III (mean (std))."""
     def cell(pair: tuple[float, float], fmt: str = ".2f") -> str:
+        if math.isnan(pair[0]):
+            return "-"
         return f"{pair[0]:{fmt}} ({pair[1]:{fmt}})"
 
     rows = [
@@ -109,35 +114,45 @@ def format_summary(s: EvalSummary, label: str) -> str:
         f"{'planning time (s)':<26}{cell(s.planning_time_s, '.3f')}",
         f"{'planner solved':<26}{s.n_planner_solved}/{s.n_episodes}",
         f"{'execution success':<26}{s.n_success}/{s.n_planner_solved} of solved "
-        f"({100 * s.execution_success:.1f} %)",
+        f"({'-' if math.isnan(s.execution_success) else f'{100 * s.execution_success:.1f}'}"
+        " %)",
         f"{'real-time factor':<26}{s.sim_time_s / max(s.wall_time_s, 1e-9):.1f}x "
         f"({s.sim_time_s:.0f} s simulated in {s.wall_time_s:.1f} s wall, planning included)",
     ]
     return "\n".join(rows)
 
 
+def _metrics(rec: dict[str, Any]) -> EpisodeMetrics:
+    fields = EpisodeMetrics.__dataclass_fields__
+    return EpisodeMetrics(**{k: tuple(v) if isinstance(v, list) else v
+                             for k, v in rec.items() if k in fields})
+
+
+def format_details(records: list[dict[str, Any]]) -> str:
+    """S %, T_e median / p95 / max over successes, and the failures by reason."""
+    g = summarize_records(records, ("env_id",), {"T_e": ("execution_time_s", 1.0)})[0]
+    t = g.stats["T_e"]
+    return (f"{'S %':<26}{g.success_pct:.1f}\n"
+            f"{'T_e (s) median/p95/max':<26}{t.value('median')} / {t.value('p95')} / "
+            f"{t.value('max')}\n{'failures':<26}{g.failures_text()}")
+
+
 def main(args: argparse.Namespace) -> int:
-    """Run the evaluation, write the JSONL, print the summary."""
-    instances = resolve_instances(args.instances)
+    """Run the evaluation on the runner (JSONL to --out), print the summary."""
+    instances = args.instances
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
-                    instances=instances, planner=args.planner,
+                    instances=None if instances is None else instances.path,
+                    planner=args.planner,
                     expert=expert_config(args.time_budget, args.max_replans, args.margin,
                                          args.cruise_speed, not args.open_loop),
                     disturbance=Disturbance() if args.disturb else None)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    part = args.out.with_name(args.out.name + ".part")
-    results: list[EpisodeMetrics] = []
-    with open(part, "w", encoding="utf-8") as f, tqdm(total=spec.n_episodes,
-                                                       desc=args.env) as bar:
-        for m in evaluate(spec, workers=args.workers):
-            f.write(json.dumps(m.to_json()) + "\n")
-            f.flush()
-            results.append(m)
-            bar.update(1)
-            bar.set_postfix(ok=sum(r.success for r in results))
-        os.fsync(f.fileno())
-    os.replace(part, args.out)
+    jobs = episode_jobs(spec, instances)
+    with Progress(len(jobs), args.env, "episode") as bar:
+        run = run_jobs(jobs, args.out, args.backend, args.workers, args.resume, args.force,
+                       on_record=bar.update)
+    results = [_metrics(r) for r in run.records]
     print(format_summary(summarize(results), f"{args.env} ({args.policy}/{args.planner})"))
+    print(format_details(run.records))
     print(f"machine: {machine()}")
-    print(f"wrote {len(results)} episodes to {args.out}")
+    print(f"wrote {len(results)} episodes to {run.out} ({run.n_resumed} resumed)")
     return 0

@@ -4,38 +4,42 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from planners import PLANNER_NAMES
-from planners.benchmark import BenchJob, parse_workspace, plan_job, record, resolve_instances
+from planners.benchmark import BenchJob, plan_job, record
 from planners.plan import Plan
+from scripts import args as a
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush plan``."""
-    parser.add_argument("--instances", required=True,
+    parser.add_argument("--instances", required=True, type=a.instances,
                         help="instance file, or m2..m8 for the bundled paper files")
-    parser.add_argument("--index", type=int, required=True, help="0-based line of the file")
+    parser.add_argument("--index", type=a.int_range(0), required=True,
+                        help="0-based line of the file")
     parser.add_argument("--planner", choices=PLANNER_NAMES, default="relopush")
-    parser.add_argument("--plot", help="write a Fig.5-style PNG of the plan here")
+    parser.add_argument("--plot", type=a.media_path, help="write a Fig.5-style PNG of the plan")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--workspace", default="4x5.2", help="walls WIDTHxHEIGHT in metres")
-    parser.add_argument("--time-budget", type=float, default=10.0, help="seconds")
+    parser.add_argument("--workspace", type=a.workspace, default=(4.0, 5.2),
+                        help="walls WIDTHxHEIGHT in metres")
+    parser.add_argument("--time-budget", type=a.positive, default=10.0, help="seconds")
     parser.add_argument("--paper-mode", action="store_true",
                         help="switch off the improvements beyond the paper")
 
 
+def check(args: argparse.Namespace) -> None:
+    """The index must be a line of the file."""
+    a.check_index(args.index, args.instances)
+
+
 def main(args: argparse.Namespace) -> int:
-    """Plan, validate, report; exit code 0 on a valid plan, 1 on a failure, 2 on bad input."""
-    try:
-        resolve_instances(args.instances)
-        job = BenchJob(args.instances, args.index, args.planner,
-                       parse_workspace(args.workspace), args.time_budget, args.paper_mode)
-        scenario, result, problems = plan_job(job)
-    except (ValueError, OSError, IndexError) as e:
-        print(f"relopush plan: error: {e}", file=sys.stderr)
-        return 2
+    """Plan, validate, report; exit code 0 on a valid plan, 1 on a failure."""
+    inst = args.instances
+    job = BenchJob(inst.path, args.index, args.planner, args.workspace, args.time_budget,
+                   args.paper_mode)
+    scenario, result, problems = plan_job(job)
     rec = record(job, result, problems)
+    rec["instance_file"] = inst.name
     if isinstance(result, Plan):
         rec["delivery_order"] = list(result.delivery_order)
     rec["validation_problems"] = problems
@@ -47,7 +51,7 @@ def main(args: argparse.Namespace) -> int:
     if args.plot:
         from scripts.plotting import plot_plan
 
-        title = f"{args.instances}[{args.index}] {args.planner}: " + (
+        title = f"{inst.name}[{args.index}] {args.planner}: " + (
             "success" if rec["success"] else str(rec["failure_reason"]))
         plot_plan(scenario, result if isinstance(result, Plan) else None, args.plot, title)
     return 0 if rec["success"] else 1

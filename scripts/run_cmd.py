@@ -22,7 +22,8 @@ from tqdm import tqdm
 
 from agents.evaluation import EpisodeTrace, run_episode
 from agents.expert import ReloPushExpert, execution_planner, expert_config
-from scripts.eval_cmd import add_expert_arguments, machine, resolve_instances
+from scripts import args as a
+from scripts.eval_cmd import add_expert_arguments, machine
 
 PUSH_RGB = (220, 60, 40)
 FREE_RGB = (40, 90, 220)
@@ -30,29 +31,32 @@ FREE_RGB = (40, 90, 220)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush run``."""
-    parser.add_argument("--env", default="ReloPush-m3-v0", help="registered env id")
-    parser.add_argument("--seed", type=int, default=0, help="reset seed")
-    parser.add_argument("--instances", default=None,
+    parser.add_argument("--env", type=a.env_id, default="ReloPush-m3-v0",
+                        help="registered env id")
+    parser.add_argument("--seed", type=a.seed, default=0, help="reset seed")
+    parser.add_argument("--instances", type=a.instances, default=None,
                         help="instance file or m2..m8 for the bundled paper files")
-    parser.add_argument("--index", type=int, default=0, help="instance line (0-based)")
+    parser.add_argument("--index", type=a.int_range(0), default=None,
+                        help="instance line (0-based; default 0; needs --instances)")
     add_expert_arguments(parser)
-    parser.add_argument("--video", type=Path, default=None, help="write an mp4 here")
-    parser.add_argument("--speedup", type=float, default=4.0,
-                        help="video playback speed relative to simulated time")
-    parser.add_argument("--plot", type=Path, default=None, help="write a png plot here")
+    parser.add_argument("--video", type=a.media_path, default=None, help="write an mp4 here")
+    parser.add_argument("--speedup", type=a.float_range(0.0, 1000.0, lo_open=True),
+                        default=4.0, help="video playback speed relative to simulated time")
+    parser.add_argument("--plot", type=a.media_path, default=None, help="write a png plot here")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
 
 
+def check(args: argparse.Namespace) -> None:
+    """``--index`` needs ``--instances`` and must be one of its lines."""
+    a.check_index(args.index, args.instances)
+
+
 def _options(args: argparse.Namespace) -> dict[str, Any] | None:
-    path = resolve_instances(args.instances)
-    if path is None:
+    if args.instances is None:
         return None
     from relopush_gym.instances import load_instances
 
-    scenarios = load_instances(path)
-    if not 0 <= args.index < len(scenarios):
-        raise SystemExit(f"relopush: --index {args.index} outside 0..{len(scenarios) - 1}")
-    return {"scenario": scenarios[args.index]}
+    return {"scenario": load_instances(args.instances.path)[args.index or 0]}
 
 
 class _Recorder:
