@@ -25,6 +25,10 @@ def _warm(spec: TaskSpec) -> None:
 def execute(spec: TaskSpec, job: Job) -> dict[str, Any]:
     """Run ``job`` with the task ``spec`` names and return its full record.
 
+    The record is the task's fields first (as the task orders them), then the job's
+    description (kind, key, index, seed, instance, settings), the job's wall time, the finish
+    time and this machine (CPU, cores, load); the driver adds version and git commit.
+
     A task that raises becomes a failed record (``failure_reason`` ``"error: Type: msg"``,
     the traceback under ``error_traceback``), so one bad job does not end a run.
     A missing task function (:class:`TaskUnavailable`) is re-raised: every job would fail.
@@ -42,6 +46,7 @@ def execute(spec: TaskSpec, job: Job) -> dict[str, Any]:
                   "error_traceback": traceback.format_exc(limit=8)}
     wall = time.perf_counter() - t0
     result.setdefault("failure_reason", None if result.get("success") else "unknown")
-    return {**job.describe(), **result, "job_wall_time_s": wall,
+    described = {k: v for k, v in job.describe().items() if k not in result}
+    return {**result, **described, "job_wall_time_s": wall,
             "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": provenance.machine()}

@@ -33,6 +33,8 @@ def _check_existing(path: Path, label: str, resume: bool, force: bool) -> None:
         if path.is_symlink():
             raise OutputError(f"{label} {path} is a dangling symlink") from None
         return
+    except NotADirectoryError:
+        raise OutputError(f"{label} {path}: a parent is not a directory") from None
     if stat.S_ISDIR(st.st_mode):
         raise OutputError(f"{label} {path} is a directory, not a file")
     if not stat.S_ISREG(st.st_mode):

@@ -36,7 +36,7 @@ def _init(workers: int, runtime_env: dict[str, Any] | None) -> Any:
             p for p in (str(_ROOT), os.environ.get("PYTHONPATH", "")) if p)}
         env["env_vars"] = {**env_vars, **env.get("env_vars", {})}
     kwargs: dict[str, Any] = {"runtime_env": env, "log_to_driver": False,
-                              "include_dashboard": False}
+                              "include_dashboard": False, "logging_level": logging.WARNING}
     if address is None:
         kwargs["num_cpus"] = workers
     ray.init(address=address, **kwargs)

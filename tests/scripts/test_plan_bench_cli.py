@@ -28,10 +28,20 @@ def test_bench_limit_two_writes_two_exact_lines(capsys: pytest.CaptureFixture[st
     code = main(["bench", "--instances", "m3", "--limit", "2", "--out", str(out)])
     assert code == 0
     lines = [json.loads(x) for x in out.read_text().splitlines()]
-    assert [r["index"] for r in lines] == [0, 1]
-    assert all(tuple(r) == RECORD_FIELDS for r in lines)
+    assert sorted(r["index"] for r in lines) == [0, 1]
+    for r in lines:
+        assert set(RECORD_FIELDS) <= set(r)
+        assert r["settings"] == {"planner": "relopush", "workspace": [4.0, 5.2],
+                                 "time_budget_s": 10.0, "paper_mode": False}
+        assert r["instance"]["file"] == "m3" and len(r["instance"]["sha256"]) == 64
+        assert r["instance"]["path"].endswith("data_3o_2.txt")
+        assert r["plan_valid"] is True and r["validation_problems"] == []
+        assert r["version"] and "git_commit" in r and r["machine"]["cores"] >= 1
     text = capsys.readouterr().out
     assert "machine:" in text and "S %" in text and "m3" in text
+    for column in ("med", "p95", "max", "failures"):
+        assert column in text
+    assert "nan" not in text
 
 
 @pytest.mark.parametrize("argv", [
@@ -40,5 +50,9 @@ def test_bench_limit_two_writes_two_exact_lines(capsys: pytest.CaptureFixture[st
     ["plan", "--instances", "m3", "--index", "0", "--workspace", "4by5"],
 ])
 def test_plan_bad_input_exits_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(argv) == 2
+    try:
+        rc = main(argv)
+    except SystemExit as e:
+        rc = e.code
+    assert rc == 2
     assert "error" in capsys.readouterr().err

@@ -30,9 +30,9 @@ def test_run_json_on_a_paper_instance(capsys: pytest.CaptureFixture[str]) -> Non
     assert set(REQUIRED_FIELDS) <= set(row)
 
 
-def test_run_rejects_a_bad_index() -> None:
-    with pytest.raises(SystemExit, match="--index"):
-        main(["run", "--env", "ReloPush-m3-v0", "--instances", "m3", "--index", "500"])
+def test_run_rejects_a_bad_index(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "--env", "ReloPush-m3-v0", "--instances", "m3", "--index", "500"]) == 2
+    assert "--index 500 outside 0..99" in capsys.readouterr().err
 
 
 def test_eval_writes_one_line_per_episode_and_a_table(tmp_path: Path,
@@ -48,4 +48,15 @@ def test_eval_writes_one_line_per_episode_and_a_table(tmp_path: Path,
         assert list(r)[: len(REQUIRED_FIELDS)] == list(REQUIRED_FIELDS)
         assert isinstance(r["success"], bool) and isinstance(r["n_replans"], int)
     assert "N_loss" in out and "T_e (s)" in out and "execution success" in out
+    assert "median/p95/max" in out and "failures" in out and "nan" not in out
     assert not (tmp_path / "res.jsonl.part").exists()
+    for r in rows:
+        assert r["env_id"] == "ReloPush-m3-v0" and r["planner"] == "relopush"
+        assert r["instance"]["file"] == "m3" and r["instance"]["index"] == r["episode"]
+        assert r["seed"] == r["episode"] and r["failure_reason"] is None
+        assert r["settings"]["expert"]["time_budget_s"] == 10.0
+        assert r["version"] and "git_commit" in r and "cpu" in r["machine"]
+    assert main(["eval", "--instances", "m3", "--episodes", "3", "--out", str(out_file),
+                 "--resume"]) == 0
+    assert "(2 resumed)" in capsys.readouterr().out
+    assert len(out_file.read_text().splitlines()) == 3

@@ -1,0 +1,75 @@
+"""A SIGKILL leaves every finished line valid; Ctrl-C keeps what finished and exits 130."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from agents.runner import Job, read_records, run_jobs
+from agents.runner.output import part_path
+
+ROOT = Path(__file__).resolve().parents[3]
+CHILD = """
+import sys
+from agents.runner import Job, run_jobs
+jobs = [Job("echo", {"sleep_s": 0.05, "pad": "x" * 5000}, k) for k in range(400)]
+run_jobs(jobs, sys.argv[1], workers=int(sys.argv[2]))
+"""
+
+
+def _wait_lines(path: Path, n: int, proc: subprocess.Popen[bytes], timeout: float = 60) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and proc.poll() is None:
+        if path.exists() and path.read_bytes().count(b"\n") >= n:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"{path} did not reach {n} lines (rc {proc.poll()})")
+
+
+def _spawn(argv: list[str]) -> subprocess.Popen[bytes]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+
+
+def test_sigkill_leaves_every_finished_line_valid_and_resume_finishes(tmp_path: Path) -> None:
+    for workers in (1, 2):
+        out = tmp_path / f"r{workers}.jsonl"
+        proc = _spawn([sys.executable, "-c", CHILD, str(out), str(workers)])
+        _wait_lines(part_path(out), 5, proc)
+        proc.kill()
+        proc.wait(timeout=30)
+        raw = part_path(out).read_bytes()
+        assert raw.endswith(b"\n")
+        lines = [json.loads(x) for x in raw.splitlines()]
+        assert len(lines) >= 5 and not out.exists()
+        jobs = [Job("echo", {"sleep_s": 0.0, "pad": "x" * 5000}, k) for k in range(400)]
+        # the killed run's settings differ (sleep_s); its records are kept, not mixed in
+        assert {r["settings"]["sleep_s"] for r in lines} == {0.05}
+        done = len(lines)
+        resumed = [Job(j.kind, {**j.settings, "sleep_s": 0.05}, j.index) for j in jobs[:done + 3]]
+        s = run_jobs(resumed, out, resume=True)
+        assert (s.n_resumed, s.n_ran) == (done, 3) and len(read_records(out)) == done + 3
+
+
+def test_ctrl_c_keeps_finished_plans_and_exits_130(tmp_path: Path) -> None:
+    out = tmp_path / "bench.jsonl"
+    proc = _spawn([sys.executable, "-m", "scripts.cli", "bench", "--instances", "m3",
+                   "--out", str(out)])
+    _wait_lines(part_path(out), 2, proc, timeout=300)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    text = err.decode().strip().splitlines()
+    # progress lines (every 5 s on a pipe) may precede it; the interrupt is one line
+    assert "interrupted after" in text[-1] and "--resume" in text[-1]
+    assert sum("interrupted" in t for t in text) == 1
+    assert "Traceback" not in err.decode()
+    records = read_records(part_path(out))
+    assert len(records) >= 2 and all(r["kind"] == "plan" for r in records)
+    assert not out.exists()
