@@ -124,8 +124,9 @@ def format_summary(s: EvalSummary, label: str) -> str:
 
 def _metrics(rec: dict[str, Any]) -> EpisodeMetrics:
     fields = EpisodeMetrics.__dataclass_fields__
-    return EpisodeMetrics(**{k: tuple(v) if isinstance(v, list) else v
-                             for k, v in rec.items() if k in fields})
+    kwargs: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                              for k, v in rec.items() if k in fields}
+    return EpisodeMetrics(**kwargs)
 
 
 def format_details(records: list[dict[str, Any]]) -> str:

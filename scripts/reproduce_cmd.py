@@ -48,7 +48,7 @@ class Sizes:
     random_seeds: int
 
 
-QUICK = Sizes("quick", 20, 3, 10.0, 3, 1, (3, 5), 3)
+QUICK = Sizes("quick", 20, 2, 30.0, 3, 1, (3, 5), 3)
 FULL = Sizes("full", None, 10, 30.0, 20, 3, (2, 4, 6, 8), 10)
 
 

@@ -35,11 +35,11 @@ def fig4(run: Run, folder: Path) -> tuple[Path, str]:
                        {"T_p": ("planning_time_s", 1e3)})
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     for planner in pv.PLANNERS:
-        pts = sorted((N_BOXES[g.key[0]], g.stats["T_p"]) for g in groups
-                     if g.key[1] == planner and g.stats["T_p"].mean is not None)
+        pts = sorted((N_BOXES[g.key[0]], s.mean, s.std or 0.0) for g in groups
+                     if g.key[1] == planner and (s := g.stats["T_p"]).mean is not None)
         if pts:
-            ax.errorbar([x for x, _ in pts], [s.mean for _, s in pts],
-                        yerr=[s.std for _, s in pts], color=COLOURS[planner], marker="o",
+            ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
+                        yerr=[p[2] for p in pts], color=COLOURS[planner], marker="o",
                         capsize=3, label=f"{LABELS[planner]} (ours)")
         paper = [(N_BOXES[f], c[0]) for f in pv.SCENARIOS
                  if (c := pv.T_P_MS[f][pv.PLANNERS.index(planner)]) is not None]
@@ -85,7 +85,7 @@ def fig5(run: Run, folder: Path, file: str) -> tuple[Path, str]:
         state = (f"L_p {result.metrics.push_length_m:.1f} m, L_t "
                  f"{result.metrics.total_length_m:.1f} m" if isinstance(result, Plan)
                  else f"failed: {result.reason.value}")
-        plot_plan(scenario, result if ok else None, None,
+        plot_plan(scenario, result if isinstance(result, Plan) and ok else None, None,
                   f"{LABELS[planner]}: {state}", ax=ax)
     fig.suptitle(f"Fig. 5 style: {file} line {k}; run {run.run_id}", fontsize=9)
     path = folder / f"{PREFIX}fig5_{file}.png"

@@ -15,7 +15,7 @@ def header(run: Run) -> list[str]:
     s = run.sizes
     cmd = "relopush reproduce" + (" --quick" if s.name == "quick" else "")
     stage_rows = [f"| {st.name} | {len(st.records)} | {st.n_resumed} | {st.wall_s:.0f} | "
-                  f"`{st.out}` |" for st in run.stages.values()]
+                  f"{'-' if st.out is None else f'`{st.out}`'} |" for st in run.stages.values()]
     return [
         "# Results: the paper's evaluation, rerun",
         "",

@@ -52,7 +52,7 @@ def run(work: Sequence[tuple[TaskSpec, Job]], workers: int,
     import_ok = _ray_initialized()
     ray = _init(workers, runtime_env)
     remote = ray.remote(num_cpus=1, max_retries=0)(execute)
-    todo, running = list(reversed(work)), []
+    todo, running = list(reversed(work)), list[Any]()
     try:
         while todo or running:
             while todo and len(running) < workers:

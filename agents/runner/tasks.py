@@ -75,4 +75,4 @@ def resolve(name: str) -> Callable[..., Any]:
         raise TaskUnavailable(f"task function {name} is not available: {e}") from None
     if not callable(fn):
         raise TaskUnavailable(f"task function {name} is not callable")
-    return fn  # type: ignore[no-any-return]
+    return fn
