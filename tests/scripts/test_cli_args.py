@@ -56,7 +56,12 @@ CASES = [
     ("plan --instances m3 --index 0 --workspace 4by5", "workspace must look like 4x5.2"),
     ("bench --instances m3 --seed 3 --out {d}/o.jsonl", "unrecognized arguments: --seed 3"),
     ("reproduce --workers 0", "--workers must be in 1..,got 0"),
-    ("reproduce --results {d}", "is a directory"),
+    ("reproduce --results {d}/exists.jsonl", "is not a directory"),
+    ("reproduce --doc {d}", "is a directory"),
+    ("reproduce --doc /dev/null", "not a regular file"),
+    ("sweep --grid [1] --out {d}/o.jsonl", "must be a JSON object"),
+    ("sweep --grid {{\"lr\":[]}} --out {d}/o.jsonl", "non-empty list"),
+    ("sweep --grid {{\"lr\":[1]}} --seeds -2 --out {d}/o.jsonl", "--seeds"),
 ]
 
 
