@@ -18,12 +18,12 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 from agents.evaluation import EpisodeTrace, run_episode
 from agents.expert import ReloPushExpert, execution_planner, expert_config
 from scripts import args as a
 from scripts.eval_cmd import add_expert_arguments, machine
+from scripts.progress import Progress
 
 PUSH_RGB = (220, 60, 40)
 FREE_RGB = (40, 90, 220)
@@ -65,7 +65,7 @@ class _Recorder:
     def __init__(self, path: Path | None, fps: float, max_steps: int | None) -> None:
         self._plan: Any = None
         self._writer: Any = None
-        self._bar = tqdm(total=max_steps, unit="step", desc="episode", leave=False)
+        self._bar = Progress(max_steps or 0, "episode", "step")
         self.part: Path | None = None
         if path is not None:
             import imageio.v2 as imageio
@@ -76,7 +76,7 @@ class _Recorder:
                                               macro_block_size=8, quality=6)
 
     def __call__(self, env: gym.Env, expert: ReloPushExpert) -> None:
-        self._bar.update(1)
+        self._bar.update()
         if self._writer is None:
             return
         if expert.plan is not self._plan:

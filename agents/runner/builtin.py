@@ -73,8 +73,9 @@ def episode_task(job: Job) -> dict[str, Any]:
     if not isinstance(spec, EvalSpec):
         raise ValueError("an episode job carries its EvalSpec as payload")
     metrics = _run_job(spec, job.index)
+    policy = getattr(spec, "policy", None) or "expert"
     return {**metrics.to_json(), "failure_reason": episode_failure(spec, metrics),
-            "env_id": spec.env_id, "planner": spec.planner}
+            "env_id": spec.env_id, "policy": str(policy), "planner": spec.planner}
 
 
 def episode_failure(spec: EvalSpec, m: EpisodeMetrics) -> str | None:

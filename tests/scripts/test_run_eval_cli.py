@@ -52,6 +52,7 @@ def test_eval_writes_one_line_per_episode_and_a_table(tmp_path: Path,
     assert not (tmp_path / "res.jsonl.part").exists()
     for r in rows:
         assert r["env_id"] == "ReloPush-m3-v0" and r["planner"] == "relopush"
+        assert r["policy"] == "expert"
         assert r["instance"]["file"] == "m3" and r["instance"]["index"] == r["episode"]
         assert r["seed"] == r["episode"] and r["failure_reason"] is None
         assert r["settings"]["expert"]["time_budget_s"] == 10.0
