@@ -3,15 +3,18 @@
 Each subcommand module defines ``add_arguments(parser)`` and ``main(args) -> int``, and may
 define ``check(args)``, which validates the arguments before anything runs. Every bad
 argument ends in one line on stderr and exit code 2 (``scripts.args``); Ctrl-C ends in one
-line and 130, keeping what finished. A module is imported only when its subcommand runs, so
-``relopush --help`` stays fast.
+line and 130, keeping what finished; so does SIGTERM (a process started with SIGINT ignored,
+as a shell's background job is, keeps ignoring it). A module is imported only when its
+subcommand runs, so ``relopush --help`` stays fast.
 """
 
 from __future__ import annotations
 
 import importlib
 import logging
+import signal
 import sys
+from types import FrameType
 
 from scripts.args import OneLineParser, UsageError
 
@@ -38,6 +41,12 @@ def build_parser() -> OneLineParser:
     return parser
 
 
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM stops a run like Ctrl-C: workers stopped, finished records kept."""
+    del signum, frame
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``relopush`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -51,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     from agents.runner import OutputError, RunInterrupted
 
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         if hasattr(module, "check"):
             module.check(args)

@@ -15,7 +15,9 @@ def header(run: Run) -> list[str]:
     s = run.sizes
     cmd = "relopush reproduce" + (" --quick" if s.name == "quick" else "")
     stage_rows = [f"| {st.name} | {len(st.records)} | {st.n_resumed} | {st.wall_s:.0f} | "
-                  f"{'-' if st.out is None else f'`{st.out}`'} |" for st in run.stages.values()]
+                  f"{_cpu(st.records):.0f} | {'-' if st.out is None else f'`{st.out}`'} |"
+                  for st in run.stages.values()]
+    cpu = sum(_cpu(st.records) for st in run.stages.values())
     return [
         "# Results: the paper's evaluation, rerun",
         "",
@@ -29,9 +31,15 @@ def header(run: Run) -> list[str]:
         "rates, lengths, counts or simulated times). Every figure below was drawn by this "
         "run.",
         "",
-        "| stage | records | resumed | wall s | raw JSON lines |",
-        "|---|---|---|---|---|",
+        "| stage | records | resumed | wall s | job CPU s | raw JSON lines |",
+        "|---|---|---|---|---|---|",
         *stage_rows,
+        "",
+        f"The jobs used {cpu / 60:.1f} CPU-minutes in all (their own processes' CPU time, "
+        f"which other people's load inflates far less than wall time): about "
+        f"{cpu / 60 / max(run.workers, 1):.1f} min of wall time on {run.workers} idle cores, "
+        "plus worker start-up, numba warm-up and the figures (which re-plan three instances "
+        "and execute one).",
         "",
         f"Sizes: ReloPush on {_lines(s.relopush_lines)} of every paper file (m2-m8); NPR and "
         f"MP on the first {s.baseline_lines} lines of m3-m8 with a {s.baseline_budget_s:.0f} s "
@@ -41,6 +49,10 @@ def header(run: Run) -> list[str]:
         f"{s.random_seeds} seeds each. Walls 4 x 5.2 m (the paper's).",
         "",
     ]
+
+
+def _cpu(records: list[dict[str, Any]]) -> float:
+    return float(sum(r.get("job_cpu_time_s") or 0.0 for r in records))
 
 
 def _lines(n: int | None) -> str:

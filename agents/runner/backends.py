@@ -44,8 +44,10 @@ def check_workers(workers: int, backend: str) -> None:
                          f"({usable_cores()} usable cores), got {workers}")
 
 
-def _ignore_sigint() -> None:
+def _worker_init() -> None:
+    """Workers leave Ctrl-C to the driver and die on the driver's SIGTERM."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _execute_pair(pair: tuple[TaskSpec, Job]) -> dict[str, Any]:
@@ -63,7 +65,7 @@ def run_processes(work: Work, workers: int) -> Iterator[dict[str, Any]]:
     if workers == 1:
         yield from run_serial(work)
         return
-    pool = ProcessPoolExecutor(workers, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(workers, initializer=_worker_init)
     todo, running = list(reversed(work)), set[Future[dict[str, Any]]]()
     try:
         while todo or running:

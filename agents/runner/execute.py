@@ -26,7 +26,8 @@ def execute(spec: TaskSpec, job: Job) -> dict[str, Any]:
     """Run ``job`` with the task ``spec`` names and return its full record.
 
     The record is the task's fields first (as the task orders them), then the job's
-    description (kind, key, index, seed, instance, settings), the job's wall time, the finish
+    description (kind, key, index, seed, instance, settings), the job's wall and CPU time
+    (this process's CPU time, which load on a shared machine inflates far less), the finish
     time and this machine (CPU, cores, load); the driver adds version and git commit.
 
     A task that raises becomes a failed record (``failure_reason`` ``"error: Type: msg"``,
@@ -35,7 +36,7 @@ def execute(spec: TaskSpec, job: Job) -> dict[str, Any]:
     """
     _warm(spec)
     fn = resolve(spec.run)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         result = dict(fn(job))
     except TaskUnavailable:
@@ -44,9 +45,9 @@ def execute(spec: TaskSpec, job: Job) -> dict[str, Any]:
         log.warning("job %s (%s #%d) failed: %s", job.key, job.kind, job.index, e)
         result = {"success": False, "failure_reason": f"error: {type(e).__name__}: {e}",
                   "error_traceback": traceback.format_exc(limit=8)}
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     result.setdefault("failure_reason", None if result.get("success") else "unknown")
     described = {k: v for k, v in job.describe().items() if k not in result}
-    return {**result, **described, "job_wall_time_s": wall,
+    return {**result, **described, "job_wall_time_s": wall, "job_cpu_time_s": cpu,
             "finished_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": provenance.machine()}

@@ -73,3 +73,15 @@ def test_ctrl_c_keeps_finished_plans_and_exits_130(tmp_path: Path) -> None:
     records = read_records(part_path(out))
     assert len(records) >= 2 and all(r["kind"] == "plan" for r in records)
     assert not out.exists()
+
+
+def test_sigterm_stops_a_two_worker_bench_like_ctrl_c(tmp_path: Path) -> None:
+    out = tmp_path / "bench.jsonl"
+    proc = _spawn([sys.executable, "-m", "scripts.cli", "bench", "--instances", "m3",
+                   "--workers", "2", "--out", str(out)])
+    _wait_lines(part_path(out), 2, proc, timeout=300)
+    proc.terminate()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "interrupted after" in err.decode().splitlines()[-1]
+    assert "Traceback" not in err.decode()
+    assert len(read_records(part_path(out))) >= 2
