@@ -59,10 +59,22 @@ def _lines(n: int | None) -> str:
     return "all 100 lines" if n is None else f"the first {n} lines"
 
 
+def _budget_note(run: Run) -> list[str]:
+    hit = [r for r in run.bench_records() if r["failure_reason"] == "time_budget_exceeded"]
+    if not hit:
+        return []
+    loads = sorted(r["machine"]["loadavg"][0] for r in run.bench_records())
+    cpu = sum(r.get("job_cpu_time_s") or 0.0 for r in hit) / len(hit)
+    return [f"{len(hit)} plans failed on the wall-clock time budget while the 1-minute load "
+            f"average was {loads[0]:.1f}-{loads[-1]:.1f} on 2 cores; those plans got "
+            f"{cpu:.1f} s of CPU on average before the budget ran out, so on a quiet machine "
+            "some would have finished. docs/benchmarks_planner.md has quiet-machine runs of "
+            "the baselines (e.g. NPR solves 70 % of m5 there)."]
+
+
 def notes(run: Run) -> list[str]:
     """How our figures differ from the paper's, and why."""
-    del run
-    items: list[Any] = [
+    items: list[Any] = [*_budget_note(run),
         "Statistics are over successful runs (the paper's convention): mean (population "
         "std), median, p95 and max; S % is over all runs; `-` means no run succeeded (or "
         "the planner has no such quantity). Failures are counted by reason.",
