@@ -108,7 +108,7 @@ def save_figure(fig: Any, path: Path) -> None:
 
 
 def plot_execution(scenario: Scenario, plan: Plan | None, trace: EpisodeTrace,
-                   path: Path) -> None:
+                   path: Path, note: str = "") -> None:
     """Write a png: the scenario and the last plan, then the executed paths on top.
 
     Args:
@@ -116,10 +116,11 @@ def plot_execution(scenario: Scenario, plan: Plan | None, trace: EpisodeTrace,
         plan: The last plan the expert followed, or None.
         trace: The executed episode (rear-axle path and box paths).
         path: Output png; written atomically.
+        note: A second title line (e.g. which run drew it).
     """
     m = trace.metrics
     title = (f"success={m.success}  T_e={m.execution_time_s:.0f} s  "
-             f"losses={m.n_contact_losses}  re-plans={m.n_replans}")
+             f"losses={m.n_contact_losses}  re-plans={m.n_replans}" + (f"\n{note}" if note else ""))
     fig = plot_plan(scenario, plan, title=title)
     ax = fig.axes[0]
     r = trace.robot_path

@@ -111,7 +111,7 @@ def execution(run: Run, folder: Path, file: str) -> tuple[Path, str]:
     start = env.unwrapped.scenario
     env.close()
     path = folder / f"{PREFIX}execution_{file}.png"
-    plot_execution(start, expert.plan, trace, path)
+    plot_execution(start, expert.plan, trace, path, f"{file} line 0; run {run.run_id}")
     return path, (f"Expert execution of {file} line 0 in physics in this run: planned "
                   f"(colours) and executed (dashed car, orange boxes) paths")
 
