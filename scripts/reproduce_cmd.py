@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -28,39 +27,11 @@ from agents.runner.builtin import episode_jobs, plan_jobs
 from agents.runner.provenance import code, machine
 from scripts import args as a
 from scripts.progress import Progress
+from scripts.reproduce_run import FULL, QUICK, Run, Sizes, Stage
 
 WORKSPACE = (4.0, 5.2)
 FILES = ("m2", "m3", "m4", "m5", "m6", "m8")
 PAPER_FILES = ("m3", "m4", "m5", "m6", "m8")
-
-
-@dataclass(frozen=True, slots=True)
-class Sizes:
-    """How much each stage runs (``--quick`` or full)."""
-
-    name: str
-    relopush_lines: int | None
-    baseline_lines: int
-    baseline_budget_s: float
-    expert_lines: int
-    table3_lines: int
-    random_boxes: tuple[int, ...]
-    random_seeds: int
-
-
-QUICK = Sizes("quick", 20, 2, 30.0, 3, 1, (3, 5), 3)
-FULL = Sizes("full", None, 10, 30.0, 20, 3, (2, 4, 6, 8), 10)
-
-
-@dataclass
-class Stage:
-    """One runner run of the reproduction and what it produced."""
-
-    name: str
-    records: list[dict[str, Any]] = field(default_factory=list)
-    wall_s: float = 0.0
-    out: Path | None = None
-    n_resumed: int = 0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -164,7 +135,7 @@ def run_stage(name: str, args: argparse.Namespace, sizes: Sizes,
 def main(args: argparse.Namespace) -> int:
     """Run every stage, draw the figures, write the page."""
     from scripts.reproduce_figures import draw_all
-    from scripts.reproduce_report import Run, write_page
+    from scripts.reproduce_report import write_page
 
     sizes = QUICK if args.quick else FULL
     t0, m0 = time.perf_counter(), machine()

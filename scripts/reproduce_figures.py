@@ -20,7 +20,7 @@ from scripts import paper_values as pv  # noqa: E402
 from scripts.plotting import plot_execution, plot_plan, save_figure  # noqa: E402
 
 if TYPE_CHECKING:
-    from scripts.reproduce_report import Run
+    from scripts.reproduce_run import Run
 
 PREFIX = "results_"
 N_BOXES = {"m2": 2, "m3": 3, "m4": 4, "m5": 5, "m6": 6, "m8": 8}

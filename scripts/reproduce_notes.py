@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 from agents.runner.provenance import machine_line
 
 if TYPE_CHECKING:
-    from scripts.reproduce_report import Run
+    from scripts.reproduce_run import Run
 
 
 def header(run: Run) -> list[str]:

@@ -3,46 +3,16 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from agents.runner.provenance import machine_line
 from agents.runner.summary import Group, Stat, summarize
 from scripts import paper_values as pv
-
-if TYPE_CHECKING:
-    from scripts.reproduce_cmd import Sizes, Stage
+from scripts.reproduce_notes import header, notes
+from scripts.reproduce_run import Run
 
 LABELS = {"relopush": "ReloPush", "npr": "NPR", "mp": "MP"}
-
-
-@dataclass
-class Run:
-    """Everything the page reports about one reproduction run."""
-
-    sizes: Sizes
-    stages: dict[str, Stage]
-    started: str
-    code: dict[str, Any]
-    machine_before: dict[str, Any]
-    workers: int
-    backend: str
-    wall_s: float = 0.0
-    machine_after: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def run_id(self) -> str:
-        """When and at which commit this run started."""
-        return f"{self.started} @ {str(self.code['git_commit'])[:12]}"
-
-    def records(self, stage: str) -> list[dict[str, Any]]:
-        """One stage's records (none if it had no jobs)."""
-        return self.stages[stage].records if stage in self.stages else []
-
-    def bench_records(self) -> list[dict[str, Any]]:
-        """The planning records (Tables I-II, Fig. 4)."""
-        return self.records("tables_relopush") + self.records("tables_baselines")
 
 
 PLAN_METRICS = {"T_p": ("planning_time_s", 1e3), "L_t": ("total_length_m", 1.0),
@@ -166,8 +136,6 @@ def _figure(page: Path, path: Path, caption: str) -> list[str]:
 
 def write_page(run: Run, figures: dict[str, tuple[Path, str]], page: Path) -> None:
     """Write the results page atomically."""
-    from scripts.reproduce_notes import header, notes
-
     lines = header(run)
     sections = [("Table I: planning performance", table_1(run), ["fig4"]),
                 ("Table II: planning behaviour", table_2(run), ["fig5_m6", "fig5_m4"]),
