@@ -31,6 +31,7 @@ def header(run: Run) -> list[str]:
         "rates, lengths, counts or simulated times). Every figure below was drawn by this "
         "run.",
         "",
+        *_resumed_note(run),
         "| stage | records | resumed | wall s | job CPU s | raw JSON lines |",
         "|---|---|---|---|---|---|",
         *stage_rows,
@@ -49,6 +50,20 @@ def header(run: Run) -> list[str]:
         f"{s.random_seeds} seeds each. Walls 4 x 5.2 m (the paper's).",
         "",
     ]
+
+
+def _resumed_note(run: Run) -> list[str]:
+    n = sum(st.n_resumed for st in run.stages.values())
+    if not n:
+        return []
+    recs = [r for st in run.stages.values() for r in st.records]
+    when = sorted(str(r.get("finished_utc")) for r in recs)
+    commits = sorted({str(r.get("git_commit"))[:12] for r in recs})
+    return [f"This run resumed {n} of {len(recs)} records from an earlier run (`--resume`); "
+            f"the records were made between {when[0]} and {when[-1]} at commit(s) "
+            f"{', '.join(commits)}. The stage wall times below are this run's; the jobs' own "
+            "wall and CPU times are in the JSON lines. The figures were drawn by this run.",
+            ""]
 
 
 def _cpu(records: list[dict[str, Any]]) -> float:
