@@ -8,7 +8,8 @@ Runs the same ``plan`` jobs with each worker count (and backend), rounds interle
 that load changes hit every case alike; prints the wall time of each run, the median per
 case, the speed-up and the scaling efficiency ``T_1 / (n * T_n)`` against the 1-worker
 process run, and the machine's load before and after. Wall times include each worker's
-untimed-in-records numba warm-up (from the on-disk cache) and, for Ray, its start.
+untimed-in-records numba warm-up (from the on-disk cache) and, for Ray, its start. The CPU
+time the jobs got shows how many cores the run actually had on a shared machine.
 """
 
 from __future__ import annotations
@@ -36,12 +37,15 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _time(backend: str, workers: int, args: argparse.Namespace, folder: Path) -> float:
+def _time(backend: str, workers: int, args: argparse.Namespace, folder: Path
+          ) -> tuple[float, float]:
+    """Wall time of one run [s] and the CPU time its jobs got [s]."""
     jobs = plan_jobs([args.instances], ["relopush"], args.limit, (4.0, 5.2), 10.0, False)
     t0 = time.perf_counter()
     s = run_jobs(jobs, folder / f"{backend}{workers}.jsonl", backend, workers, force=True)
-    assert s.complete
-    return time.perf_counter() - t0
+    if not s.complete:
+        raise RuntimeError("incomplete run")
+    return time.perf_counter() - t0, sum(r["job_cpu_time_s"] for r in s.records)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,9 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.repeats):
             for backend, workers in cases:
-                t = _time(backend, workers, args, Path(tmp))
+                t, cpu = _time(backend, workers, args, Path(tmp))
                 times[(backend, workers)].append(t)
-                print(f"round {r + 1}: {backend:<8} workers={workers}: {t:6.1f} s", flush=True)
+                print(f"round {r + 1}: {backend:<8} workers={workers}: {t:6.1f} s wall, jobs "
+                      f"got {cpu:5.1f} CPU-s ({cpu / t:4.2f} cores on average)", flush=True)
     base = statistics.median(times.get(("process", 1)) or times[cases[0]])
     print(f"{args.limit} ReloPush plans of {args.instances.name}; median of {args.repeats}")
     for (backend, workers), ts in times.items():
