@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from agents.runner import run_jobs
+from agents.runner import Job, run_jobs
 from agents.runner.builtin import plan_jobs
 from agents.runner.provenance import machine_line
 from scripts import args as a
@@ -34,6 +34,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=a.count, nargs="+", default=[1, 2])
     p.add_argument("--backends", nargs="+", choices=["process", "ray"], default=["process"])
     p.add_argument("--repeats", type=a.count, default=2)
+    p.add_argument("--sleep", type=a.positive, default=None,
+                   help="time the runner alone: echo jobs that sleep this long [s] instead "
+                        "of plans (no CPU needed, so a busy machine does not mask it)")
     return p
 
 
@@ -41,6 +44,8 @@ def _time(backend: str, workers: int, args: argparse.Namespace, folder: Path
           ) -> tuple[float, float]:
     """Wall time of one run [s] and the CPU time its jobs got [s]."""
     jobs = plan_jobs([args.instances], ["relopush"], args.limit, (4.0, 5.2), 10.0, False)
+    if args.sleep is not None:
+        jobs = [Job("echo", {"sleep_s": args.sleep}, k) for k in range(args.limit)]
     t0 = time.perf_counter()
     s = run_jobs(jobs, folder / f"{backend}{workers}.jsonl", backend, workers, force=True)
     if not s.complete:
@@ -62,7 +67,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"round {r + 1}: {backend:<8} workers={workers}: {t:6.1f} s wall, jobs "
                       f"got {cpu:5.1f} CPU-s ({cpu / t:4.2f} cores on average)", flush=True)
     base = statistics.median(times.get(("process", 1)) or times[cases[0]])
-    print(f"{args.limit} ReloPush plans of {args.instances.name}; median of {args.repeats}")
+    what = (f"{args.limit} echo jobs sleeping {args.sleep} s" if args.sleep is not None
+            else f"{args.limit} ReloPush plans of {args.instances.name}")
+    print(f"{what}; median of {args.repeats}")
     for (backend, workers), ts in times.items():
         med = statistics.median(ts)
         print(f"{backend:<8} workers={workers}: {med:6.1f} s  speed-up {base / med:4.2f}x  "
