@@ -42,8 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=["process", "ray"], default="process")
     parser.add_argument("--results", type=Path, default=Path("out/reproduce"),
                         help="folder for the stages' JSON lines")
-    parser.add_argument("--doc", type=a.media_path, default=Path("docs/results.md"))
-    parser.add_argument("--figures", type=Path, default=Path("docs/figures"))
+    parser.add_argument("--doc", type=a.media_path, default=Path("docs/results.md"),
+                        help="the page to write (atomically)")
+    parser.add_argument("--figures", type=Path, default=Path("docs/figures"),
+                        help="folder for the figures (its older results_*.png are removed)")
     parser.add_argument("--resume", action="store_true",
                         help="reuse the finished jobs of an earlier run of the same mode")
 
