@@ -74,7 +74,9 @@ def test_eval_passes_env_kwargs(tmp_path: Path) -> None:
                                              ("[1, 2]", "JSON object"), ("{bad", "not JSON")])
 def test_eval_rejects_bad_env_kwargs(tmp_path: Path, text: str, match: str,
                                      capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as e:
-        main(["eval", "--env", "ReloPush-m3-v0", "--env-kwargs", text,
-              "--out", str(tmp_path / "x.jsonl")])
-    assert match in str(e.value) + capsys.readouterr().err
+    out = tmp_path / "x.jsonl"
+    try:
+        rc = main(["eval", "--env", "ReloPush-m3-v0", "--env-kwargs", text, "--out", str(out)])
+    except SystemExit as e:  # argparse's own type errors
+        rc = e.code
+    assert rc == 2 and match in capsys.readouterr().err and not out.exists()
