@@ -142,8 +142,10 @@ def _run(scenario: Any, policy: Any) -> tuple[_FakeCar, Any]:
 def test_holds_while_the_policy_thinks_and_stops_at_the_end(scenario: Any) -> None:
     car, result = _run(scenario, _SlowPolicy(3))
     commands = [c for _, c in car.sends]
-    assert result.holds >= 4 and commands[:result.holds] == [HOLD] * result.holds
-    assert [c.speed for c in commands[result.holds:]] == pytest.approx([0.5, 0.5, 0.5])
+    # the first think (0.3 s) spans 6 periods of 0.05 s; under load a later, fast predict can
+    # also miss its tick and get a hold, so holds are counted, not assumed to come first only
+    assert commands[:4] == [HOLD] * 4 and result.holds == commands.count(HOLD)
+    assert [c.speed for c in commands if c != HOLD] == pytest.approx([0.5, 0.5, 0.5])
     gaps = np.diff([t for t, _ in car.sends])
     assert gaps.max() < 0.05 + 0.03  # the stream never pauses beyond a period (+ jitter)
     assert car.stopped == 1 and result.fault is None

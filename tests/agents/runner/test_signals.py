@@ -31,10 +31,16 @@ def _wait_lines(path: Path, n: int, proc: subprocess.Popen[bytes], timeout: floa
     raise AssertionError(f"{path} did not reach {n} lines (rc {proc.poll()})")
 
 
+def _default_sigint() -> None:
+    # A shell's background job starts with SIGINT ignored, and Python keeps an ignored SIGINT;
+    # the child must see Ctrl-C as a terminal's foreground process does.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _spawn(argv: list[str]) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE)
+                            stderr=subprocess.PIPE, preexec_fn=_default_sigint)
 
 
 def test_sigkill_leaves_every_finished_line_valid_and_resume_finishes(tmp_path: Path) -> None:
