@@ -19,6 +19,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "eval": ("eval_cmd", "evaluate a policy in the env over many episodes (Table III)"),
     "env-bench": ("env_bench_cmd", "measure env control steps/s and render frames/s"),
     "collect": ("collect_cmd", "record expert demonstrations as a Minari dataset"),
+    "imitate": ("imitate_cmd", "behaviour cloning or DAgger from Minari datasets"),
+    "teleop": ("teleop_cmd", "drive the car from the keyboard and record a Minari dataset"),
 }
 
 

@@ -19,6 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.metadata import dataset_metadata, flat_metadata, package_versions
 from agents.datasets.recorder import RecordEpisode
 from agents.datasets.shards import DatasetLayout, ShardWriter, merge_shards

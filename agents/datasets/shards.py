@@ -65,6 +65,8 @@ class DatasetLayout:
 
     def __post_init__(self) -> None:
         parse_dataset_id(self.dataset_id)  # raises ValueError naming the malformed id
+        # Absolute: Minari's storage joins relative paths with themselves.
+        object.__setattr__(self, "root", Path(self.root).resolve())
 
     @property
     def final(self) -> Path:
@@ -158,12 +160,18 @@ class ShardWriter:
         return final
 
 
-def merge_shards(layout: DatasetLayout, dataset_metadata: dict[str, Any]) -> minari.MinariDataset:
+_DATASET_KEYS = ("algorithm_name", "author", "author_email", "description", "requirements",
+                 "code_permalink", "relopush_source", "relopush_versions")
+
+
+def merge_shards(layout: DatasetLayout, dataset_metadata: dict[str, Any] | None = None
+                 ) -> minari.MinariDataset:
     """Merge every finished shard into ``layout.final`` with ``minari.combine_datasets``.
 
     The merge is written under ``root/.staging`` and then swapped in; if a kill lands between
     the two renames, the shards still hold every episode and the next merge rebuilds it.
-    Episode metadata (which ``combine_datasets`` does not copy) is copied shard by shard.
+    Episode metadata (which ``combine_datasets`` does not copy) is copied shard by shard;
+    the dataset metadata is ``dataset_metadata``, or the first shard's when None.
 
     Raises:
         FileNotFoundError: There is no finished episode to merge.
@@ -179,6 +187,9 @@ def merge_shards(layout: DatasetLayout, dataset_metadata: dict[str, Any]) -> min
     with datasets_root(staging_root):
         merged = minari.combine_datasets(shards, layout.dataset_id)
     storage = merged.storage
+    if dataset_metadata is None:
+        first = shards[0].storage.metadata
+        dataset_metadata = {k: first[k] for k in _DATASET_KEYS if k in first}
     storage.update_metadata({k: v for k, v in dataset_metadata.items()
                              if k not in ("dataset_id", "minari_version")})
     storage.update_episode_metadata([_episode_metadata(s) for s in shards], range(len(done)))

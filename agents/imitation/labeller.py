@@ -1,0 +1,153 @@
+"""The expert as a labeller of states it did not visit itself (DAgger's oracle).
+
+The ReloPush expert re-plans from any world state (``scenario.with_state``), so it can say
+what it would do wherever the learner drove the car. Planning at every step would cost a
+plan per label; the labeller instead keeps the expert's plan as a cache along the learner's
+trajectory and re-plans only when the plan no longer applies:
+
+* the expert's own closed loop re-plans on a contact loss, drift, a moved bystander or a
+  missed goal (backing off and letting the boxes settle first, as it does when it drives);
+* the labeller re-anchors the plan at the current state when the car is more than
+  ``off_path`` from every pose of the plan or its heading is more than ``off_heading`` off
+  the nearest pose (the tracker's labels would then steer back to a stale path), and when
+  the expert gave up (too many re-plans, or a plan that failed from an earlier state).
+
+:class:`LabelCost` counts labels, plan calls and planning time: plans per second and labels
+per plan are the price of a DAgger round (docs/imitation.md).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from agents.expert.config import ExpertConfig
+from agents.expert.controller import ExpertController
+from agents.expert.planning import Planner, execution_planner
+from planners.plan import Plan, PlanFailure
+from relopush_gym.geometry import wrap_to_pi
+from relopush_gym.scenario import Scenario
+from relopush_gym.state_source import EnvStateSource
+
+__all__ = ["ExpertLabeller", "LabelCost"]
+
+
+@dataclass(slots=True)
+class LabelCost:
+    """Counters of what labelling cost.
+
+    Attributes:
+        labels: Actions asked for.
+        plans: Planner calls.
+        plan_time_s: Wall-clock time spent in the planner [s].
+        reanchors: Re-plans forced by the labeller (off the plan, or the expert gave up).
+        failed_plans: Planner calls that found no plan.
+    """
+
+    labels: int = 0
+    plans: int = 0
+    plan_time_s: float = 0.0
+    reanchors: int = 0
+    failed_plans: int = 0
+
+    @property
+    def plans_per_second(self) -> float:
+        """Planner throughput [plans/s of planning time]."""
+        return self.plans / self.plan_time_s if self.plan_time_s > 0 else float("nan")
+
+    @property
+    def labels_per_plan(self) -> float:
+        """How many labels one plan served (the cache's hit ratio, roughly)."""
+        return self.labels / self.plans if self.plans else float("nan")
+
+
+class _CountingPlanner:
+    """A planner that counts its calls and their time into a :class:`LabelCost`."""
+
+    def __init__(self, planner: Planner, cost: LabelCost) -> None:
+        self.planner, self.cost = planner, cost
+
+    def plan(self, scenario: Scenario, time_budget_s: float = 10.0) -> Plan | PlanFailure:
+        start = time.perf_counter()
+        result = self.planner.plan(scenario, time_budget_s=time_budget_s)
+        self.cost.plan_time_s += time.perf_counter() - start
+        self.cost.plans += 1
+        self.cost.failed_plans += isinstance(result, PlanFailure)
+        return result
+
+
+class _AnchoredSource(EnvStateSource):
+    """The env as a state source whose scenario can be re-anchored at the current state."""
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self._anchor: Scenario | None = None
+        self._of: Scenario | None = None
+
+    @property
+    def scenario(self) -> Scenario:
+        base = self._base.scenario
+        if self._anchor is None or self._of is not base:
+            return base
+        return self._anchor
+
+    def reanchor(self) -> None:
+        """From now on the scenario is the episode's problem from the current world state."""
+        world = self._base.world_state
+        self._of = self._base.scenario
+        self._anchor = self._of.with_state(world.robot, world.boxes)
+
+
+class ExpertLabeller:
+    """What the expert would do in the env's current state, for any state.
+
+    Args:
+        env: The env the learner drives (possibly wrapped).
+        planner: The expert's planner (default: ReloPush set up for execution).
+        config: Expert settings.
+        off_path: Re-plan when the car is farther than this from the plan [m].
+        off_heading: ... or its heading differs from the nearest plan pose by more [rad].
+    """
+
+    def __init__(self, env: Any, planner: Planner | None = None,
+                 config: ExpertConfig | None = None, off_path: float = 0.2,
+                 off_heading: float = 0.6) -> None:
+        self.config = config or ExpertConfig()
+        self.cost = LabelCost()
+        planner = planner or execution_planner("relopush", self.config)
+        self.source = _AnchoredSource(env)
+        self.controller = ExpertController(self.source, _CountingPlanner(planner, self.cost),
+                                           self.config)
+        self.off_path, self.off_heading = off_path, off_heading
+        self._plan_id, self._poses = -1, np.zeros((0, 3))
+
+    def label(self, episode_start: bool = False) -> np.ndarray:
+        """The expert's normalised action ``(2,)`` for the current world state."""
+        if episode_start:
+            self.controller.new_episode()
+        elif self.controller.failed or self._off_plan():
+            self.cost.reanchors += 1
+            self.source.reanchor()
+        self.cost.labels += 1
+        return self.controller.act()
+
+    @property
+    def valid(self) -> bool:
+        """Whether the last label came from a plan (not a stop after a planning failure)."""
+        return not self.controller.failed
+
+    def _off_plan(self) -> bool:
+        plan = self.controller.plan
+        if plan is None:
+            return False
+        if id(plan) != self._plan_id:
+            self._plan_id = id(plan)
+            self._poses = np.concatenate([s.path for s in plan.segments])
+        robot = self.source.world_state.robot
+        d = np.hypot(self._poses[:, 0] - robot[0], self._poses[:, 1] - robot[1])
+        i = int(d.argmin())
+        heading = abs(float(wrap_to_pi(self._poses[i, 2] - robot[2])))
+        return bool(d[i] > self.off_path or heading > self.off_heading)
