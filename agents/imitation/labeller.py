@@ -110,11 +110,13 @@ class ExpertLabeller:
         config: Expert settings.
         off_path: Re-plan when the car is farther than this from the plan [m].
         off_heading: ... or its heading differs from the nearest plan pose by more [rad].
+        retry_steps: After the expert gave up, wait this many labels before re-planning
+            again (an unsolvable state would otherwise cost a plan per step).
     """
 
     def __init__(self, env: Any, planner: Planner | None = None,
                  config: ExpertConfig | None = None, off_path: float = 0.2,
-                 off_heading: float = 0.6) -> None:
+                 off_heading: float = 0.6, retry_steps: int = 10) -> None:
         self.config = config or ExpertConfig()
         self.cost = LabelCost()
         planner = planner or execution_planner("relopush", self.config)
@@ -123,14 +125,17 @@ class ExpertLabeller:
                                            self.config)
         self.off_path, self.off_heading = off_path, off_heading
         self._plan_id, self._poses = -1, np.zeros((0, 3))
+        self.retry_steps, self._retry_at = retry_steps, 0
 
     def label(self, episode_start: bool = False) -> np.ndarray:
         """The expert's normalised action ``(2,)`` for the current world state."""
         if episode_start:
             self.controller.new_episode()
-        elif self.controller.failed or self._off_plan():
+            self._retry_at = 0
+        elif self._should_replan():
             self.cost.reanchors += 1
             self.source.reanchor()
+            self._retry_at = self.cost.labels + self.retry_steps
         self.cost.labels += 1
         return self.controller.act()
 
@@ -138,6 +143,11 @@ class ExpertLabeller:
     def valid(self) -> bool:
         """Whether the last label came from a plan (not a stop after a planning failure)."""
         return not self.controller.failed
+
+    def _should_replan(self) -> bool:
+        if self.controller.failed:
+            return self.cost.labels >= self._retry_at
+        return self._off_plan()
 
     def _off_plan(self) -> bool:
         plan = self.controller.plan

@@ -1,0 +1,100 @@
+"""BC lowers its loss and saves an SB3-loadable policy; one tiny DAgger round runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import minari
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+
+from agents.datasets.collect import CollectSpec, collect, merge
+from agents.datasets.replay import episode_metadata
+from agents.evaluation import run_episode
+from agents.imitation.bc import BCConfig, make_policy, policy_kwargs, train_bc
+from agents.imitation.dagger import DAggerConfig, dagger_round
+from agents.imitation.data import load_datasets
+from agents.imitation.labeller import ExpertLabeller
+from agents.imitation.pipeline import ImitateSpec, dagger_dataset_id, run_dagger
+from agents.imitation.policy import LearnedPolicy, load_policy, save_policy
+
+ID = "relopush/random1/expert-v0"
+KW = {"n_boxes": 1}
+
+
+@pytest.fixture(scope="module")
+def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("minari")
+    spec = CollectSpec("ReloPush-Random-v0", 2, ID, str(path), env_kwargs=(("n_boxes", 1),))
+    list(collect(spec))
+    merge(spec)
+    return path
+
+
+def _env(**extra: int) -> gym.Env:
+    return gym.make("ReloPush-Random-v0", **KW, **extra)
+
+
+def test_bc_lowers_its_loss_and_saves_a_policy_sb3_loads(root: Path, tmp_path: Path) -> None:
+    demos = load_datasets(root, [ID])
+    assert demos.n_episodes == 2 and len(demos) > 100
+    env = _env(max_episode_steps=20)
+    cfg = BCConfig(epochs=6, batch_size=64, val_fraction=0.0, hidden=(64, 64))
+    policy = make_policy(env.observation_space, env.action_space, cfg)
+    history = train_bc(policy, demos, cfg)
+    assert history.train_loss[-1] < 0.5 * history.train_loss[0]
+    path = save_policy(policy, tmp_path / "bc.zip", policy_kwargs(cfg), {"n": len(demos)})
+    model = PPO.load(path)
+    obs, _ = env.reset(seed=3)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)
+    np.testing.assert_allclose(action, load_policy(path).predict(obs, deterministic=True)[0])
+    metrics = run_episode(env, LearnedPolicy(model), seed=3).metrics  # type: ignore[arg-type]
+    assert metrics.n_steps == 20 and metrics.n_replans == 0
+
+
+def test_labeller_counts_plans_and_reuses_them(root: Path) -> None:
+    env = _env()
+    labeller = ExpertLabeller(env)
+    env.reset(seed=1)
+    first = True
+    for _ in range(30):
+        env.step(labeller.label(episode_start=first))
+        first = False
+    cost = labeller.cost
+    assert cost.labels == 30 and cost.plans == 1 and cost.plans_per_second > 0
+    labeller.source.reanchor()  # a new anchor is a new problem: one more plan
+    labeller.label()
+    assert labeller.cost.plans == 2
+
+
+def test_one_dagger_round_aggregates_expert_labels(root: Path) -> None:
+    demos = load_datasets(root, [ID])
+    env = _env()
+    cfg = DAggerConfig(rounds=1, episodes_per_round=1, max_steps=25, beta0=0.5,
+                       bc=BCConfig(epochs=1, batch_size=64, hidden=(32,), val_fraction=0.0))
+    policy = make_policy(env.observation_space, env.action_space, cfg.bc)
+    grown, result = dagger_round(0, policy, demos, _env, cfg)
+    (ro,) = result.rollouts
+    assert ro.recorder.n_steps == 25 and 0 < ro.expert_steps < 25
+    assert len(grown) == len(demos) + int(ro.valid.sum())
+    assert result.cost.labels == 25 and result.cost.plans >= 1
+    assert len(result.history.train_loss) == 1
+
+
+def test_run_dagger_stores_rounds_as_a_minari_dataset(root: Path, tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = ImitateSpec(str(root), (ID,), str(tmp_path),
+                       bc=BCConfig(epochs=1, hidden=(32,), val_fraction=0.0),
+                       dagger=DAggerConfig(rounds=1, episodes_per_round=2, max_steps=15,
+                                           bc=BCConfig(epochs=1, hidden=(32,))))
+    path, info = run_dagger(spec)
+    assert path.name == "dagger_ReloPush-Random-v0.zip" and PPO.load(path) is not None
+    assert info["rounds"][0]["labels"] == 30
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(root))
+    ds = minari.load_dataset(dagger_dataset_id(ID))
+    assert ds.total_episodes == 2 and ds.total_steps == 30
+    md = episode_metadata(ds, 1)
+    assert md["source"] == "dagger" and md["round"] == 0 and md["beta"] == 0.5
