@@ -36,8 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--batch-size", type=int, default=512)
     parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
     parser.add_argument("--hidden", default="256,256,256", help="actor hidden widths")
-    parser.add_argument("--features", choices=["ego", "flat"], default="ego",
-                        help="car-relative features or the raw state vector")
+    parser.add_argument("--features", choices=["ego", "ego-static", "flat"], default="ego",
+                        help="car-relative features (ego-static: without speed and steering) "
+                             "or the raw state vector")
     parser.add_argument("--all-episodes", action="store_true",
                         help="learn from failed episodes too")
     parser.add_argument("--max-episodes", type=int, default=None,
@@ -54,6 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eval-instances", default=None, help="instance file or m2..m8")
     parser.add_argument("--eval-every-round", action="store_true",
                         help="DAgger: evaluate after every round (learning curve)")
+    parser.add_argument("--eval-max-steps", type=int, default=None,
+                        help="evaluation step cap (default: the env's registered limit)")
     parser.add_argument("--eval-workers", type=int, default=1)
 
 
@@ -81,10 +84,13 @@ def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str
     """Run the saved policy through the harness; writes JSONL, returns the success rate."""
     from agents.imitation.policy import LearnedEval, evaluate_learned
 
-    kw = {k: v for k, v in kwargs.items() if k != "max_episode_steps"}
+    kw = {k: v for k, v in kwargs.items() if k != "max_episode_steps"} if args.eval_env is None \
+        else {}
+    if args.eval_max_steps is not None:
+        kw["max_episode_steps"] = args.eval_max_steps
     job = LearnedEval(str(path), args.eval_env or env_id, args.eval_episodes, seed=0,
                       instances=resolve_instances(args.eval_instances),
-                      env_kwargs=tuple(sorted(kw.items())) if args.eval_env is None else ())
+                      env_kwargs=tuple(sorted(kw.items())))
     out = path.with_name(f"{path.stem}{tag}.eval.jsonl")
     tmp = out.with_name(f".{out.name}.part")
     ok = []

@@ -27,6 +27,10 @@ logger = logging.getLogger(__name__)
 __all__ = ["BCConfig", "BCHistory", "make_policy", "policy_kwargs", "policy_mean", "train_bc"]
 
 
+#: Observation encodings of :class:`BCConfig`.
+FEATURES = ("ego", "ego-static", "flat")
+
+
 @dataclass(frozen=True, slots=True)
 class BCConfig:
     """Settings of :func:`train_bc` and of the policy network.
@@ -37,8 +41,9 @@ class BCConfig:
         learning_rate: Adam step size at the start; decays linearly to 10 % of it.
         weight_decay: AdamW weight decay.
         hidden: Widths of the actor's hidden layers.
-        features: ``"ego"`` (car-relative, :mod:`agents.imitation.features`) or ``"flat"``
-            (the raw observation).
+        features: ``"ego"`` (car-relative, :mod:`agents.imitation.features`), ``"ego-static"``
+            (the same without the car's speed and steering) or ``"flat"`` (the raw
+            observation).
         val_fraction: Share of episodes held out for validation (0 disables it).
         seed: Seed of the network initialisation and of the batch order.
         log_std_init: Initial log standard deviation of the Gaussian (for RL fine-tuning).
@@ -58,8 +63,9 @@ class BCConfig:
         if self.epochs < 1 or self.batch_size < 1:
             raise ValueError(f"BCConfig.epochs and batch_size must be >= 1, got "
                              f"{self.epochs}, {self.batch_size}")
-        if self.features not in ("ego", "flat"):
-            raise ValueError(f"BCConfig.features must be 'ego' or 'flat', got {self.features!r}")
+        if self.features not in FEATURES:
+            raise ValueError(f"BCConfig.features must be one of {FEATURES}, got "
+                             f"{self.features!r}")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ValueError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction}")
 
@@ -76,8 +82,9 @@ def policy_kwargs(config: BCConfig) -> dict[str, Any]:
     """SB3 ``policy_kwargs`` of the network (the same for BC and for a PPO zip of it)."""
     kwargs: dict[str, Any] = {"net_arch": {"pi": list(config.hidden), "vf": [64, 64]},
                               "log_std_init": config.log_std_init}
-    if config.features == "ego":
+    if config.features.startswith("ego"):
         kwargs["features_extractor_class"] = EgoFeatures
+        kwargs["features_extractor_kwargs"] = {"motion": config.features == "ego"}
     return kwargs
 
 

@@ -27,9 +27,9 @@ __all__ = ["EgoFeatures", "ego_features", "ego_size"]
 _CAR, _BOX, _PER_BOX = 6, 8, 15
 
 
-def ego_size(n_boxes: int) -> int:
+def ego_size(n_boxes: int, motion: bool = True) -> int:
     """Width of the feature vector for ``n_boxes`` boxes."""
-    return _CAR + _PER_BOX * n_boxes
+    return _CAR - 2 * (not motion) + _PER_BOX * n_boxes
 
 
 def _rotate(dx: torch.Tensor, dy: torch.Tensor, c: torch.Tensor, s: torch.Tensor
@@ -44,13 +44,18 @@ def _rel4(c4: torch.Tensor, s4: torch.Tensor, rc4: torch.Tensor, rs4: torch.Tens
     return c4 * rc4 + s4 * rs4, s4 * rc4 - c4 * rs4
 
 
-def ego_features(obs: torch.Tensor, width: float = 4.0, height: float = 5.2) -> torch.Tensor:
+def ego_features(obs: torch.Tensor, width: float = 4.0, height: float = 5.2,
+                 motion: bool = True) -> torch.Tensor:
     """Car-relative features ``(B, 6 + 15 N)`` of state observations ``(B, 6 + 8 N)``.
 
     Args:
         obs: Batched state observations (positions in m, angles as cos/sin).
         width: Room width [m], for scaling the absolute position.
         height: Room height [m].
+        motion: Include the car's speed and steering angle. Without them (``(B, 4 + 15 N)``)
+            a cloned policy cannot fall back on copying the current command, which the
+            expert's rate-limited actions make a good predictor on its own data and a bad
+            policy (the "copycat" problem).
     """
     n = (obs.shape[-1] - _CAR) // _BOX
     px, py, c, s = (obs[:, i:i + 1] for i in range(4))
@@ -66,7 +71,9 @@ def ego_features(obs: torch.Tensor, width: float = 4.0, height: float = 5.2) -> 
                *_rel4(bc, bs, c4, s4), *_rel4(gc, gs, c4, s4), *_rel4(gc, gs, bc, bs),
                torch.hypot(bxr, byr), torch.hypot(gxr - bxr, gyr - byr),
                torch.hypot(bxr - 0.375, byr)]
-    car = [px / width - 0.5, py / height - 0.5, c, s, obs[:, 4:5], obs[:, 5:6]]
+    car = [px / width - 0.5, py / height - 0.5, c, s]
+    if motion:
+        car += [obs[:, 4:5], obs[:, 5:6]]
     return torch.cat([*car, torch.stack(per_box, dim=-1).reshape(obs.shape[0], -1)], dim=-1)
 
 
@@ -77,20 +84,21 @@ class EgoFeatures(BaseFeaturesExtractor):
         observation_space: The env's ``state`` observation space ``Box((6 + 8 N,))``.
         width: Room width [m].
         height: Room height [m].
+        motion: Include speed and steering (see :func:`ego_features`).
 
     Raises:
         ValueError: The space is not a flat ``6 + 8 N`` Box.
     """
 
     def __init__(self, observation_space: gym.spaces.Box, width: float = 4.0,
-                 height: float = 5.2) -> None:
+                 height: float = 5.2, motion: bool = True) -> None:
         shape = observation_space.shape
         if len(shape) != 1 or (shape[0] - _CAR) % _BOX or shape[0] <= _CAR:
             raise ValueError(f"EgoFeatures needs the flat 'state' observation (6 + 8 N,), got "
                              f"shape {shape}")
-        super().__init__(observation_space, ego_size((shape[0] - _CAR) // _BOX))
-        self.width, self.height = width, height
+        super().__init__(observation_space, ego_size((shape[0] - _CAR) // _BOX, motion))
+        self.width, self.height, self.motion = width, height, motion
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         """The car-relative features of a batch."""
-        return ego_features(observations, self.width, self.height)
+        return ego_features(observations, self.width, self.height, self.motion)
