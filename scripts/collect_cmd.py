@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import subprocess
 import time
 from pathlib import Path
@@ -55,6 +56,15 @@ def _git_sha() -> str | None:
     return out.stdout.strip() or None
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and its finished children [s]."""
+    total = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        r = resource.getrusage(who)
+        total += r.ru_utime + r.ru_stime
+    return total
+
+
 def main(args: argparse.Namespace) -> int:
     """Run ``relopush collect``."""
     from agents.datasets.collect import CollectSpec, collect, merge
@@ -73,7 +83,7 @@ def main(args: argparse.Namespace) -> int:
         expert=expert_config(args.time_budget, planner_margin=args.margin,
                              cruise_speed=args.cruise_speed),
         jpeg_encoding=not args.no_jpeg, code_permalink=_git_sha())
-    start, n_ok, n = time.perf_counter(), 0, 0
+    start, cpu0, n_ok, n = time.perf_counter(), _cpu_seconds(), 0, 0
     try:
         records = collect(spec, workers=args.workers, resume=args.resume)
         for record in tqdm(records, desc="collect", unit="ep"):
@@ -81,11 +91,12 @@ def main(args: argparse.Namespace) -> int:
             n_ok += bool(record["success"])
     except (FileExistsError, ValueError) as e:
         raise SystemExit(f"relopush collect: {e}") from None
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, _cpu_seconds() - cpu0
     dataset = merge(spec)
     print(f"collected {n} episodes ({n_ok} successful) in {wall:.1f} s with "
           f"{args.workers} worker(s): {3600.0 * n / max(wall, 1e-9) / args.workers:.0f} "
-          "episodes/h/worker")
+          f"episodes/h/worker wall-clock, {3600.0 * n / max(cpu, 1e-9):.0f} episodes per "
+          f"CPU-hour ({cpu:.1f} CPU-s)")
     print(f"{spec.dataset_id}: {dataset.total_episodes} episodes, {dataset.total_steps} steps "
           f"under {args.out}")
     return 0
