@@ -18,6 +18,7 @@ import resource
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 from tqdm import tqdm
 
@@ -67,8 +68,9 @@ def _cpu_seconds() -> float:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``relopush collect``."""
-    from agents.datasets.collect import CollectSpec, collect, merge
-    from agents.expert import expert_config
+    import gymnasium as gym
+
+    from agents.datasets.collect import collect, merge
 
     try:
         kwargs = json.loads(args.env_kwargs)
@@ -76,20 +78,17 @@ def main(args: argparse.Namespace) -> int:
         raise SystemExit(f"relopush collect: --env-kwargs is not JSON: {e}") from None
     if args.obs_mode is not None:
         kwargs["obs_mode"] = args.obs_mode
-    spec = CollectSpec(
-        env_id=args.env, n_episodes=args.episodes, dataset_id=args.dataset_id,
-        root=str(args.out), seed=args.seed, instances=resolve_instances(args.instances),
-        planner=args.planner, env_kwargs=tuple(sorted(kwargs.items())),
-        expert=expert_config(args.time_budget, planner_margin=args.margin,
-                             cruise_speed=args.cruise_speed),
-        jpeg_encoding=not args.no_jpeg, code_permalink=_git_sha())
+    try:
+        spec = _spec(args, kwargs)
+    except ValueError as e:
+        raise SystemExit(f"relopush collect: {e}") from None
     start, cpu0, n_ok, n = time.perf_counter(), _cpu_seconds(), 0, 0
     try:
         records = collect(spec, workers=args.workers, resume=args.resume)
         for record in tqdm(records, desc="collect", unit="ep"):
             n += 1
             n_ok += bool(record["success"])
-    except (FileExistsError, ValueError) as e:
+    except (FileExistsError, ValueError, gym.error.Error) as e:
         raise SystemExit(f"relopush collect: {e}") from None
     wall, cpu = time.perf_counter() - start, _cpu_seconds() - cpu0
     dataset = merge(spec)
@@ -100,3 +99,16 @@ def main(args: argparse.Namespace) -> int:
     print(f"{spec.dataset_id}: {dataset.total_episodes} episodes, {dataset.total_steps} steps "
           f"under {args.out}")
     return 0
+
+
+def _spec(args: argparse.Namespace, kwargs: dict[str, Any]) -> Any:
+    from agents.datasets.collect import CollectSpec
+    from agents.expert import expert_config
+
+    return CollectSpec(
+        env_id=args.env, n_episodes=args.episodes, dataset_id=args.dataset_id,
+        root=str(args.out), seed=args.seed, instances=resolve_instances(args.instances),
+        planner=args.planner, env_kwargs=tuple(sorted(kwargs.items())),
+        expert=expert_config(args.time_budget, planner_margin=args.margin,
+                             cruise_speed=args.cruise_speed),
+        jpeg_encoding=not args.no_jpeg, code_permalink=_git_sha())

@@ -153,6 +153,7 @@ def collect(spec: CollectSpec, workers: int = 1, resume: bool = False
                               "pass resume=True (--resume) or choose another id")
     if spec.instances is not None:
         instance_options(spec.instances, spec.n_episodes - 1)  # fail fast on a short file
+    gym.make(spec.env_id, **dict(spec.env_kwargs)).close()  # fail fast on a bad id or kwarg
     layout.clean()
     done = set(layout.finished())
     todo = [k for k in range(spec.n_episodes) if k not in done]

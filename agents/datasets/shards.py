@@ -64,7 +64,11 @@ class DatasetLayout:
     dataset_id: str
 
     def __post_init__(self) -> None:
-        parse_dataset_id(self.dataset_id)  # raises ValueError naming the malformed id
+        try:
+            parse_dataset_id(self.dataset_id)
+        except (TypeError, ValueError):  # minari raises TypeError for a missing version
+            raise ValueError(f"Malformed dataset ID {self.dataset_id!r}: it must be "
+                             "(namespace/)name-vN, e.g. relopush/m3/expert-v0") from None
         # Absolute: Minari's storage joins relative paths with themselves.
         object.__setattr__(self, "root", Path(self.root).resolve())
 

@@ -1,0 +1,45 @@
+"""``relopush collect`` / ``imitate``: bad input is a clear error that names what is wrong."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from scripts.cli import main
+
+
+def _collect(tmp_path: Path, *extra: str) -> list[str]:
+    return ["collect", "--env", "ReloPush-Random-v0", "--episodes", "1", "--out",
+            str(tmp_path), "--dataset-id", "relopush/random1/expert-v0", *extra]
+
+
+def test_collect_rejects_a_malformed_dataset_id(tmp_path: Path) -> None:
+    args = _collect(tmp_path)
+    args[args.index("--dataset-id") + 1] = "no-version"
+    with pytest.raises(SystemExit, match="Malformed dataset ID"):
+        main(args)
+
+
+def test_collect_rejects_a_bad_obs_mode_before_collecting(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match="obs_mode"):
+        main(_collect(tmp_path, "--obs-mode", "telepathy"))
+    assert not (tmp_path / ".shards").exists()
+
+
+def test_collect_rejects_an_unknown_env(tmp_path: Path) -> None:
+    args = _collect(tmp_path)
+    args[args.index("--env") + 1] = "ReloPush-Nowhere-v0"
+    with pytest.raises(SystemExit, match="Nowhere"):
+        main(args)
+
+
+def test_collect_rejects_bad_env_kwargs_json(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match="not JSON"):
+        main(_collect(tmp_path, "--env-kwargs", "{n_boxes: 1"))
+
+
+def test_imitate_names_a_missing_dataset(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match="not found"):
+        main(["imitate", "--algo", "bc", "--root", str(tmp_path), "--dataset",
+              "relopush/none/expert-v0", "--out", str(tmp_path / "out")])
