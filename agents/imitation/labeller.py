@@ -7,10 +7,12 @@ trajectory and re-plans only when the plan no longer applies:
 
 * the expert's own closed loop re-plans on a contact loss, drift, a moved bystander or a
   missed goal (backing off and letting the boxes settle first, as it does when it drives);
-* the labeller re-anchors the plan at the current state when the car is more than
-  ``off_path`` from every pose of the plan or its heading is more than ``off_heading`` off
-  the nearest pose (the tracker's labels would then steer back to a stale path), and when
-  the expert gave up (too many re-plans, or a plan that failed from an earlier state).
+* the labeller starts the same re-plan (back off if a box is at the bumper, let the boxes
+  settle, plan from the true state) when the car is more than ``off_path`` from every pose of
+  the plan or its heading is more than ``off_heading`` off the nearest pose (the tracker's
+  labels would then steer back to a stale path), and ``retry_steps`` labels after a plan
+  failed. Planning straight from a state with a box on the bumper fails, which is why the
+  expert's own back-off is used rather than a bare re-plan.
 
 :class:`LabelCost` counts labels, plan calls and planning time: plans per second and labels
 per plan are the price of a DAgger round (docs/imitation.md).
@@ -19,7 +21,7 @@ per plan are the price of a DAgger round (docs/imitation.md).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -43,7 +45,7 @@ class LabelCost:
         labels: Actions asked for.
         plans: Planner calls.
         plan_time_s: Wall-clock time spent in the planner [s].
-        reanchors: Re-plans forced by the labeller (off the plan, or the expert gave up).
+        reanchors: Re-plans started by the labeller (off the plan, or after a failed plan).
         failed_plans: Planner calls that found no plan.
     """
 
@@ -117,7 +119,8 @@ class ExpertLabeller:
     def __init__(self, env: Any, planner: Planner | None = None,
                  config: ExpertConfig | None = None, off_path: float = 0.2,
                  off_heading: float = 0.6, retry_steps: int = 10) -> None:
-        self.config = config or ExpertConfig()
+        # A learner causes many re-plans; the labeller never gives up on an episode.
+        self.config = replace(config or ExpertConfig(), max_replans=1_000_000)
         self.cost = LabelCost()
         planner = planner or execution_planner("relopush", self.config)
         self.source = _AnchoredSource(env)
@@ -126,16 +129,15 @@ class ExpertLabeller:
         self.off_path, self.off_heading = off_path, off_heading
         self._plan_id, self._poses = -1, np.zeros((0, 3))
         self.retry_steps, self._retry_at = retry_steps, 0
+        self._triggered_plan = -1
 
     def label(self, episode_start: bool = False) -> np.ndarray:
         """The expert's normalised action ``(2,)`` for the current world state."""
         if episode_start:
             self.controller.new_episode()
-            self._retry_at = 0
+            self._retry_at, self._triggered_plan = 0, -1
         elif self._should_replan():
-            self.cost.reanchors += 1
-            self.source.reanchor()
-            self._retry_at = self.cost.labels + self.retry_steps
+            self._replan()
         self.cost.labels += 1
         return self.controller.act()
 
@@ -147,7 +149,17 @@ class ExpertLabeller:
     def _should_replan(self) -> bool:
         if self.controller.failed:
             return self.cost.labels >= self._retry_at
-        return self._off_plan()
+        # After a re-plan started, wait for its plan (the back-off itself leaves the path).
+        return id(self.controller.plan) != self._triggered_plan and self._off_plan()
+
+    def _replan(self) -> None:
+        """The expert's own re-plan: back off, settle, plan from the current state."""
+        c = self.controller
+        self.cost.reanchors += 1
+        self._retry_at = self.cost.labels + self.retry_steps
+        self._triggered_plan = id(c.plan)
+        c.stats.failure = None
+        c._trigger(self.source.world_state, "labeller")  # noqa: SLF001 (no public hook yet)
 
     def _off_plan(self) -> bool:
         plan = self.controller.plan
