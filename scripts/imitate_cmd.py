@@ -43,9 +43,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="learn from failed episodes too")
     parser.add_argument("--max-episodes", type=int, default=None,
                         help="use only the first n episodes (learning curves)")
+    parser.add_argument("--init", default=None,
+                        help="DAgger: start from this policy zip (skip the initial BC)")
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds")
     parser.add_argument("--round-episodes", type=int, default=20, help="episodes per round")
     parser.add_argument("--round-epochs", type=int, default=8, help="epochs per round")
+    parser.add_argument("--round-lr", type=float, default=None,
+                        help="learning rate of the rounds (default: --lr / 3)")
     parser.add_argument("--beta0", type=float, default=0.5, help="DAgger beta of round 0")
     parser.add_argument("--beta-decay", type=float, default=0.5)
     parser.add_argument("--max-steps", type=int, default=1500, help="rollout step cap")
@@ -69,14 +73,14 @@ def _spec(args: argparse.Namespace) -> Any:
     bc = BCConfig(epochs=args.epochs, batch_size=args.batch_size, learning_rate=args.lr,
                   hidden=hidden, features=args.features, seed=args.seed)
     round_bc = BCConfig(epochs=args.round_epochs, batch_size=args.batch_size,
-                        learning_rate=args.lr / 3, hidden=hidden, features=args.features,
-                        seed=args.seed)
+                        learning_rate=args.round_lr or args.lr / 3, hidden=hidden,
+                        features=args.features, seed=args.seed)
     dagger = DAggerConfig(rounds=args.rounds, episodes_per_round=args.round_episodes,
                           beta0=args.beta0, beta_decay=args.beta_decay,
                           max_steps=args.max_steps, bc=round_bc)
     return ImitateSpec(root=str(args.root), dataset_ids=tuple(args.dataset), out=str(args.out),
                        bc=bc, dagger=dagger, successful_only=not args.all_episodes,
-                       max_episodes=args.max_episodes)
+                       max_episodes=args.max_episodes, init=args.init)
 
 
 def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str, Any],

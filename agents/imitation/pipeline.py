@@ -9,6 +9,7 @@ rounds, storing every round's labelled episodes as shards of a Minari dataset
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -25,7 +26,7 @@ from agents.datasets.shards import DatasetLayout, ShardWriter, datasets_root, me
 from agents.imitation.bc import BCConfig, make_policy, policy_kwargs, train_bc
 from agents.imitation.dagger import DAggerConfig, Rollout, RoundResult, dagger_round
 from agents.imitation.data import Demonstrations, load_datasets
-from agents.imitation.policy import save_policy
+from agents.imitation.policy import load_policy, save_policy
 
 __all__ = ["ImitateSpec", "dagger_dataset_id", "run_bc", "run_dagger"]
 
@@ -42,6 +43,7 @@ class ImitateSpec:
         dagger: DAgger settings.
         successful_only: Learn only from episodes whose metadata says success.
         max_episodes: Use only the first n episodes (learning curves); None: all.
+        init: DAgger: start from this policy zip instead of training BC first.
     """
 
     root: str
@@ -51,6 +53,7 @@ class ImitateSpec:
     dagger: DAggerConfig = field(default_factory=DAggerConfig)
     successful_only: bool = True
     max_episodes: int | None = None
+    init: str | None = None
 
 
 def env_of(spec: ImitateSpec) -> tuple[str, dict[str, Any]]:
@@ -142,7 +145,10 @@ def run_dagger(spec: ImitateSpec, on_round: Callable[[RoundResult, Path], None] 
     """
     env_id, kwargs = env_of(spec)
     demos = _demos(spec)
-    policy, losses = _bc(spec, env_id, kwargs, demos)
+    if spec.init is None:
+        policy, losses = _bc(spec, env_id, kwargs, demos)
+    else:
+        policy, losses = load_policy(spec.init), {"init": spec.init, "bc_val_loss": [math.nan]}
     info = _info(spec, "dagger", env_id, kwargs, demos) | losses | {
         "dagger": asdict(spec.dagger), "rounds": []}
     roll_kwargs = kwargs | {"max_episode_steps": spec.dagger.max_steps}
