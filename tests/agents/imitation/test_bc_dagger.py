@@ -98,3 +98,11 @@ def test_run_dagger_stores_rounds_as_a_minari_dataset(root: Path, tmp_path: Path
     assert ds.total_episodes == 2 and ds.total_steps == 30
     md = episode_metadata(ds, 1)
     assert md["source"] == "dagger" and md["round"] == 0 and md["beta"] == 0.5
+
+
+def test_shipped_m3_policy_loads_and_acts() -> None:
+    path = Path(__file__).resolve().parents[3] / "agents" / "zoo" / "bc_ReloPush-m3-v0.zip"
+    env = gym.make("ReloPush-m3-v0")
+    obs, _ = env.reset(seed=0)
+    action, _ = PPO.load(path).predict(obs, deterministic=True)
+    assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)
