@@ -123,3 +123,20 @@ def test_kill_minus_9_leaves_every_finished_episode_readable(tmp_path: Path) -> 
     merged = minari.MinariDataset(layout.final / "data")
     assert merged.total_episodes == n
     assert [episode_metadata(merged, i)["episode_index"] for i in range(n)] == list(range(n))
+
+
+@pytest.mark.parametrize("obs_mode", ["goal", "pixels"])
+def test_other_observation_modes_round_trip(tmp_path: Path, obs_mode: str) -> None:
+    spec = CollectSpec("ReloPush-Random-v0", 1, f"relopush/random1/expert-{obs_mode}-v0",
+                       str(tmp_path), env_kwargs=(("max_episode_steps", 12), ("n_boxes", 1),
+                                                  ("obs_mode", obs_mode)))
+    (record,) = list(collect(spec))
+    assert record["ended_by"] == "truncated" and not record["success"]  # kept and flagged
+    ds = merge(spec)
+    ep = ds[0]
+    if obs_mode == "goal":
+        assert set(ep.observations) == {"observation", "achieved_goal", "desired_goal"}
+        np.testing.assert_array_equal(replay_observations(ds, 0)["desired_goal"],
+                                      ep.observations["desired_goal"])
+    else:
+        assert ep.observations.shape == (13, 125, 96, 3) and ep.observations.dtype == np.uint8
