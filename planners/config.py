@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
+from relopush_gym.state_source import DEFAULT_TOLERANCE
 from relopush_gym.validation import require_finite
 
 if TYPE_CHECKING:  # hybrid_astar imports numba kernels; keep this module cheap to import
@@ -32,6 +33,10 @@ class PlannerConfig:
         sample_step: Spacing of path samples and collision checks [m].
         wall_margin: The footprint must stay this far inside the walls [m].
         obstacle_margin: Inflation of every obstacle square [m].
+        sweep_tolerance: Every motion is checked continuously between its samples, not only
+            at them (conservative advancement, ``docs/planner_geometry.md``); the footprint
+            may penetrate a box or a wall by at most this much [m] anywhere between checked
+            poses. 0 checks the samples only (the behaviour before issue 9).
         prerelocation: Repair invalid Short push edges by relocating the pushed box (ReloPush).
         prereloc_step: Candidate spacing along each push direction [m] (reference: 0.1).
         extended_prereloc: When a round's paper-style graph leads to no delivery, rebuild it
@@ -47,8 +52,14 @@ class PlannerConfig:
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
         retry_orders: On a dead end, retry with another first delivery (an improvement).
-        goal_tolerance: Position tolerance [m] of a delivered box (the env's).
-        yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (the env's).
+        max_parks: With ``retry_orders``, a round whose deliveries all fail may push one
+            remaining box straight out of the way and go on, at most this many times per
+            attempt (an improvement; 0 = never).
+        park_targets: Straight targets offered per box when parking, nearest first.
+        goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
+            (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
+            env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
+        yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (likewise).
         fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so
             the car fits between the goal and a wall (see ``push_poses.fit_arrivals``).
         fit_clearance: Extra clearance [m] a fitted arrival keeps from the walls beyond the
@@ -71,6 +82,7 @@ class PlannerConfig:
     sample_step: float = 0.05
     wall_margin: float = 0.0
     obstacle_margin: float = 0.0
+    sweep_tolerance: float = 0.0004
     prerelocation: bool = True
     prereloc_step: float = 0.1
     extended_prereloc: bool = True
@@ -81,8 +93,10 @@ class PlannerConfig:
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
-    goal_tolerance: float = 0.10
-    yaw_tolerance: float = math.radians(15.0)
+    max_parks: int = 4
+    park_targets: int = 3
+    goal_tolerance: float = DEFAULT_TOLERANCE.position
+    yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
     fit_clearance: float = 0.006
     time_budget_s: float = 10.0
@@ -96,7 +110,11 @@ class PlannerConfig:
                               "goal_tolerance", "yaw_tolerance", "time_budget_s",
                               "reach_time_s"))
         require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
-                              "blocker_clearance", "fit_safety"), strict=False)
+                              "sweep_tolerance", "blocker_clearance", "fit_safety"),
+                       strict=False)
+        if self.max_parks < 0 or self.park_targets < 0:
+            raise ValueError(f"PlannerConfig.max_parks and park_targets must be >= 0, got "
+                             f"{self.max_parks}, {self.park_targets}")
         if self.max_prereloc_tries < 0:
             raise ValueError(f"PlannerConfig.max_prereloc_tries must be >= 0, "
                              f"got {self.max_prereloc_tries}")

@@ -9,6 +9,7 @@ adapter); an SB3 VecEnv gives one per env index (``agents.expert.sources``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -19,16 +20,31 @@ from relopush_gym.state import WorldState
 
 @dataclass(frozen=True, slots=True)
 class GoalTolerance:
-    """When a box counts as at its goal.
+    """When a box counts as delivered: the env's success test (one definition for all users).
+
+    A box counts when its centre is within ``position`` of its goal, its yaw within ``yaw``
+    (modulo 90 degrees), it is at rest (speed below ``rest_speed`` and yaw rate below
+    ``rest_yaw_rate``) and it does not touch the car. The episode succeeds when every box
+    counts, so a box still sliding, or still on the bumper, is not delivered yet.
 
     Attributes:
         position: Largest centre distance to the goal [m].
         yaw: Largest yaw error modulo 90 degrees [rad] (a square box looks the same turned
             by a quarter turn).
+        rest_speed: A box is at rest below this centre speed [m/s] (the env measures the
+            mean over the last control step).
+        rest_yaw_rate: ... and below this yaw rate [rad/s].
     """
 
     position: float
     yaw: float
+    rest_speed: float = 0.01
+    rest_yaw_rate: float = 0.05
+
+
+#: The default success test: 5 cm and 10 degrees (mod 90), at rest below 1 cm/s and 0.05 rad/s.
+#: ``EnvConfig`` and ``PlannerConfig`` take their defaults from here (one source of truth).
+DEFAULT_TOLERANCE = GoalTolerance(0.05, math.radians(10.0))
 
 
 @runtime_checkable
@@ -70,6 +86,7 @@ class EnvStateSource:
 
     def __init__(self, env: Any) -> None:
         self._base = env.unwrapped
+        self._noisy = bool(self._base.config.randomization_settings.noisy_state_source)
 
     @property
     def scenario(self) -> Scenario:
@@ -78,8 +95,13 @@ class EnvStateSource:
 
     @property
     def world_state(self) -> WorldState:
-        """The env's world after the last reset or step."""
-        return self._base.world_state
+        """The env's world after the last reset or step.
+
+        With the env kwarg ``noisy_state_source`` (on in the ``"real_robot"`` preset) it is
+        the observation's noisy poses (``observed_state``), as a real robot's motion
+        capture would report them; otherwise the exact simulated state.
+        """
+        return self._base.observed_state if self._noisy else self._base.world_state
 
     @property
     def car(self) -> CarSpec:
@@ -93,6 +115,6 @@ class EnvStateSource:
 
     @property
     def goal_tolerance(self) -> GoalTolerance:
-        """The env's position and yaw tolerance."""
-        cfg = self._base.config
-        return GoalTolerance(float(cfg.position_tolerance), float(cfg.yaw_tolerance))
+        """The env's success test (``EnvConfig.goal_tolerance``)."""
+        tol: GoalTolerance = self._base.config.goal_tolerance
+        return tol

@@ -21,6 +21,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "collect": ("collect_cmd", "record expert demonstrations as a Minari dataset"),
     "imitate": ("imitate_cmd", "behaviour cloning or DAgger from Minari datasets"),
     "teleop": ("teleop_cmd", "drive the car from the keyboard and record a Minari dataset"),
+    "hardware": ("hardware_cmd", "drive a policy on a MuSHR car over ROS 1 (or --dry-run)"),
+    "sim-car": ("sim_car_cmd", "serve a simulated MuSHR car over ROS 1 (env physics)"),
+    "hardware-bench": ("hardware_bench_cmd", "watchdog fault-to-zero times on a loopback master"),
 }
 
 

@@ -50,8 +50,13 @@ class VecEnvStateSource:
 
     @property
     def world_state(self) -> WorldState:
-        """The env's world after its last reset or step."""
-        world: WorldState = self._get("world_state")
+        """The env's world after its last reset or step.
+
+        With the env kwarg ``noisy_state_source`` it is the noisy observed poses, as in
+        :class:`EnvStateSource`.
+        """
+        noisy = self._env_config().randomization_settings.noisy_state_source
+        world: WorldState = self._get("observed_state" if noisy else "world_state")
         if world.t < self._t:
             self._scenario = None
         self._t = world.t
@@ -76,9 +81,9 @@ class VecEnvStateSource:
 
     @property
     def goal_tolerance(self) -> GoalTolerance:
-        """The env's position and yaw tolerance."""
-        cfg = self._env_config()
-        return GoalTolerance(float(cfg.position_tolerance), float(cfg.yaw_tolerance))
+        """The env's success test (``EnvConfig.goal_tolerance``, the one definition)."""
+        tol: GoalTolerance = self._env_config().goal_tolerance
+        return tol
 
     def _env_config(self) -> Any:
         if self._config is None:

@@ -54,12 +54,13 @@ class EpisodeState:
     segments: list[Segment] = field(default_factory=list)
     tail: FloatArray | None = None
     order: list[str] = field(default_factory=list)
+    parks: int = 0
 
     def copy(self) -> EpisodeState:
         """An independent snapshot (segments are immutable and shared)."""
         tail = None if self.tail is None else self.tail.copy()
         return EpisodeState(self.boxes.copy(), self.robot.copy(), self.delivered.copy(),
-                            list(self.segments), tail, list(self.order))
+                            list(self.segments), tail, list(self.order), self.parks)
 
 
 def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:
@@ -131,7 +132,7 @@ class Mover:
         """Walls plus every box at ``boxes`` as obstacles."""
         c = self.config
         return CollisionWorld(self.scenario.workspace, boxes, self.scenario.box_spec.size,
-                              c.wall_margin, c.obstacle_margin)
+                              c.wall_margin, c.obstacle_margin, c.sweep_tolerance)
 
     def contact(self, centre_xy: FloatArray, heading: float) -> FloatArray:
         """Rear-axle pose pushing a box at ``centre_xy`` along ``heading``."""
@@ -178,16 +179,20 @@ class Mover:
             parts.append(back)
             start = back[-1]
         pre = axle_behind(contact, self.config.standoff)[0]
+        push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
+        # checked first: it is cheap, and a blocked push-in makes the search pointless
+        # driving straight at the target face cannot hit the target (it may be inflated)
+        if not world.path_free(push_in, self.car_fp, ignore=[box]):
+            raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
         res = self.plan_reach(start, pre, state.boxes)
         if res.status is not SearchStatus.FOUND:
             raise MotionFailed(FailureReason.APPROACH_FAILED,
                                f"Hybrid A* {res.status.name} reaching {np.round(pre, 3)}")
         reach = np.asarray(res.path, dtype=np.float64).copy()
         reach[0], reach[-1] = start, pre
-        push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
-        # driving straight at the target face cannot hit the target (it may be inflated)
-        if not world.path_free(push_in, self.car_fp, ignore=[box]):
-            raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
+        # the stored poses are what an executor follows: check their own motion as well
+        if not world.path_free(reach, self.car_fp):
+            raise MotionFailed(FailureReason.APPROACH_FAILED, "reaching path collides")
         parts += [reach, push_in]
         path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
         self._append(state, Segment(SegmentKind.APPROACH, self.scenario.boxes[box].name, path,
