@@ -23,8 +23,9 @@ import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.metadata import dataset_metadata, flat_metadata, package_versions
 from agents.datasets.recorder import RecordEpisode
 from agents.datasets.shards import DatasetLayout, ShardWriter, merge_shards
-from agents.evaluation import run_episode
+from agents.evaluation import expert_for_env, run_episode
 from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
+from relopush_gym.state_source import EnvStateSource
 
 __all__ = ["CollectSpec", "collect", "collect_episode", "merge"]
 
@@ -115,7 +116,10 @@ def collect_episode(spec: CollectSpec, k: int) -> dict[str, Any]:
     inner = gym.make(spec.env_id, **dict(spec.env_kwargs))
     env = RecordEpisode(inner)
     try:
-        expert = ReloPushExpert(env, execution_planner(spec.planner, spec.expert), spec.expert)
+        # As the evaluation harness builds it: the env's goal tolerance and actuation model.
+        tolerance = EnvStateSource(env).goal_tolerance
+        expert = ReloPushExpert(env, execution_planner(spec.planner, spec.expert, tolerance),
+                                expert_for_env(spec.expert, env))
         options, line = instance_options(spec.instances, k)
         trace = run_episode(env, expert, spec.seed + k, options, episode=k)
         if env.n_steps == 0:  # the expert gave up before moving: store one stop step

@@ -123,8 +123,9 @@ class ExpertLabeller:
         # A learner causes many re-plans; the labeller never gives up on an episode.
         self.config = replace(config or ExpertConfig(), max_replans=1_000_000)
         self.cost = LabelCost()
-        planner = planner or execution_planner("relopush", self.config)
         self.source = _AnchoredSource(env)
+        planner = planner or execution_planner("relopush", self.config,
+                                               self.source.goal_tolerance)
         self.controller = ExpertController(self.source, _CountingPlanner(planner, self.cost),
                                            self.config)
         self.off_path, self.off_heading = off_path, off_heading

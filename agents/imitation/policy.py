@@ -27,7 +27,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.collect import instance_options
 from agents.evaluation import EpisodeMetrics, run_episode
-from agents.expert.config import ExecutionStats
+from agents.expert.config import ExecutionStats, ExpertConfig
 
 __all__ = ["LearnedEval", "LearnedPolicy", "evaluate_learned", "load_policy", "save_policy"]
 
@@ -83,7 +83,9 @@ class LearnedPolicy:
     """An SB3 model or policy with the expert's attributes that the harness reads.
 
     A learned policy never gives up and has no plan: ``failed`` and ``finished`` stay false,
-    and its :class:`ExecutionStats` stay zero (no planning, no re-plans).
+    its :class:`ExecutionStats` stay zero (no planning, no re-plans), and ``config`` is the
+    default :class:`ExpertConfig` (the harness reads its settle time, used only once a policy
+    is finished).
     """
 
     failed = False
@@ -92,6 +94,7 @@ class LearnedPolicy:
     def __init__(self, model: Any) -> None:
         self.model = model
         self.stats = ExecutionStats()
+        self.config = ExpertConfig()
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
