@@ -1,0 +1,190 @@
+"""The expert as a labeller of states it did not visit itself (DAgger's oracle).
+
+The ReloPush expert re-plans from any world state (``scenario.with_state``), so it can say
+what it would do wherever the learner drove the car. Planning at every step would cost a
+plan per label; the labeller instead keeps the expert's plan as a cache along the learner's
+trajectory and re-plans only when the plan no longer applies:
+
+* the expert's own closed loop re-plans on a contact loss, drift, a moved bystander or a
+  missed goal (backing off and letting the boxes settle first, as it does when it drives);
+* the labeller starts the same re-plan (back off if a box is at the bumper, let the boxes
+  settle, plan from the true state) when the car is more than ``off_path`` from every pose of
+  the plan or its heading is more than ``off_heading`` off the nearest pose (the tracker's
+  labels would then steer back to a stale path), and ``retry_steps`` labels after a plan
+  failed. Planning straight from a state with a box on the bumper fails, which is why the
+  expert's own back-off is used rather than a bare re-plan.
+
+:class:`LabelCost` counts labels, plan calls and planning time: plans per second and labels
+per plan are the price of a DAgger round (docs/imitation.md).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from agents.expert.config import ExpertConfig
+from agents.expert.controller import ExpertController
+from agents.expert.planning import Planner, execution_planner
+from planners.plan import Plan, PlanFailure
+from relopush_gym.geometry import wrap_to_pi
+from relopush_gym.scenario import Scenario
+from relopush_gym.state import DriveCommand
+from relopush_gym.state_source import EnvStateSource
+
+__all__ = ["ExpertLabeller", "LabelCost"]
+
+
+@dataclass(slots=True)
+class LabelCost:
+    """Counters of what labelling cost.
+
+    Attributes:
+        labels: Actions asked for.
+        plans: Planner calls.
+        plan_time_s: Wall-clock time spent in the planner [s].
+        reanchors: Re-plans started by the labeller (off the plan, or after a failed plan).
+        failed_plans: Planner calls that found no plan.
+    """
+
+    labels: int = 0
+    plans: int = 0
+    plan_time_s: float = 0.0
+    reanchors: int = 0
+    failed_plans: int = 0
+
+    @property
+    def plans_per_second(self) -> float:
+        """Planner throughput [plans/s of planning time]."""
+        return self.plans / self.plan_time_s if self.plan_time_s > 0 else float("nan")
+
+    @property
+    def labels_per_plan(self) -> float:
+        """How many labels one plan served (the cache's hit ratio, roughly)."""
+        return self.labels / self.plans if self.plans else float("nan")
+
+
+class _CountingPlanner:
+    """A planner that counts its calls and their time into a :class:`LabelCost`."""
+
+    def __init__(self, planner: Planner, cost: LabelCost) -> None:
+        self.planner, self.cost = planner, cost
+
+    def plan(self, scenario: Scenario, time_budget_s: float = 10.0) -> Plan | PlanFailure:
+        start = time.perf_counter()
+        result = self.planner.plan(scenario, time_budget_s=time_budget_s)
+        self.cost.plan_time_s += time.perf_counter() - start
+        self.cost.plans += 1
+        self.cost.failed_plans += isinstance(result, PlanFailure)
+        return result
+
+
+class _AnchoredSource(EnvStateSource):
+    """The env as a state source whose scenario can be re-anchored at the current state."""
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self._anchor: Scenario | None = None
+        self._of: Scenario | None = None
+
+    @property
+    def scenario(self) -> Scenario:
+        base = self._base.scenario
+        if self._anchor is None or self._of is not base:
+            return base
+        return self._anchor
+
+    def reanchor(self) -> None:
+        """From now on the scenario is the episode's problem from the current world state."""
+        world = self._base.world_state
+        self._of = self._base.scenario
+        self._anchor = self._of.with_state(world.robot, world.boxes)
+
+
+class ExpertLabeller:
+    """What the expert would do in the env's current state, for any state.
+
+    Args:
+        env: The env the learner drives (possibly wrapped).
+        planner: The expert's planner (default: ReloPush set up for execution).
+        config: Expert settings.
+        off_path: Re-plan when the car is farther than this from the plan [m].
+        off_heading: ... or its heading differs from the nearest plan pose by more [rad].
+        retry_steps: After the expert gave up, wait this many labels before re-planning
+            again (an unsolvable state would otherwise cost a plan per step).
+    """
+
+    def __init__(self, env: Any, planner: Planner | None = None,
+                 config: ExpertConfig | None = None, off_path: float = 0.2,
+                 off_heading: float = 0.6, retry_steps: int = 10) -> None:
+        # A learner causes many re-plans; the labeller never gives up on an episode.
+        self.config = replace(config or ExpertConfig(), max_replans=1_000_000)
+        self.cost = LabelCost()
+        self.source = _AnchoredSource(env)
+        planner = planner or execution_planner("relopush", self.config,
+                                               self.source.goal_tolerance)
+        self.controller = ExpertController(self.source, _CountingPlanner(planner, self.cost),
+                                           self.config)
+        self.off_path, self.off_heading = off_path, off_heading
+        self._plan_id, self._poses = -1, np.zeros((0, 3))
+        self.retry_steps, self._retry_at = retry_steps, 0
+        self._triggered_plan = -1
+
+    def label(self, episode_start: bool = False) -> np.ndarray:
+        """The expert's normalised action ``(2,)`` for the current world state."""
+        if episode_start:
+            self.controller.new_episode()
+            self._retry_at, self._triggered_plan = 0, -1
+        elif self._should_replan():
+            self._replan()
+        self._sync_tracker()
+        self.cost.labels += 1
+        return self.controller.act()
+
+    def _sync_tracker(self) -> None:
+        """Rate-limit the label from the car's actual speed and steering, not the tracker's.
+
+        The tracker limits each command relative to its own previous one; when the learner
+        drove, that is not what the car is doing, and labels would contradict the speed and
+        steering in the observation. (Private access: the tracker has no public hook yet.)
+        """
+        tracker = self.controller._tracker  # noqa: SLF001
+        if tracker is not None:
+            world = self.source.world_state
+            tracker._last = DriveCommand(float(world.speed), float(world.steer))  # noqa: SLF001
+
+    @property
+    def valid(self) -> bool:
+        """Whether the last label came from a plan (not a stop after a planning failure)."""
+        return not self.controller.failed
+
+    def _should_replan(self) -> bool:
+        if self.controller.failed:
+            return self.cost.labels >= self._retry_at
+        # After a re-plan started, wait for its plan (the back-off itself leaves the path).
+        return id(self.controller.plan) != self._triggered_plan and self._off_plan()
+
+    def _replan(self) -> None:
+        """The expert's own re-plan: back off, settle, plan from the current state."""
+        c = self.controller
+        self.cost.reanchors += 1
+        self._retry_at = self.cost.labels + self.retry_steps
+        self._triggered_plan = id(c.plan)
+        c.stats.failure = None
+        c._trigger(self.source.world_state, "labeller")  # noqa: SLF001 (no public hook yet)
+
+    def _off_plan(self) -> bool:
+        plan = self.controller.plan
+        if plan is None:
+            return False
+        if id(plan) != self._plan_id:
+            self._plan_id = id(plan)
+            self._poses = np.concatenate([s.path for s in plan.segments])
+        robot = self.source.world_state.robot
+        d = np.hypot(self._poses[:, 0] - robot[0], self._poses[:, 1] - robot[1])
+        i = int(d.argmin())
+        heading = abs(float(wrap_to_pi(self._poses[i, 2] - robot[2])))
+        return bool(d[i] > self.off_path or heading > self.off_heading)
