@@ -41,8 +41,9 @@ def add_expert_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush eval``."""
-    parser.add_argument("--policy", choices=["expert"], default="expert",
-                        help="policy to evaluate (the ReloPush expert)")
+    parser.add_argument("--policy", default="expert",
+                        help="policy spec: expert, random, ppo:PATH.zip, sac:PATH.zip, "
+                             "tqc:PATH.zip (see agents/policies.py)")
     parser.add_argument("--env", default="ReloPush-m3-v0", help="registered env id")
     parser.add_argument("--episodes", type=int, default=None,
                         help="episodes (default: every instance line, or 10)")
@@ -118,9 +119,15 @@ def format_summary(s: EvalSummary, label: str) -> str:
 
 def main(args: argparse.Namespace) -> int:
     """Run the evaluation, write the JSONL, print the summary."""
+    from agents.policies import PolicySpecError, parse_policy
+
+    try:
+        parse_policy(args.policy)
+    except PolicySpecError as e:
+        raise SystemExit(f"relopush eval: --policy: {e}") from None
     instances = resolve_instances(args.instances)
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
-                    instances=instances, planner=args.planner,
+                    policy=args.policy, instances=instances, planner=args.planner,
                     expert=expert_config(args.time_budget, args.max_replans, args.margin,
                                          args.cruise_speed, not args.open_loop),
                     disturbance=Disturbance() if args.disturb else None)
@@ -137,7 +144,8 @@ def main(args: argparse.Namespace) -> int:
             bar.set_postfix(ok=sum(r.success for r in results))
         os.fsync(f.fileno())
     os.replace(part, args.out)
-    print(format_summary(summarize(results), f"{args.env} ({args.policy}/{args.planner})"))
+    label = f"{args.policy}/{args.planner}" if args.policy == "expert" else args.policy
+    print(format_summary(summarize(results), f"{args.env} ({label})"))
     print(f"machine: {machine()}")
     print(f"wrote {len(results)} episodes to {args.out}")
     return 0

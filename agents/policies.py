@@ -1,0 +1,214 @@
+"""Policy specs: one string names any policy the evaluation harness can run.
+
+``expert`` (the ReloPush planner-as-policy), ``random`` (uniform actions), ``ppo:PATH``,
+``sac:PATH``, ``tqc:PATH`` (SB3 / sb3-contrib zips, with their ``.json`` metadata and
+``.vecnormalize.pkl`` statistics beside them, see :mod:`agents.rl.artifacts`). Other kinds
+register a loader with :func:`register_policy` (e.g. ``bc:`` / ``dagger:`` from
+``agents.imitation``)::
+
+    register_policy("bc", lambda arg: MyLoader(arg))
+
+A loader gives the env kwargs the policy needs (a model trained on the ``ego`` observation
+needs that mode) and builds the policy on the env. Every policy has SB3's ``predict``.
+Normalisation files are pickles: load only files you trust.
+"""
+
+from __future__ import annotations
+
+import pickle
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+__all__ = ["BuildContext", "Policy", "PolicyLoader", "PolicySpecError", "RandomPolicy",
+           "SB3Policy", "parse_policy", "policy_kinds", "register_policy"]
+
+
+class PolicySpecError(ValueError):
+    """A policy spec that names no known kind or a missing file; the message says which."""
+
+
+class Policy(Protocol):
+    """What the harness needs: SB3's ``predict``."""
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The action for ``observation`` (and a recurrent state, unused here)."""
+
+
+@dataclass(frozen=True)
+class BuildContext:
+    """What a loader may use to build a policy for one episode.
+
+    Attributes:
+        seed: The episode's seed (random policies draw from it).
+        planner: Planner name (expert).
+        planner_config: ``PlannerConfig`` or None (expert).
+        expert: ``ExpertConfig`` (expert).
+    """
+
+    seed: int = 0
+    planner: str = "relopush"
+    planner_config: Any = None
+    expert: Any = None
+
+
+class PolicyLoader(Protocol):
+    """A parsed spec: the env kwargs the policy needs, and how to build it on an env."""
+
+    @property
+    def spec(self) -> str:
+        """The spec string it was parsed from."""
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """``gym.make`` kwargs the policy was made for (obs mode ...)."""
+
+    def build(self, env: Any, ctx: BuildContext) -> Policy:
+        """The policy, acting in ``env``."""
+
+
+class RandomPolicy:
+    """Uniform random actions from a seeded generator (a floor for every table)."""
+
+    def __init__(self, action_space: Any, seed: int) -> None:
+        self.space = action_space
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """A uniform action in the action box."""
+        lo, hi = self.space.low, self.space.high
+        return self.rng.uniform(lo, hi).astype(self.space.dtype), None
+
+
+class SB3Policy:
+    """An SB3 model and its saved observation normalisation (frozen)."""
+
+    def __init__(self, model: Any, normalization: Any = None) -> None:
+        self.model, self.normalization = model, normalization
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The model's action for the normalised observation (deterministic by default)."""
+        if self.normalization is not None:
+            observation = self.normalization.normalize_obs(observation)
+        return self.model.predict(observation, state, episode_start, deterministic)
+
+
+@dataclass(frozen=True)
+class _ExpertLoader:
+    spec: str = "expert"
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return {}
+
+    def build(self, env: Any, ctx: BuildContext) -> Policy:
+        from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
+        from planners import make_planner
+
+        cfg = ctx.expert if ctx.expert is not None else ExpertConfig()
+        planner = (execution_planner(ctx.planner, cfg) if ctx.planner_config is None
+                   else make_planner(ctx.planner, ctx.planner_config))
+        return ReloPushExpert(env, planner, cfg)
+
+
+@dataclass(frozen=True)
+class _RandomLoader:
+    spec: str = "random"
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return {}
+
+    def build(self, env: Any, ctx: BuildContext) -> Policy:
+        return RandomPolicy(env.action_space, ctx.seed)
+
+
+@dataclass(frozen=True)
+class _SB3Loader:
+    spec: str
+    algo: str
+    path: Path
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return dict(self.meta.get("env_kwargs", {}))
+
+    def build(self, env: Any, ctx: BuildContext) -> Policy:
+        from agents.rl.algos import algo_class
+        from agents.rl.artifacts import PolicyFiles
+
+        files = PolicyFiles(self.path)
+        model = algo_class(self.algo).load(str(self.path), device="cpu")
+        norm = None
+        if files.normalization.is_file():
+            with open(files.normalization, "rb") as f:
+                norm = pickle.load(f)  # noqa: S301 (the run's own statistics)
+            norm.training = False
+        return SB3Policy(model, norm)
+
+
+def _sb3(algo: str) -> Callable[[str | None], PolicyLoader]:
+    def load(arg: str | None) -> PolicyLoader:
+        from agents.rl.artifacts import PolicyFiles
+
+        if not arg:
+            raise PolicySpecError(f"policy '{algo}:' needs a model path, e.g. "
+                                  f"{algo}:agents/zoo/{algo}_ReloPush-Push1-v0.zip")
+        path = Path(arg)
+        if path.suffix != ".zip":
+            path = path.with_name(path.name + ".zip")
+        if not path.is_file():
+            raise PolicySpecError(f"policy {algo}:{arg}: model file not found: {path}")
+        return _SB3Loader(f"{algo}:{arg}", algo, path, PolicyFiles(path).read_meta())
+    return load
+
+
+def _plain(kind: str, loader: PolicyLoader) -> Callable[[str | None], PolicyLoader]:
+    def load(arg: str | None) -> PolicyLoader:
+        if arg:
+            raise PolicySpecError(f"policy {kind!r} takes no argument, got {kind}:{arg}")
+        return loader
+    return load
+
+
+_KINDS: dict[str, Callable[[str | None], PolicyLoader]] = {
+    "expert": _plain("expert", _ExpertLoader()),
+    "random": _plain("random", _RandomLoader()),
+    "ppo": _sb3("ppo"), "sac": _sb3("sac"), "tqc": _sb3("tqc"),
+}
+
+
+def register_policy(kind: str, loader: Callable[[str | None], PolicyLoader]) -> None:
+    """Make ``kind`` or ``kind:ARG`` specs build through ``loader(ARG or None)``.
+
+    Raises:
+        ValueError: ``kind`` is already registered or is not a plain word.
+    """
+    if not kind.isidentifier() or kind in _KINDS:
+        raise ValueError(f"cannot register policy kind {kind!r} (taken or not a word)")
+    _KINDS[kind] = loader
+
+
+def policy_kinds() -> tuple[str, ...]:
+    """The registered kinds."""
+    return tuple(_KINDS)
+
+
+def parse_policy(spec: str) -> PolicyLoader:
+    """The loader of ``spec`` (``expert``, ``random``, ``ppo:PATH`` ...).
+
+    Raises:
+        PolicySpecError: Unknown kind, missing argument or missing file.
+    """
+    kind, _, arg = spec.partition(":")
+    if kind not in _KINDS:
+        raise PolicySpecError(f"unknown policy {spec!r}: kinds are {', '.join(_KINDS)} "
+                              f"(e.g. expert, random, ppo:PATH.zip)")
+    return _KINDS[kind](arg or None)

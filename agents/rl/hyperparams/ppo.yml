@@ -1,0 +1,47 @@
+# PPO hyperparameters in rl-baselines3-zoo format, keyed by env id (read by agents.rl and by
+# rl_zoo3). gamma must match the env's `discount` kwarg (0.99), which the shaping assumes.
+# Budgets are what docs/rl.md reports; `relopush train --timesteps` overrides them.
+default: &ppo-defaults
+  policy: MlpPolicy
+  n_timesteps: !!float 1e6
+  n_envs: 8
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-0.5)"
+
+ReloPush-Reach-v0:
+  <<: *ppo-defaults
+  n_timesteps: !!float 5e5
+  env_kwargs: {obs_mode: ego}
+
+ReloPush-Push1-v0:
+  <<: *ppo-defaults
+  n_timesteps: !!float 3e6
+  env_kwargs: {obs_mode: ego}
+
+ReloPush-Push2-v0:
+  <<: *ppo-defaults
+  n_timesteps: !!float 3e6
+  env_kwargs: {obs_mode: ego}
+
+ReloPush-m2-v0:
+  <<: *ppo-defaults
+  n_timesteps: !!float 3e6
+  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+
+ReloPush-m3-v0:
+  <<: *ppo-defaults
+  n_timesteps: !!float 3e6
+  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+
+# Until the Push ids exist: one random box in the full room (state observation).
+ReloPush-Random-v0:
+  <<: *ppo-defaults
+  env_kwargs: {n_boxes: 1, max_episode_steps: 600}

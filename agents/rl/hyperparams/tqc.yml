@@ -1,0 +1,41 @@
+# TQC (sb3-contrib) hyperparameters in rl-baselines3-zoo format, keyed by env id (read by agents.rl and by
+# rl_zoo3). `relopush train --her` switches to HerReplayBuffer and the goal-dict observation
+# (ego -> ego_goal). gamma matches the env's `discount` kwarg (0.99).
+default: &tqc-defaults
+  policy: MlpPolicy
+  n_timesteps: !!float 3e5
+  n_envs: 1
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  learning_rate: !!float 3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs: "dict(net_arch=[256, 256], n_critics=2)"
+
+ReloPush-Reach-v0:
+  <<: *tqc-defaults
+  env_kwargs: {obs_mode: ego}
+
+ReloPush-Push1-v0:
+  <<: *tqc-defaults
+  env_kwargs: {obs_mode: ego}
+
+ReloPush-Push2-v0:
+  <<: *tqc-defaults
+  env_kwargs: {obs_mode: ego}
+
+ReloPush-m2-v0:
+  <<: *tqc-defaults
+  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+
+ReloPush-m3-v0:
+  <<: *tqc-defaults
+  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+
+ReloPush-Random-v0:
+  <<: *tqc-defaults
+  env_kwargs: {n_boxes: 1, max_episode_steps: 600}
