@@ -141,9 +141,14 @@ class _SB3Loader:
         return dict(self.meta.get("env_kwargs", {}))
 
     def build(self, env: Any, ctx: BuildContext) -> Policy:
+        import torch
+
         from agents.rl.algos import algo_class
         from agents.rl.artifacts import PolicyFiles
 
+        # One thread: a single observation's forward pass is ~10x slower with several
+        # threads on a loaded 2-core machine (docs/rl.md).
+        torch.set_num_threads(1)
         files = PolicyFiles(self.path)
         model = algo_class(self.algo).load(str(self.path), device="cpu")
         norm = None

@@ -50,6 +50,9 @@ class CheckpointCallback(BaseCallback):
         self.meta, self.replay_buffer = meta, replay_buffer
         self._last = 0
 
+    def _on_training_start(self) -> None:
+        self._last = self.num_timesteps  # a resumed run counts from its checkpoint
+
     def _on_step(self) -> bool:
         if self.num_timesteps - self._last >= self.every:
             self.save()

@@ -1,0 +1,167 @@
+"""Reading runs back for ``relopush compare``: evaluation rows per scenario and learning curves.
+
+A source is a training run directory (``run.json``, ``learning.jsonl``, ``eval.jsonl``;
+see :mod:`agents.rl.artifacts`) or a JSONL file of evaluation records (e.g. the expert's,
+from ``relopush eval``). Records are grouped by env id and method; each source counts as
+one seed of its method, and headline figures are mean +- std over seeds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Curve", "MethodRow", "Source", "load_source", "method_rows"]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A learning curve: evaluation success rate against env steps and wall-clock [s]."""
+
+    timesteps: tuple[int, ...]
+    wall_s: tuple[float, ...]
+    success: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Source:
+    """One run (or records file).
+
+    Attributes:
+        label: Method name (``ppo``, ``sac+her``, ``expert`` ...).
+        env_id: The scenario (from the run or the records).
+        records: Evaluation records (:meth:`agents.evaluation.EpisodeMetrics.to_json`).
+        curve: The learning curve, or None (no training).
+        timesteps: Training env steps (0 without training).
+        wall_s: Training wall-clock [s].
+        path: Where it was read from.
+    """
+
+    label: str
+    env_id: str
+    records: tuple[dict[str, Any], ...]
+    curve: Curve | None
+    timesteps: int
+    wall_s: float
+    path: str
+
+
+def _jsonl(path: Path) -> list[dict[str, Any]]:
+    if not path.is_file():
+        return []
+    with open(path, encoding="utf-8") as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def _label_of_policy(spec: str) -> str:
+    return spec.split(":", 1)[0]
+
+
+def _run_source(path: Path) -> Source:
+    run = json.loads((path / "run.json").read_text(encoding="utf-8"))["config"]
+    label = run["algo"] + ("+her" if run.get("her") else "")
+    rows = _jsonl(path / "learning.jsonl")
+    curve = Curve(tuple(int(r["timesteps"]) for r in rows), tuple(float(r["wall_s"]) for r in rows),
+                  tuple(float(r["success_rate"]) for r in rows)) if rows else None
+    state_path = path / "checkpoints" / "latest.state.json"
+    state = json.loads(state_path.read_text(encoding="utf-8")) if state_path.is_file() else {}
+    return Source(label, str(run["env_id"]), tuple(_jsonl(path / "eval.jsonl")), curve,
+                  int(state.get("num_timesteps", 0)), float(state.get("wall_s", 0.0)), str(path))
+
+
+def load_source(path: str | Path) -> Source:
+    """Read a run directory or a records JSONL file.
+
+    Raises:
+        ValueError: Neither a run directory nor a non-empty JSONL file, or records of
+            several env ids or policies in one file.
+    """
+    p = Path(path)
+    if p.is_dir():
+        if not (p / "run.json").is_file():
+            raise ValueError(f"{p}: a directory without run.json is not a run")
+        return _run_source(p)
+    records = _jsonl(p)
+    if not records:
+        raise ValueError(f"{p}: no run directory and no evaluation records")
+    envs = {r.get("env_id", "") for r in records}
+    policies = {_label_of_policy(r.get("policy", "expert")) for r in records}
+    if len(envs) != 1 or len(policies) != 1:
+        raise ValueError(f"{p}: mixes env ids {sorted(envs)} or policies {sorted(policies)}")
+    return Source(policies.pop(), envs.pop(), tuple(records), None, 0, 0.0, str(p))
+
+
+@dataclass(frozen=True)
+class MethodRow:
+    """One method on one scenario (means over seeds, each seed's mean over its episodes).
+
+    Attributes:
+        env_id: Scenario.
+        label: Method.
+        n_seeds: Sources with evaluation records.
+        n_episodes: Episodes over all seeds.
+        success: (mean, std) success rate over seeds.
+        time_to_solve_s: (mean, std) simulated time of successful episodes [s].
+        contact_losses: (mean, std) harness-measured contact releases per episode.
+        episode_return: (mean, std) return per episode.
+        final_box_error_m: (mean, std) largest final box position error per episode [m].
+        train_steps: Mean training env steps per seed.
+        train_wall_s: Mean training wall-clock per seed [s].
+    """
+
+    env_id: str
+    label: str
+    n_seeds: int
+    n_episodes: int
+    success: tuple[float, float]
+    time_to_solve_s: tuple[float, float]
+    contact_losses: tuple[float, float]
+    episode_return: tuple[float, float]
+    final_box_error_m: tuple[float, float]
+    train_steps: float
+    train_wall_s: float
+
+
+def _seed_means(sources: list[Source], value: Any, only_success: bool = False
+                ) -> tuple[float, float]:
+    means = []
+    for s in sources:
+        vals = [value(r) for r in s.records if r["success"] or not only_success]
+        vals = [v for v in vals if v is not None and not math.isnan(v)]
+        if vals:
+            means.append(float(np.mean(vals)))
+    if not means:
+        return (math.nan, math.nan)
+    return (float(np.mean(means)), float(np.std(means)))
+
+
+def _max_error(r: dict[str, Any]) -> float:
+    errs = r.get("final_position_errors_m") or []
+    return float(max(errs)) if errs else math.nan
+
+
+def method_rows(sources: list[Source]) -> list[MethodRow]:
+    """One row per (env id, method) with evaluation records, sorted by env id then label."""
+    groups: dict[tuple[str, str], list[Source]] = defaultdict(list)
+    for s in sources:
+        if s.records:
+            groups[(s.env_id, s.label)].append(s)
+    rows = []
+    for (env_id, label), group in sorted(groups.items()):
+        rows.append(MethodRow(
+            env_id, label, len(group), sum(len(s.records) for s in group),
+            _seed_means(group, lambda r: float(r["success"])),
+            _seed_means(group, lambda r: float(r["execution_time_s"]), only_success=True),
+            _seed_means(group, lambda r: float(r.get("n_contact_releases",
+                                                     r["n_contact_losses"]))),
+            _seed_means(group, lambda r: r.get("episode_return")),
+            _seed_means(group, _max_error),
+            float(np.mean([s.timesteps for s in group])),
+            float(np.mean([s.wall_s for s in group]))))
+    return rows
