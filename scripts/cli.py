@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("bench_cmd", "benchmark planners on instance files (Tables I and II)"),
     "eval": ("eval_cmd", "evaluate a policy in the env over many episodes (Table III)"),
     "env-bench": ("env_bench_cmd", "measure env control steps/s and render frames/s"),
+    "rl-bench": ("rl_bench_cmd", "measure RL throughput: VecEnv kinds, torch threads, env share"),
     "compare": ("compare_cmd", "tables and learning curves of runs against the expert"),
     "train": ("train_cmd", "train PPO/SAC/TQC (+HER) with zoo hyperparameters, checkpoints"),
 }

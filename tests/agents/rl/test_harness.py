@@ -8,8 +8,8 @@ import pytest
 
 from agents.evaluation import REQUIRED_FIELDS, EvalSpec, episode_record, evaluate
 from agents.policies import PolicySpecError, parse_policy, policy_kinds, register_policy
-from agents.summary import summarize
 from agents.rl.train import train
+from agents.summary import summarize
 
 ENV_KW = (("n_boxes", 1), ("max_episode_steps", 30))
 
