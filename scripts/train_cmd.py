@@ -46,6 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--out", type=Path, default=None, help="run directory")
+    parser.add_argument("--curriculum", default=None,
+                        help="'default' (Reach -> Push1 -> Push2 -> m2 -> m3) or a JSON stage "
+                             "file; --env names the hyperparameter entry; see docs/rl.md")
     parser.add_argument("--resume", type=Path, default=None,
                         help="continue the run in this directory (other arguments but "
                              "--timesteps are taken from its run.json)")
@@ -97,6 +100,23 @@ def _config(args: argparse.Namespace) -> Any:
     return cfg
 
 
+def _curriculum(args: argparse.Namespace) -> int:
+    from agents.rl.curriculum import DEFAULT_STAGES, load_stages, train_curriculum
+
+    if args.curriculum == "default":
+        stages, threshold, window = DEFAULT_STAGES, 0.8, 100
+    else:
+        stages, threshold, window = load_stages(args.curriculum)
+    for stage in stages:
+        _check_env(stage.env_id, stage.env_kwargs)
+    cfg = _config(args)
+    report = train_curriculum(cfg, stages, threshold, window)
+    for r in report["results"]:
+        print(f"stage {r['stage']} {r['env_id']}: steps {r['start']}..{r['end']}, "
+              f"{'promoted' if r['promoted'] else 'not promoted (curriculum stops)'}")
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
     """Validate, train (or resume), print where the policy went."""
     from agents.rl.train import resume, train
@@ -109,6 +129,8 @@ def main(args: argparse.Namespace) -> int:
             if args.timesteps is not None and args.timesteps < 1:
                 return _fail(f"--timesteps must be >= 1, got {args.timesteps}")
             result = resume(args.resume, args.timesteps)
+        elif args.curriculum is not None:
+            return _curriculum(args)
         else:
             cfg = _config(args)
             result = train(cfg)

@@ -6,6 +6,7 @@ SubprocVecEnv for this env, so it is the default.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,18 +34,23 @@ class EnvFactory:
         env_kwargs: ``gym.make`` keyword arguments (JSON-able).
         seed: Seed of the env's action space (the VecEnv seeds the first reset).
         monitor_file: Monitor CSV path prefix, or None for no file.
+        wrapper: Picklable callable applied to the env before the Monitor (curricula pad
+            observations with it), or None.
     """
 
     env_id: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     seed: int = 0
     monitor_file: str | None = None
+    wrapper: Callable[[gym.Env], gym.Env] | None = None
 
     def __call__(self) -> gym.Env:
         """A new env in a ``Monitor`` that records ``is_success`` per episode."""
         import relopush_gym  # noqa: F401  (registers the ids in subprocess workers)
 
         env = gym.make(self.env_id, **self.env_kwargs)
+        if self.wrapper is not None:
+            env = self.wrapper(env)
         env = Monitor(env, self.monitor_file, info_keywords=("is_success",))
         env.action_space.seed(self.seed)
         return env
@@ -52,7 +58,8 @@ class EnvFactory:
 
 def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any] | None = None,
                  vec: str = "dummy", monitor_dir: Path | None = None,
-                 normalize: dict[str, Any] | None = None) -> VecEnv:
+                 normalize: dict[str, Any] | None = None,
+                 wrapper: Callable[[gym.Env], gym.Env] | None = None) -> VecEnv:
     """``n_envs`` envs; env i starts from seed ``seed + i``.
 
     Args:
@@ -63,6 +70,7 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]
         vec: ``"dummy"`` (one process) or ``"subproc"`` (one process per env).
         monitor_dir: Directory for Monitor CSVs (``<i>.monitor.csv``), or None.
         normalize: ``VecNormalize`` keyword arguments, or None for none.
+        wrapper: Applied to every env before its Monitor (see :class:`EnvFactory`).
 
     Raises:
         ValueError: Unknown ``vec`` or ``n_envs < 1``.
@@ -74,7 +82,7 @@ def make_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]
     if monitor_dir is not None:
         monitor_dir.mkdir(parents=True, exist_ok=True)
     fns = [EnvFactory(env_id, dict(env_kwargs or {}), seed + i,
-                      None if monitor_dir is None else str(monitor_dir / str(i)))
+                      None if monitor_dir is None else str(monitor_dir / str(i)), wrapper)
            for i in range(n_envs)]
     venv: VecEnv = DummyVecEnv(fns) if vec == "dummy" else SubprocVecEnv(fns)  # type: ignore[arg-type]
     venv.seed(seed)  # env i's first reset uses seed + i; later resets continue its generator
