@@ -120,8 +120,10 @@ def _layouts(stages: tuple[Stage, ...]) -> list[tuple[int, int]]:
 
 
 def load_stages(path: str | Path) -> tuple[tuple[Stage, ...], float, int]:
-    """Stages, threshold and window from a JSON file ``{"stages": [{"env_id", "max_timesteps",
-    "env_kwargs"}], "threshold": 0.8, "window": 100}``.
+    """Stages, threshold and window from a JSON file.
+
+    Format: ``{"stages": [{"env_id", "max_timesteps", "env_kwargs"}], "threshold": 0.8,
+    "window": 100}``.
 
     Raises:
         ValueError: Unreadable file or a stage without ``env_id``/``max_timesteps``.
