@@ -134,10 +134,15 @@ def _json_hp(hp: Hyperparams) -> dict[str, Any]:
 
 
 def _envs(cfg: TrainConfig, hp: Hyperparams, run: Path, seed: int,
-          norm_path: Path | None) -> tuple[VecEnv, VecEnv]:
+          norm_path: Path | None, session: str = "") -> tuple[VecEnv, VecEnv]:
+    """Training and evaluation envs.
+
+    Monitor CSVs of a resumed session go to their own ``monitor/<session>/`` (a Monitor
+    truncates its file).
+    """
     norm = None if norm_path is not None else hp.normalize
     train_env = make_vec_env(cfg.env_id, hp.n_envs, seed, hp.env_kwargs, cfg.vec,
-                             run / "monitor", norm)
+                             run / "monitor" / session if session else run / "monitor", norm)
     eval_env = make_vec_env(cfg.env_id, 1, cfg.seed + EVAL_SEED_OFFSET, hp.env_kwargs)
     if norm_path is not None:
         train_env = load_normalization(norm_path, train_env, training=True)
@@ -231,7 +236,8 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
     hp = resolve(cfg)
     _setup(cfg)
     norm = ckpt.normalization if ckpt.normalization.is_file() else None
-    train_env, eval_env = _envs(cfg, hp, run, cfg.seed + int(state["num_timesteps"]), norm)
+    steps = int(state["num_timesteps"])
+    train_env, eval_env = _envs(cfg, hp, run, cfg.seed + steps, norm, f"resume_{steps}")
     model = algo_class(cfg.algo).load(str(ckpt.model), env=train_env, device="cpu",
                                       tensorboard_log=str(run / "tb"))
     if ckpt.replay_buffer.is_file() and hasattr(model, "load_replay_buffer"):

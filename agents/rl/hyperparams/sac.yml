@@ -20,8 +20,14 @@ ReloPush-Reach-v0:
   <<: *sac-defaults
   env_kwargs: {obs_mode: ego}
 
+# 4 envs, one gradient step per vector step (4 env steps): on the shared 2-core machine
+# the gradient steps, not the env, bound SAC's wall-clock (docs/rl.md).
 ReloPush-Push1-v0:
   <<: *sac-defaults
+  n_envs: 4
+  learning_starts: 10000
+  learning_rate: !!float 7.3e-4
+  tau: 0.02
   env_kwargs: {obs_mode: ego}
 
 ReloPush-Push2-v0:
