@@ -17,13 +17,14 @@ def test_dummy_and_subproc_envs_see_the_same_episodes() -> None:
         a, b = dummy.reset(), sub.reset()
         assert np.array_equal(a, b) and not np.array_equal(a[0], a[1])  # env i: seed 3 + i
         act = np.full((2, 2), 0.5, dtype=np.float32)
+        ends = []
         for _ in range(6):  # through an episode end (5 steps) and the automatic reset
             oa, ra, da, ia = dummy.step(act)
             ob, rb, db, ib = sub.step(act)
             # Dummy buffers rewards as float32, Subproc stacks the env's float64 rewards
             assert np.array_equal(oa, ob) and np.array_equal(ra, rb.astype(np.float32))
             assert np.array_equal(da, db)
-        ends = [i for i in ia if "episode" in i]
+            ends += [i for i in ia if "episode" in i]
         assert ends and all(isinstance(i["is_success"], bool | np.bool_) for i in ends)
     finally:
         dummy.close()
