@@ -27,7 +27,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from agents.rl.artifacts import write_json
 from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
-from agents.rl.train import TrainConfig, _learn, _setup, build_model, resolve
+from agents.rl.train import TrainConfig, _json_hp, _learn, _setup, build_model, resolve
 
 __all__ = ["DEFAULT_STAGES", "PadItems", "Stage", "item_layout", "load_stages", "promote",
            "train_curriculum"]
@@ -152,6 +152,9 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
     run = Path(cfg.out)
     run.mkdir(parents=True, exist_ok=True)
     hp = resolve(cfg)
+    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp),
+                                  "curriculum": {"stages": [asdict(s) for s in stages],
+                                                 "threshold": threshold, "window": window}})
     layouts = _layouts(stages)
     max_items = max(n for n, _ in layouts)
     width = max(w for _, w in layouts)

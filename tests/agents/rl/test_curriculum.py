@@ -48,6 +48,8 @@ def test_two_stage_curriculum_promotes_and_trains_one_model(tmp_path, tiny_cfg) 
     saved = json.loads((tmp_path / "cur" / "curriculum.json").read_text())
     assert saved["results"] == report["results"]
     assert (tmp_path / "cur" / "model.zip").is_file()
+    run = json.loads((tmp_path / "cur" / "run.json").read_text())
+    assert run["curriculum"]["window"] == 4 and len(run["curriculum"]["stages"]) == 2
 
 
 def test_a_stage_that_is_not_passed_stops_the_curriculum(tmp_path, tiny_cfg) -> None:
