@@ -101,8 +101,9 @@ def _config(args: argparse.Namespace) -> Any:
 
 
 def _curriculum(args: argparse.Namespace) -> int:
-    from agents.rl.curriculum import DEFAULT_STAGES, load_stages, train_curriculum
+    from agents.rl.curriculum import DEFAULT_STAGES, Stage, load_stages, train_curriculum
 
+    stages: tuple[Stage, ...]
     if args.curriculum == "default":
         stages, threshold, window = DEFAULT_STAGES, 0.8, 100
     else:
