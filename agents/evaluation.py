@@ -143,7 +143,9 @@ class _Accumulator:
 
     def _contacts(self, info: dict[str, Any]) -> None:
         touch = np.asarray(info.get("bumper_contacts", ()), dtype=bool)
-        at_goal = np.asarray(info.get("boxes_at_goal", np.zeros_like(touch)), dtype=bool)
+        # a box let go within tolerance is delivered, not lost (whether or not it has settled)
+        at_goal = np.asarray(info.get("boxes_in_tolerance", info.get(
+            "boxes_at_goal", np.zeros_like(touch))), dtype=bool)
         if self.on_bumper is None or self.on_bumper.shape != touch.shape:
             self.on_bumper = np.zeros(touch.shape, dtype=np.int64)
         released = (~touch) & (self.on_bumper >= PUSH_STEPS) & ~at_goal
