@@ -114,7 +114,7 @@ def _page(args: argparse.Namespace, sources: list[Source]) -> str:
 def main(args: argparse.Namespace) -> int:
     """Read every source, write the page and its figures."""
     try:
-        sources = [load_source(p) for p in args.runs]
+        sources = [s for p in args.runs for s in load_source(p)]
     except (ValueError, OSError, KeyError) as e:
         print(f"relopush compare: {e}", file=sys.stderr)
         return 2

@@ -63,20 +63,39 @@ def _label_of_policy(spec: str) -> str:
     return spec.split(":", 1)[0]
 
 
-def _run_source(path: Path) -> Source:
-    run = json.loads((path / "run.json").read_text(encoding="utf-8"))["config"]
-    label = run["algo"] + ("+her" if run.get("her") else "")
+def _curve(rows: list[dict[str, Any]]) -> Curve | None:
+    if not rows:
+        return None
+    return Curve(tuple(int(r["timesteps"]) for r in rows),
+                 tuple(float(r["wall_s"]) for r in rows),
+                 tuple(float(r["success_rate"]) for r in rows))
+
+
+def _run_sources(path: Path) -> list[Source]:
+    """One source per env id of the run (a curriculum has one per stage's env)."""
+    meta = json.loads((path / "run.json").read_text(encoding="utf-8"))
+    run = meta["config"]
+    label = run["algo"] + ("+her" if run.get("her") else "") + (
+        "+curriculum" if "curriculum" in meta else "")
     rows = _jsonl(path / "learning.jsonl")
-    curve = Curve(tuple(int(r["timesteps"]) for r in rows), tuple(float(r["wall_s"]) for r in rows),
-                  tuple(float(r["success_rate"]) for r in rows)) if rows else None
+    records = _jsonl(path / "eval.jsonl")
     state_path = path / "checkpoints" / "latest.state.json"
     state = json.loads(state_path.read_text(encoding="utf-8")) if state_path.is_file() else {}
-    return Source(label, str(run["env_id"]), tuple(_jsonl(path / "eval.jsonl")), curve,
-                  int(state.get("num_timesteps", 0)), float(state.get("wall_s", 0.0)), str(path))
+    envs = dict.fromkeys([str(run["env_id"])] + [str(r.get("env_id") or run["env_id"])
+                                                 for r in rows + records])
+    return [Source(label, env_id,
+                   tuple(r for r in records if (r.get("env_id") or run["env_id"]) == env_id),
+                   _curve([r for r in rows if (r.get("env_id") or run["env_id"]) == env_id]),
+                   int(state.get("num_timesteps", 0)), float(state.get("wall_s", 0.0)),
+                   str(path))
+            for env_id in envs]
 
 
-def load_source(path: str | Path) -> Source:
+def load_source(path: str | Path) -> list[Source]:
     """Read a run directory or a records JSONL file.
+
+    A run gives one source per env id it trained or was evaluated on (a curriculum: one per
+    stage's env); a records file gives one.
 
     Raises:
         ValueError: Neither a run directory nor a non-empty JSONL file, or records of
@@ -86,7 +105,7 @@ def load_source(path: str | Path) -> Source:
     if p.is_dir():
         if not (p / "run.json").is_file():
             raise ValueError(f"{p}: a directory without run.json is not a run")
-        return _run_source(p)
+        return _run_sources(p)
     records = _jsonl(p)
     if not records:
         raise ValueError(f"{p}: no run directory and no evaluation records")
@@ -94,7 +113,7 @@ def load_source(path: str | Path) -> Source:
     policies = {_label_of_policy(r.get("policy", "expert")) for r in records}
     if len(envs) != 1 or len(policies) != 1:
         raise ValueError(f"{p}: mixes env ids {sorted(envs)} or policies {sorted(policies)}")
-    return Source(policies.pop(), envs.pop(), tuple(records), None, 0, 0.0, str(p))
+    return [Source(policies.pop(), envs.pop(), tuple(records), None, 0, 0.0, str(p))]
 
 
 @dataclass(frozen=True)
