@@ -1,6 +1,9 @@
 # PPO hyperparameters in rl-baselines3-zoo format, keyed by env id (read by agents.rl and by
-# rl_zoo3). gamma must match the env's `discount` kwarg (0.99), which the shaping assumes.
-# Budgets are what docs/rl.md reports; `relopush train --timesteps` overrides them.
+# rl_zoo3). Budgets are what docs/rl.md reports; `relopush train --timesteps` overrides them.
+# env discount 1.0: the env's shaping is then Phi(s') - Phi(s), which for the learner's
+# gamma 0.99 is the policy-invariant shaping plus a per-step penalty (1 - gamma) |Phi|, a
+# dense pull towards the goal (the invariant shaping alone gave PPO no lasting drive:
+# 350k Push1 steps without touching the box; docs/rl.md).
 default: &ppo-defaults
   policy: MlpPolicy
   n_timesteps: !!float 1e6
@@ -19,27 +22,27 @@ default: &ppo-defaults
 ReloPush-Reach-v0:
   <<: *ppo-defaults
   n_timesteps: !!float 5e5
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-Push1-v0:
   <<: *ppo-defaults
   n_timesteps: !!float 3e6
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-Push2-v0:
   <<: *ppo-defaults
   n_timesteps: !!float 3e6
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-m2-v0:
   <<: *ppo-defaults
   n_timesteps: !!float 3e6
-  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
 
 ReloPush-m3-v0:
   <<: *ppo-defaults
   n_timesteps: !!float 3e6
-  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
 
 # Until the Push ids exist: one random box in the full room (state observation).
 ReloPush-Random-v0:

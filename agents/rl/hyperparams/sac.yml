@@ -1,6 +1,10 @@
 # SAC hyperparameters in rl-baselines3-zoo format, keyed by env id (read by agents.rl and by
 # rl_zoo3). `relopush train --her` switches to HerReplayBuffer and the goal-dict observation
-# (ego -> ego_goal). gamma matches the env's `discount` kwarg (0.99).
+# (ego -> ego_goal).
+# env discount 1.0: the env's shaping is then Phi(s') - Phi(s), which for the learner's
+# gamma 0.99 is the policy-invariant shaping plus a per-step penalty (1 - gamma) |Phi|, a
+# dense pull towards the goal (the invariant shaping alone gave PPO no lasting drive:
+# 350k Push1 steps without touching the box; docs/rl.md).
 default: &sac-defaults
   policy: MlpPolicy
   n_timesteps: !!float 3e5
@@ -18,7 +22,7 @@ default: &sac-defaults
 
 ReloPush-Reach-v0:
   <<: *sac-defaults
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 # 4 envs, one gradient step per vector step (4 env steps): on the shared 2-core machine
 # the gradient steps, not the env, bound SAC's wall-clock (docs/rl.md).
@@ -28,19 +32,19 @@ ReloPush-Push1-v0:
   learning_starts: 10000
   learning_rate: !!float 7.3e-4
   tau: 0.02
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-Push2-v0:
   <<: *sac-defaults
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-m2-v0:
   <<: *sac-defaults
-  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
 
 ReloPush-m3-v0:
   <<: *sac-defaults
-  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
 
 ReloPush-Random-v0:
   <<: *sac-defaults

@@ -1,6 +1,11 @@
-# TQC (sb3-contrib) hyperparameters in rl-baselines3-zoo format, keyed by env id (read by agents.rl and by
+# TQC (sb3-contrib) hyperparameters in rl-baselines3-zoo format, keyed by env id (read by
+# agents.rl and by
 # rl_zoo3). `relopush train --her` switches to HerReplayBuffer and the goal-dict observation
-# (ego -> ego_goal). gamma matches the env's `discount` kwarg (0.99).
+# (ego -> ego_goal).
+# env discount 1.0: the env's shaping is then Phi(s') - Phi(s), which for the learner's
+# gamma 0.99 is the policy-invariant shaping plus a per-step penalty (1 - gamma) |Phi|, a
+# dense pull towards the goal (the invariant shaping alone gave PPO no lasting drive:
+# 350k Push1 steps without touching the box; docs/rl.md).
 default: &tqc-defaults
   policy: MlpPolicy
   n_timesteps: !!float 3e5
@@ -18,23 +23,23 @@ default: &tqc-defaults
 
 ReloPush-Reach-v0:
   <<: *tqc-defaults
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-Push1-v0:
   <<: *tqc-defaults
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-Push2-v0:
   <<: *tqc-defaults
-  env_kwargs: {obs_mode: ego}
+  env_kwargs: {obs_mode: ego, discount: 1.0}
 
 ReloPush-m2-v0:
   <<: *tqc-defaults
-  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
 
 ReloPush-m3-v0:
   <<: *tqc-defaults
-  env_kwargs: {obs_mode: ego, max_episode_steps: 3000}
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
 
 ReloPush-Random-v0:
   <<: *tqc-defaults

@@ -24,7 +24,9 @@ def test_every_entry_loads_with_constructor_arguments_only(algo) -> None:
         hp = load_hyperparams(algo, env_id)
         assert hp.n_envs >= 1 and hp.n_timesteps > 0
         assert set(hp.algo_kwargs) <= params, env_id
-        assert hp.algo_kwargs.get("gamma", 0.99) == 0.99  # the env's shaping assumes 0.99
+        # the env's shaping is gamma * Phi' - Phi with its `discount`: either the learner's
+        # gamma (policy-invariant) or 1.0 (plus a dense distance penalty; docs/rl.md)
+        assert hp.env_kwargs.get("discount", 0.99) in (hp.algo_kwargs.get("gamma", 0.99), 1.0)
 
 
 @pytest.mark.parametrize("algo", ALGO_NAMES)
