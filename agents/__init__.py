@@ -1,8 +1,9 @@
 """agents: everything that acts or learns in the push world.
 
-Owns the ReloPush expert (``agents.expert``), episode evaluation of any policy against it
-(``evaluation``, ``summary``) and the robustness disturbance (``disturbance``). RL training,
-imitation learning, demonstration datasets and the hardware runner go here too
+Owns the ReloPush expert (``agents.expert``), policy specs (``policies``), episode
+evaluation of any policy against it (``evaluation``, ``summary``), RL training
+(``agents.rl``, shipped models in ``agents/zoo``) and the robustness disturbance
+(``disturbance``). Imitation learning, demonstration datasets and the hardware runner go here too
 (docs/architecture.md). Depends on ``planners`` and ``relopush_gym``, never the reverse.
 """
 
