@@ -45,6 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="env steps between checkpoints")
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--label", default="", help="method name in relopush compare "
+                        "(default: the algo, +her); runs with one label are seeds of one row")
     parser.add_argument("--out", type=Path, default=None, help="run directory")
     parser.add_argument("--curriculum", default=None,
                         help="'default' (Reach -> Push1 -> Push2 -> m2 -> m3) or a JSON stage "
@@ -89,7 +91,7 @@ def _config(args: argparse.Namespace) -> Any:
                       config=args.config, n_envs=args.n_envs, vec=args.vec, env_kwargs=kwargs,
                       eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                       checkpoint_freq=args.checkpoint_freq, threads=args.threads,
-                      progress_bar=not args.no_progress)
+                      progress_bar=not args.no_progress, label=args.label)
     load_hyperparams(cfg.algo, cfg.env_id, cfg.config)
     hp = resolve(cfg)
     import gymnasium as gym

@@ -75,7 +75,7 @@ def _run_sources(path: Path) -> list[Source]:
     """One source per env id of the run (a curriculum has one per stage's env)."""
     meta = json.loads((path / "run.json").read_text(encoding="utf-8"))
     run = meta["config"]
-    label = run["algo"] + ("+her" if run.get("her") else "") + (
+    label = run.get("label") or run["algo"] + ("+her" if run.get("her") else "") + (
         "+curriculum" if "curriculum" in meta else "")
     rows = _jsonl(path / "learning.jsonl")
     records = _jsonl(path / "eval.jsonl")

@@ -56,6 +56,7 @@ class TrainConfig:
         checkpoint_freq: Env steps between checkpoints.
         threads: ``torch.set_num_threads``.
         progress_bar: Show SB3's progress bar.
+        label: Method name for ``relopush compare`` (default: algo, ``+her``).
     """
 
     algo: str
@@ -73,6 +74,7 @@ class TrainConfig:
     checkpoint_freq: int = 50_000
     threads: int = 1
     progress_bar: bool = False
+    label: str = ""
 
     def __post_init__(self) -> None:
         if self.algo not in ALGO_NAMES:
