@@ -96,8 +96,9 @@ def _page(args: argparse.Namespace, sources: list[Source]) -> str:
              "simulated time of successful episodes. Contact losses: the harness's "
              "`n_contact_releases` (a box pushed for >= 0.5 s leaves the bumper away from its "
              "goal), the same definition for every policy. Final box error: the largest box "
-             "position error at the end. Mean +- std over seeds where a method has several.",
-             ""]
+             "position error at the end. Mean +- std over seeds where a method has several. "
+             "Training steps and wall-clock: the run's last checkpoint. How the runs were "
+             "made, their budgets and caveats: docs/rl.md.", ""]
     for env_id in envs:
         lines += [f"## {env_id}", "", HEADER] + [_row(r) for r in by_env.get(env_id, [])] + [""]
         curves = [s for s in sources if s.env_id == env_id and s.curve is not None]
