@@ -129,6 +129,12 @@ class _RandomLoader:
         return RandomPolicy(env.action_space, ctx.seed)
 
 
+#: Loading an off-policy model for acting: a one-transition plain buffer instead of the
+#: trained one (a 300k buffer is allocated on load, and HER's needs an env).
+_NO_BUFFER: dict[str, Any] = {"buffer_size": 1, "replay_buffer_class": None,
+                              "replay_buffer_kwargs": {}}
+
+
 @dataclass(frozen=True)
 class _SB3Loader:
     spec: str
@@ -150,7 +156,9 @@ class _SB3Loader:
         # threads on a loaded 2-core machine (docs/rl.md).
         torch.set_num_threads(1)
         files = PolicyFiles(self.path)
-        model = algo_class(self.algo).load(str(self.path), device="cpu")
+        model = algo_class(self.algo).load(str(self.path), device="cpu",
+                                           custom_objects=_NO_BUFFER if self.algo != "ppo"
+                                           else None)
         norm = None
         if files.normalization.is_file():
             with open(files.normalization, "rb") as f:

@@ -49,16 +49,22 @@ def test_resume_continues_steps_and_replay_buffer(tmp_path, tiny_cfg) -> None:
         train(tiny_cfg("sac", run))
 
 
-def test_save_load_predict_round_trip_gives_identical_actions(tmp_path, tiny_cfg) -> None:
-    from stable_baselines3 import PPO
-
-    result = train(tiny_cfg("ppo", tmp_path / "ppo", timesteps=128))
-    loader = parse_policy(f"ppo:{result.model_path}")
-    env = gym.make("ReloPush-Random-v0", **loader.env_kwargs)
-    policy = loader.build(env, BuildContext())
-    model = PPO.load(str(result.model_path))
+@pytest.mark.parametrize("algo,her", [("ppo", False), ("tqc", True)])
+def test_save_load_predict_round_trip_gives_identical_actions(tmp_path, tiny_cfg, algo,
+                                                              her) -> None:
     import pickle
 
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.rl.algos import algo_class
+
+    result = train(tiny_cfg(algo, tmp_path / algo, her=her, timesteps=128))
+    loader = parse_policy(f"{algo}:{result.model_path}")
+    env = gym.make("ReloPush-Random-v0", **loader.env_kwargs)
+    policy = loader.build(env, BuildContext())
+    # the reference: SB3's own load with an env (HER needs one), the statistics by hand
+    ref_env = DummyVecEnv([lambda: gym.make("ReloPush-Random-v0", **loader.env_kwargs)])
+    model = algo_class(algo).load(str(result.model_path), env=ref_env)
     with open(PolicyFiles(result.model_path).normalization, "rb") as f:
         norm = pickle.load(f)
     obs, _ = env.reset(seed=3)
