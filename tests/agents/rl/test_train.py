@@ -25,7 +25,7 @@ def test_smoke_training_writes_a_loadable_run(tmp_path, tiny_cfg, algo, her) -> 
     assert files.normalization.is_file()
     curve = [json.loads(x) for x in (tmp_path / algo / "learning.jsonl").read_text().split("\n")
              if x]
-    assert [r["timesteps"] for r in curve][:2] == [100, 200] or algo == "ppo"
+    assert [r["timesteps"] for r in curve][:2] == [100, 200]  # every 100 env steps
     assert all(0.0 <= r["success_rate"] <= 1.0 for r in curve)
     assert any((tmp_path / algo / "tb").rglob("events.out.tfevents.*"))
     ckpt = PolicyFiles(tmp_path / algo / "checkpoints" / "latest.zip")
