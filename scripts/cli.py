@@ -33,6 +33,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "hardware-bench": ("hardware_bench_cmd", "watchdog fault-to-zero times on a loopback master"),
     "sweep": ("sweep_cmd", "training sweep: one SB3 run per hyperparameter point and seed"),
     "reproduce": ("reproduce_cmd", "rerun the paper's tables and figures into docs/results.md"),
+    "rl-bench": ("rl_bench_cmd", "measure RL throughput: VecEnv kinds, torch threads, env share"),
+    "compare": ("compare_cmd", "tables and learning curves of runs against the expert"),
+    "train": ("train_cmd", "train PPO/SAC/TQC (+HER) with zoo hyperparameters, checkpoints"),
 }
 EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
 

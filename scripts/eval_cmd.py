@@ -47,8 +47,9 @@ def add_expert_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush eval``."""
-    parser.add_argument("--policy", choices=["expert"], default="expert",
-                        help="policy to evaluate (the ReloPush expert)")
+    parser.add_argument("--policy", type=policy_spec, default="expert",
+                        help="policy spec: expert, random, ppo:PATH.zip, sac:PATH.zip, "
+                             "tqc:PATH.zip (see agents/policies.py)")
     parser.add_argument("--env", type=a.env_id, default="ReloPush-m3-v0",
                         help="registered env id")
     parser.add_argument("--episodes", type=a.count, default=None,
@@ -67,6 +68,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='extra gym.make kwargs as a JSON object, e.g. '
                              '\'{"randomization": "real_robot"}\'')
     a.add_run_arguments(parser)
+
+
+def policy_spec(text: str) -> str:
+    """Parse ``--policy``: a spec that :func:`agents.policies.parse_policy` accepts."""
+    from agents.policies import PolicySpecError, parse_policy
+
+    try:
+        parse_policy(text)
+    except PolicySpecError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return text
 
 
 def env_kwargs(text: str) -> dict[str, Any]:
@@ -166,6 +178,7 @@ def main(args: argparse.Namespace) -> int:
     """Run the evaluation on the runner (JSONL to --out), print the summary."""
     instances = args.instances
     spec = EvalSpec(env_id=args.env, n_episodes=_n_episodes(args, instances), seed=args.seed,
+                    policy=args.policy,
                     instances=None if instances is None else instances.path,
                     planner=args.planner,
                     expert=expert_config(args.time_budget, args.max_replans, args.margin,
@@ -177,7 +190,8 @@ def main(args: argparse.Namespace) -> int:
         run = run_jobs(jobs, args.out, args.backend, args.workers, args.resume, args.force,
                        on_record=bar.update)
     results = [_metrics(r) for r in run.records]
-    print(format_summary(summarize(results), f"{args.env} ({args.policy}/{args.planner})"))
+    label = f"{args.policy}/{args.planner}" if args.policy == "expert" else args.policy
+    print(format_summary(summarize(results), f"{args.env} ({label})"))
     print(format_details(run.records))
     print(f"machine: {machine()}")
     print(f"wrote {len(results)} episodes to {run.out} ({run.n_resumed} resumed)")

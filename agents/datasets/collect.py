@@ -23,8 +23,9 @@ import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.metadata import dataset_metadata, flat_metadata, package_versions
 from agents.datasets.recorder import RecordEpisode
 from agents.datasets.shards import DatasetLayout, ShardWriter, merge_shards
-from agents.evaluation import expert_for_env, run_episode
+from agents.evaluation import run_episode
 from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
+from agents.expert.config import expert_for_env
 from relopush_gym.state_source import EnvStateSource
 
 __all__ = ["CollectSpec", "collect", "collect_episode", "merge"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from agents.expert.tracker import TrackerConfig
 from planners.plan import PlanFailure
@@ -105,8 +106,22 @@ def for_actuation(config: ExpertConfig, latency_steps: int, min_speed: float) ->
     """``config`` told the car's actuation: command latency [steps] and motor deadband [m/s].
 
     On the real car both are measured at bring-up (docs/hardware.md); in simulation
-    :func:`agents.evaluation.expert_for_env` reads them off the env's randomization.
+    :func:`expert_for_env` reads them off the env's randomization.
     """
     tracker = replace(config.tracker, min_speed=float(min_speed))
     return replace(config, tracker=tracker, latency_steps=int(latency_steps))
+
+
+def expert_for_env(config: ExpertConfig, env: Any) -> ExpertConfig:
+    """``config`` told a ReloPush env's actuation model (command latency, motor deadband).
+
+    Under the ``real_robot`` randomization the car applies commands a step late and cannot
+    hold speeds inside the VESC's deadband; the expert is told both, as it would be after
+    measuring them on the real car (docs/hardware.md). Other envs leave ``config`` as it is.
+    """
+    rand = env.unwrapped.config.randomization_settings
+    band = rand.speed_deadband
+    if not rand.action_latency and band is None:
+        return config
+    return for_actuation(config, rand.action_latency, band[2] if band is not None else 0.0)
 

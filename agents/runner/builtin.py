@@ -1,7 +1,7 @@
 """The built-in task kinds: ``plan`` (bench), ``episode`` (eval) and ``echo`` (smoke tests).
 
 ``plan`` wraps :func:`planners.benchmark.plan_job`; ``episode`` wraps the evaluation's
-per-episode function ``agents.evaluation._run_job(spec, k)``, so ``relopush eval`` and the
+per-episode function ``agents.evaluation.run_job(spec, k)``, so ``relopush eval`` and the
 runner measure exactly the same thing.
 """
 
@@ -69,12 +69,12 @@ def episode_jobs(spec: EvalSpec, instances: InstanceRef | None) -> list[Job]:
 
 def episode_task(job: Job) -> dict[str, Any]:
     """Run episode ``job.index`` of the job's ``EvalSpec`` and return its record."""
-    from agents.evaluation import EvalSpec, _run_job
+    from agents.evaluation import EvalSpec, run_job
 
     spec: EvalSpec = job.payload
     if not isinstance(spec, EvalSpec):
         raise ValueError("an episode job carries its EvalSpec as payload")
-    metrics = _run_job(spec, job.index)
+    metrics = run_job(spec, job.index)
     policy = getattr(spec, "policy", None) or "expert"
     return {**metrics.to_json(), "failure_reason": episode_failure(spec, metrics),
             "env_id": spec.env_id, "policy": str(policy), "planner": spec.planner}

@@ -16,8 +16,8 @@ import pytest
 
 import relopush_gym  # noqa: F401
 from agents import ExpertConfig, ReloPushExpert
-from agents.evaluation import expert_for_env, run_episode
-from agents.expert.config import for_actuation
+from agents.evaluation import run_episode
+from agents.expert.config import expert_for_env, for_actuation
 from agents.expert.tracker import PathTracker, TrackerConfig
 from relopush_gym.instances import load_instances, paper_instance_path
 from relopush_gym.randomization import VESC_DEADBAND
