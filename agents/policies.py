@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import pickle
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -195,10 +195,22 @@ def _plain(kind: str, loader: PolicyLoader) -> Callable[[str | None], PolicyLoad
     return load
 
 
+def _imitation(kind: str) -> Callable[[str | None], PolicyLoader]:
+    """``bc:PATH`` / ``dagger:PATH``: a policy from ``relopush imitate``, saved as a PPO zip."""
+    ppo = _sb3("ppo")
+
+    def load(arg: str | None) -> PolicyLoader:
+        loader = ppo(arg)
+        assert isinstance(loader, _SB3Loader)
+        return replace(loader, spec=f"{kind}:{arg}")
+    return load
+
+
 _KINDS: dict[str, Callable[[str | None], PolicyLoader]] = {
     "expert": _plain("expert", _ExpertLoader()),
     "random": _plain("random", _RandomLoader()),
     "ppo": _sb3("ppo"), "sac": _sb3("sac"), "tqc": _sb3("tqc"),
+    "bc": _imitation("bc"), "dagger": _imitation("dagger"),
 }
 
 
