@@ -23,7 +23,8 @@ lint: $(STAMP)
 	$(VENV)/bin/mypy
 
 test: $(STAMP) lint
-	$(PY) -m pytest -q -n 2 --durations=15
+	$(PY) -m pytest -q -n 2 -m "not realtime" --durations=15
+	$(PY) -m pytest -q -m realtime --durations=5
 
 clean:
 	rm -rf $(VENV) out .mypy_cache .ruff_cache .pytest_cache

@@ -17,9 +17,11 @@ import pytest
 
 from relopush_gym.car.ros_msgs import ros_available
 
-pytestmark = pytest.mark.skipif(
+# realtime: these measure wall-clock reactions (watchdog, 50 Hz streams), so `make test` runs
+# them after the parallel suite, alone on the machine, not beside CPU-heavy tests.
+pytestmark = [pytest.mark.realtime, pytest.mark.skipif(
     not ros_available(),
-    reason="rospy/genpy/geometry_msgs not importable: run .ci/install_ros.sh <venv python>")
+    reason="rospy/genpy/geometry_msgs not importable: run .ci/install_ros.sh <venv python>")]
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = Path(__file__).parent / "ros_scripts"
