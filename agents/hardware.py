@@ -263,27 +263,31 @@ def _metrics(policy: Policy, world: WorldState, status: GoalStatus, t0: float,
     )
 
 
-class UnsupportedPolicyError(ValueError):
-    """A ``--policy`` spec this runner cannot build (it names what is supported)."""
-
-
-def make_policy(spec: str, source: StateSource, expert: Any = None, planner: Any = None
-                ) -> Policy:
+def make_policy(spec: str, source: StateSource, expert: Any = None, planner: Any = None,
+                env: Any = None) -> Policy:
     """Build the policy named by ``spec`` to act on ``source``.
 
     Args:
-        spec: ``"expert"`` (the ReloPush expert). Learned policies (``sac:PATH``) need the
-            RL issue's policy-spec parser, which is not there yet.
-        source: What the policy reads (the env's or the car's world).
+        spec: ``"expert"`` (the ReloPush expert, reading ``source``), or any spec of
+            :func:`agents.policies.parse_policy` (``sac:PATH``, ``bc:PATH``, ``random``...),
+            which acts on the observations the runner's :class:`Observer` builds.
+        source: What the expert reads (the env's or the car's world).
         expert: ``ExpertConfig`` (default settings if None).
         planner: Planner for the expert (default: ReloPush with the expert's margin).
+        env: An env made with the policy's ``env_kwargs`` (its spaces and observation mode);
+            needed for every policy but the expert.
 
     Raises:
-        UnsupportedPolicyError: Anything but ``expert``.
+        agents.policies.PolicySpecError: A bad spec or a missing model file.
+        ValueError: A learned policy without ``env``.
     """
-    if spec != "expert":
-        raise UnsupportedPolicyError(f"--policy {spec!r}: only 'expert' is supported so far "
-                                     "(learned policies need the SB3 policy-spec parser)")
     from agents.expert import ExpertConfig, ReloPushExpert
 
-    return ReloPushExpert(planner=planner, config=expert or ExpertConfig(), source=source)
+    if spec == "expert":
+        return ReloPushExpert(planner=planner, config=expert or ExpertConfig(), source=source)
+    from agents.policies import BuildContext, parse_policy
+
+    loader = parse_policy(spec)
+    if env is None:
+        raise ValueError(f"--policy {spec!r} needs the env its observations come from")
+    return loader.build(env, BuildContext())

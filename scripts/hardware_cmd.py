@@ -34,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush hardware``."""
     parser.add_argument("--env", default="ReloPush-m3-v0", help="registered env id")
     add_scenario_arguments(parser)
-    parser.add_argument("--policy", default="expert", help="expert (sac:PATH not yet)")
+    parser.add_argument("--policy", default="expert",
+                        help="expert, or a policy spec: sac:PATH.zip, ppo:..., bc:..., random")
     add_expert_arguments(parser)
     parser.add_argument("--dry-run", action="store_true",
                         help="drive the simulator (SimCar) instead of the ROS car")
@@ -126,14 +127,17 @@ class _Status:
 def _episode(args: argparse.Namespace, scenario: Any) -> Any:
     from agents.expert import execution_planner, expert_config
     from agents.hardware import Observer, make_policy, run_on_car
+    from agents.policies import parse_policy
 
-    env: Any = gym.make(args.env)
+    kwargs = {} if args.policy == "expert" else parse_policy(args.policy).env_kwargs
+    env: Any = gym.make(args.env, **kwargs)  # the policy's observation mode, for the Observer
     base = env.unwrapped
     car, source = _car_and_source(args, env, scenario)
     try:
         cfg = expert_config(time_budget_s=args.time_budget, planner_margin=args.margin,
                             cruise_speed=args.cruise_speed)
-        policy = make_policy(args.policy, source, cfg, execution_planner(args.planner, cfg))
+        policy = make_policy(args.policy, source, cfg, execution_planner(args.planner, cfg),
+                             env)
         steps = env.spec.max_episode_steps if env.spec else 9000
         max_time = args.max_time or steps * float(base.config.control_dt)
         status = _Status(round(max_time / float(base.config.control_dt)))
@@ -183,7 +187,7 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run one episode; 0 on success, 1 on failure, 2 on a typed error, 130 on SIGINT."""
-    from agents.hardware import UnsupportedPolicyError
+    from agents.policies import PolicySpecError
     from relopush_gym.car import CarFaultError
     from relopush_gym.car.ros_msgs import RosUnavailableError, require_ros
     from relopush_gym.config import ConfigError
@@ -194,7 +198,7 @@ def main(args: argparse.Namespace) -> int:
         if not args.dry_run:
             require_ros()
         result = _episode(args, scenario_of(args))
-    except (RosUnavailableError, CarFaultError, UnsupportedPolicyError, ScenarioError,
+    except (RosUnavailableError, CarFaultError, PolicySpecError, ScenarioError,
             ConfigError, ValueError, OSError) as e:
         print(f"relopush hardware: error: {e}", file=sys.stderr)
         return 2

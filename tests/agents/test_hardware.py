@@ -12,7 +12,8 @@ import pytest
 import relopush_gym  # noqa: F401
 from agents.evaluation import REQUIRED_FIELDS, run_episode
 from agents.expert import ReloPushExpert, execution_planner, expert_config
-from agents.hardware import HOLD, Observer, UnsupportedPolicyError, make_policy, run_on_car
+from agents.hardware import HOLD, Observer, make_policy, run_on_car
+from agents.policies import PolicySpecError
 from relopush_gym.car import CarFaultError, Fault, SimCar
 from relopush_gym.instances import load_instances, paper_instance_path
 from relopush_gym.specs import CarSpec
@@ -170,7 +171,14 @@ def test_policy_exception_still_stops_the_car(scenario: Any) -> None:
     assert car.stopped == 1 and car.fault == (Fault.EXCEPTION, "RuntimeError: boom")
 
 
-def test_only_the_expert_is_supported_so_far(scenario: Any) -> None:
+def test_learned_policy_specs_act_on_the_observers_observation(scenario: Any) -> None:
+    """A spec the eval harness takes drives the car too; a missing model is a typed error."""
     car = _FakeCar(scenario)
-    with pytest.raises(UnsupportedPolicyError, match="sac:model.zip"):
-        make_policy("sac:model.zip", _Source(car, scenario))
+    env = gym.make("ReloPush-m3-v0")
+    with pytest.raises(PolicySpecError, match="not found"):
+        make_policy("sac:model.zip", _Source(car, scenario), env=env)
+    with pytest.raises(ValueError, match="needs the env"):
+        make_policy("random", _Source(car, scenario))
+    got = run_on_car(car, _Source(car, scenario), make_policy("random", _Source(car, scenario),
+                     env=env), Observer(env.unwrapped.config, scenario.goal_poses()), 0.5)
+    assert got.fault is None and len(car.sends) >= 5 and car.stopped == 1

@@ -30,7 +30,7 @@ def test_dry_run_writes_the_eval_record(tmp_path: Path, capsys: pytest.CaptureFi
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--policy", "sac:model.zip"], "only 'expert' is supported"),
+    (["--policy", "sac:model.zip"], "model file not found"),
     (["--instances", "m3", "--index", "500"], "--index 500 outside"),
     (["--max-speed", "-1"], "CommandLimits.max_speed"),
 ])
