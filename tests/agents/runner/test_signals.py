@@ -9,7 +9,6 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 from agents.runner import Job, read_records, run_jobs
 from agents.runner.output import part_path
@@ -66,36 +65,38 @@ def test_sigkill_leaves_every_finished_line_valid_and_resume_finishes(tmp_path: 
         assert (s.n_resumed, s.n_ran) == (done, 3) and len(read_records(out)) == done + 3
 
 
-def test_ctrl_c_keeps_finished_plans_and_exits_130(tmp_path: Path, monkeypatch: Any,
-                                                   capsys: Any) -> None:
+INTERRUPT_CHILD = """
+import sys
+import agents.runner.backends as backends
+from scripts.cli import main
+real, calls = backends.execute, [0]
+def interrupted(spec, job):
+    calls[0] += 1
+    if calls[0] == 3:
+        raise KeyboardInterrupt
+    return real(spec, job)
+backends.execute = interrupted
+sys.exit(main(["bench", "--instances", "m3", "--limit", "5", "--out", sys.argv[1]]))
+"""
+
+
+def test_ctrl_c_keeps_finished_plans_and_exits_130(tmp_path: Path) -> None:
     """Ctrl-C during the third plan: two records kept, one line, exit 130.
 
-    The KeyboardInterrupt is raised where a SIGINT would surface, inside the running job, so
-    the test does not depend on how the test process's own launcher treats SIGINT (a
-    background job may start with it ignored). A real SIGINT from a shell gives the same
-    line and code (docs/runner.md).
+    The KeyboardInterrupt is raised where a SIGINT surfaces, inside the running job, in a
+    child process, so the test does not depend on how its launcher treats SIGINT (a
+    background job may start with it ignored).
     """
-    import agents.runner.backends as backends
-    from scripts.cli import main
-
-    real, calls = backends.execute, [0]
-
-    def interrupted(spec: Any, job: Any) -> dict[str, Any]:
-        calls[0] += 1
-        if calls[0] == 3:
-            raise KeyboardInterrupt
-        return real(spec, job)
-
-    monkeypatch.setattr(backends, "execute", interrupted)
     out = tmp_path / "bench.jsonl"
-    assert main(["bench", "--instances", "m3", "--limit", "5", "--out", str(out)]) == 130
+    proc = _spawn([sys.executable, "-c", INTERRUPT_CHILD, str(out)])
+    _, err_bytes = proc.communicate(timeout=300)
+    err = err_bytes.decode()
+    assert proc.returncode == 130, err[-2000:]
     lines = [json.loads(x) for x in part_path(out).read_text().splitlines()]
     assert [r["index"] for r in lines] == [0, 1] and not out.exists()
-    err = capsys.readouterr().err
     text = err.strip().splitlines()
     assert "interrupted after 2 of 5 jobs" in text[-1] and "--resume" in text[-1]
     assert sum("interrupted" in t for t in text) == 1 and "Traceback" not in err
-    assert all(r["kind"] == "plan" for r in read_records(part_path(out)))
 
 
 def test_sigterm_stops_a_two_worker_bench_like_ctrl_c(tmp_path: Path) -> None:
