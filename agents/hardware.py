@@ -188,9 +188,9 @@ def run_on_car(car: CarInterface, source: StateSource, policy: Policy, observer:
     t0 = source.world_state.t
     n, holds, walls, fault, first, solved = 0, 0, 0, None, True, False
     world, status = source.world_state, observer.status(source.world_state)
-    next_tick = time.monotonic()
+    next_tick = start_tick = time.monotonic()
     try:
-        while not status.success and world.t - t0 < max_time_s:
+        while not status.success and _elapsed(car, world.t - t0, start_tick) < max_time_s:
             future = thinker.start(policy, observer(world, status), first)
             while car.realtime and not _ready(future, next_tick + dt):
                 next_tick += dt
@@ -228,6 +228,15 @@ def run_on_car(car: CarInterface, source: StateSource, policy: Policy, observer:
     metrics = _metrics(policy, world, status, t0, (n, walls), solved,
                        time.perf_counter() - start_wall, episode, np.asarray(path).reshape(-1, 3))
     return HardwareResult(metrics, fault, holds, np.asarray(path).reshape(-1, 3))
+
+
+def _elapsed(car: CarInterface, world_s: float, start_tick: float) -> float:
+    """Episode time [s]: the world's clock, and on a real-time car the wall clock too.
+
+    A real car's state source may stall (motion capture lost, a frozen clock); the wall
+    clock still ends the episode at its limit instead of driving on forever.
+    """
+    return max(world_s, time.monotonic() - start_tick) if car.realtime else world_s
 
 
 def _ready(future: Future[np.ndarray], deadline: float) -> bool:

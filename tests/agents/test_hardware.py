@@ -132,12 +132,16 @@ class _SlowPolicy:
         return self.calls > self.n
 
 
-def _run(scenario: Any, policy: Any) -> tuple[_FakeCar, Any]:
+def _run_limited(scenario: Any, policy: Any, max_time_s: float) -> tuple[_FakeCar, Any]:
     car = _FakeCar(scenario)
     env: Any = gym.make("ReloPush-m3-v0").unwrapped
     result = run_on_car(car, _Source(car, scenario), policy,
-                        Observer(env.config, scenario.goal_poses()), 10.0)
+                        Observer(env.config, scenario.goal_poses()), max_time_s)
     return car, result
+
+
+def _run(scenario: Any, policy: Any) -> tuple[_FakeCar, Any]:
+    return _run_limited(scenario, policy, 10.0)
 
 
 def test_holds_while_the_policy_thinks_and_stops_at_the_end(scenario: Any) -> None:
@@ -182,3 +186,11 @@ def test_learned_policy_specs_act_on_the_observers_observation(scenario: Any) ->
     got = run_on_car(car, _Source(car, scenario), make_policy("random", _Source(car, scenario),
                      env=env), Observer(env.unwrapped.config, scenario.goal_poses()), 0.5)
     assert got.fault is None and len(car.sends) >= 5 and car.stopped == 1
+
+
+def test_a_frozen_state_source_ends_the_episode_on_the_wall_clock(scenario: Any) -> None:
+    """Motion capture that stops updating must not keep a real car driving past the limit."""
+    start = time.monotonic()
+    car, result = _run_limited(scenario, _SlowPolicy(10**9), max_time_s=1.0)
+    assert 1.0 <= time.monotonic() - start < 30.0
+    assert car.stopped == 1 and result.fault is None and len(car.sends) >= 10
