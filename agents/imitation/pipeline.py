@@ -149,16 +149,17 @@ def run_dagger(spec: ImitateSpec, on_round: Callable[[RoundResult, Path], None] 
         policy, losses = _bc(spec, env_id, kwargs, demos)
     else:
         policy, losses = load_policy(spec.init), {"init": spec.init, "bc_val_loss": [math.nan]}
-    info = _info(spec, "dagger", env_id, kwargs, demos) | losses | {
-        "dagger": asdict(spec.dagger), "rounds": []}
-    roll_kwargs = kwargs | {"max_episode_steps": spec.dagger.max_steps}
+    rounds: list[dict[str, Any]] = []
+    info: dict[str, Any] = _info(spec, "dagger", env_id, kwargs, demos) | losses | {
+        "dagger": asdict(spec.dagger), "rounds": rounds}
+    roll_kwargs: dict[str, Any] = kwargs | {"max_episode_steps": spec.dagger.max_steps}
     store = _RoundStore(spec, env_id, kwargs)
     path = policy_path(spec, "dagger", env_id)
     for r in range(spec.dagger.rounds):
         store.round, store.beta = r, spec.dagger.beta(r)
         demos, result = dagger_round(r, policy, demos, lambda: gym.make(env_id, **roll_kwargs),
                                      spec.dagger, on_rollout=store)
-        info["rounds"].append(_round_record(result))
+        rounds.append(_round_record(result))
         info["n_pairs"] = len(demos)
         save_policy(policy, path, policy_kwargs(spec.bc), info)
         if on_round is not None:

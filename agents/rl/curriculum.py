@@ -16,7 +16,7 @@ from __future__ import annotations
 import collections
 import json
 import logging
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -182,8 +182,7 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
         model.ep_success_buffer = collections.deque(maxlen=window)  # this stage's episodes
         gate = PromotionCallback(lambda b: promote(b, threshold, window))
         start = model.num_timesteps
-        stage_cfg = TrainConfig(**(asdict(cfg) | {"env_id": stage.env_id,
-                                                  "env_kwargs": stage.env_kwargs}))
+        stage_cfg = replace(cfg, env_id=stage.env_id, env_kwargs=stage.env_kwargs)
         _learn(model, stage_cfg, hp, run, clock, eval_env, start + stage.max_timesteps,
                [gate], stage=f"{i}:{stage.env_id}")
         result = {"stage": i, "env_id": stage.env_id, "start": start,
