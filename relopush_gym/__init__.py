@@ -36,6 +36,9 @@ TASK_IDS: dict[str, tuple[str, dict[str, object], int]] = {
                           1200),
 }
 
+#: Every id this package registers: the paper's scenes, then the learning tasks.
+ENV_IDS: tuple[str, ...] = (*EPISODE_STEPS, *TASK_IDS)
+
 for _env_id, (_scenario, _steps) in EPISODE_STEPS.items():
     if _env_id not in registry:
         register(

@@ -149,4 +149,4 @@ def env_ids() -> list[str]:
     """The registered ReloPush ids, in registration order."""
     import relopush_gym
 
-    return list(relopush_gym.EPISODE_STEPS) + list(relopush_gym.TASK_IDS)
+    return list(relopush_gym.ENV_IDS)

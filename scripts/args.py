@@ -82,11 +82,10 @@ positive = float_range(0.0, lo_open=True)
 
 def env_id(text: str) -> str:
     """A ReloPush env id registered with Gymnasium."""
-    from relopush_gym import EPISODE_STEPS
+    from relopush_gym import ENV_IDS
 
-    if text not in EPISODE_STEPS:
-        raise argparse.ArgumentTypeError(f"unknown env {text!r}; known: "
-                                         f"{', '.join(EPISODE_STEPS)}")
+    if text not in ENV_IDS:
+        raise argparse.ArgumentTypeError(f"unknown env {text!r}; known: {', '.join(ENV_IDS)}")
     return text
 
 

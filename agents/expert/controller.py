@@ -22,21 +22,20 @@ from numpy.typing import NDArray
 from agents.expert.config import ExecutionStats, ExpertConfig
 from agents.expert.execution import (
     Run,
-    box_in_car_frame,
     box_near_bumper,
-    drift_from_path,
-    goal_errors,
+    boxes_at_goal,
+    delivers,
+    predict_pose,
     retreat_poses,
     runs_of,
 )
 from agents.expert.planning import Planner
 from agents.expert.tracker import PathTracker, TrackerConfig
-from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
-from relopush_gym.geometry import yaw_error_mod
+from agents.expert.watch import BoxWatch, push_departure
+from planners.plan import FailureReason, Plan, PlanFailure, Segment
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 from relopush_gym.state_source import StateSource
-from relopush_gym.vehicle import bicycle_step
 
 logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
@@ -60,12 +59,10 @@ class ExpertController:
         self._scenario: Scenario | None = None
         self._runs: list[Run] = []
         self._tracker: PathTracker | None = None
-        self._expected = np.zeros((0, 3))
-        self._prev_boxes = np.zeros((0, 3))
+        self._watch = BoxWatch(config)
         self._pending, self._pending_since = False, 0.0
         self._lost_segment: Segment | None = None
         self._released = self._verified = False
-        self._coasting, self._coast_since = -1, 0.0
         self._last_t = math.inf
         self._episode_start = True
         self._in_flight: deque[DriveCommand] = deque(maxlen=max(config.latency_steps, 1))
@@ -95,6 +92,28 @@ class ExpertController:
         """Forget the current plan: the next :meth:`act` plans afresh (SB3's episode start)."""
         self._episode_start = True
 
+    def replan(self, reason: str) -> None:
+        """Re-plan from the current world: back off a box at the bumper, settle, then plan.
+
+        The closed loop's own response to a contact loss, for a caller that decides the
+        plan no longer applies (the DAgger labeller when a learner left the path). An
+        explicit request also retries after a failed plan. No-op before the first action.
+        """
+        if self._tracker is None or self._scenario is None:
+            return
+        self.stats.failure = None
+        self._trigger(self.source.world_state, reason)
+
+    def sync_to_car(self) -> None:
+        """Rate-limit the next command from the car's measured speed and steering.
+
+        The tracker limits each command relative to its own previous one; when something
+        else drove the car (a learner, a human), that is not what the car is doing.
+        """
+        if self._tracker is not None:
+            world = self.source.world_state
+            self._tracker.sync(DriveCommand(float(world.speed), float(world.steer)))
+
     def act(self) -> np.ndarray:
         """The normalised action ``(2,)`` for the source's current world state."""
         source = self.source
@@ -105,24 +124,15 @@ class ExpertController:
             self._start_episode(source.scenario)
         self._episode_start = False
         self._last_t = world.t
-        self._robot = self._predicted_robot(world)
+        # Where the car will be when this command takes effect (the measured pose without
+        # latency).
+        self._robot = predict_pose(world.robot, self._in_flight, source.car,
+                                   source.control_dt)
         cmd = self._control(world)
-        self._prev_boxes = world.boxes.copy()
+        self._watch.remember(world.boxes)
         if self.config.latency_steps:
             self._in_flight.append(cmd.clipped(source.car))
         return cmd.to_action(source.car)
-
-    def _predicted_robot(self, world: WorldState) -> FloatArray:
-        """Where the car will be when the next command takes effect [rear-axle pose (3,)].
-
-        With ``latency_steps`` the commands still in flight are driven forward through the
-        bicycle model; without latency this is the measured pose.
-        """
-        pose = world.robot
-        car, dt = self.source.car, self.source.control_dt
-        for cmd in self._in_flight:
-            pose = bicycle_step(pose, cmd.speed, cmd.steer, car.wheelbase, dt)[0]
-        return pose
 
     def _start_episode(self, scenario: Scenario) -> None:
         self._scenario = scenario
@@ -130,11 +140,9 @@ class ExpertController:
         self.plan, self._runs, self._pending = None, [], False
         self._lost_segment = None
         self._released = self._verified = False
-        self._coasting = -1
         self._in_flight.clear()
         self._tracker = PathTracker(scenario.car, self._tracker_config())
-        self._expected = scenario.box_poses()
-        self._prev_boxes = self._expected.copy()
+        self._watch.reset(scenario.box_poses())
         self._plan_from(scenario)
 
     def _tracker_config(self) -> TrackerConfig:
@@ -212,13 +220,20 @@ class ExpertController:
         self._released, self._verified = True, False
         if not box_near_bumper(world.robot, world.boxes, self._scenario):
             return None
-        for dist in (self.config.retreat, self.config.retreat / 2.0, 0.05):
-            poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
-            if poses is not None:
-                tracker.reset(poses, -1, False)
-                return tracker.command(self._robot)
+        if self._back_off(world, (self.config.retreat, self.config.retreat / 2.0, 0.05)):
+            return tracker.command(self._robot)
         logger.info("no room to back off the last box at t=%.1f s", world.t)
         return None
+
+    def _back_off(self, world: WorldState, distances: tuple[float, ...]) -> bool:
+        """Start reversing the first of ``distances`` [m] that fits; whether one did."""
+        assert self._tracker is not None and self._scenario is not None
+        for dist in distances:
+            poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
+            if poses is not None:
+                self._tracker.reset(poses, -1, False)
+                return True
+        return False
 
     def _while_pending(self, world: WorldState) -> DriveCommand:
         """Retreat, wait for the boxes to come to rest, then plan from the true state."""
@@ -229,10 +244,10 @@ class ExpertController:
             if not tracker.done:
                 return cmd
         waited = world.t - self._pending_since
-        if self._boxes_moving(world) and waited < self.config.settle_time_s:
+        if self._watch.moving(world.boxes) and waited < self.config.settle_time_s:
             return tracker.command(self._robot)  # a rate-limited stop
         self._pending = False
-        self._expected = world.boxes.copy()
+        self._watch.rebase(world.boxes)
         if not self._plan_from(self._scenario.with_state(world.robot, world.boxes)):
             return _STOP
         return self._track(world)
@@ -252,15 +267,15 @@ class ExpertController:
 
     def _finish_run(self, world: WorldState) -> str | None:
         """Book-keeping when the tracker ends a run; returns a re-plan reason or None."""
-        run = self._runs.pop(0)
+        run, scenario = self._runs.pop(0), self._scenario
         seg = run.segment
-        if not self.config.closed_loop:
+        if not self.config.closed_loop or scenario is None:
             return None
         if seg is not None and seg.pushing and run.last_of_segment:
             i = self._box_index(seg.box)
-            self._expected[i] = world.boxes[i]
-            self._coasting, self._coast_since = i, world.t
-            if self._ends_at_goal(seg, i) and not self._at_goal(world.boxes)[i]:
+            self._watch.released(i, world.boxes[i], world.t)
+            if delivers(seg, i, self._watch.expected, scenario, self.source.goal_tolerance) \
+                    and not self._at_goal(world.boxes)[i]:
                 return "goal"
         if not self._runs and not self._at_goal(world.boxes).all():
             return "goal"
@@ -273,58 +288,14 @@ class ExpertController:
         active = -1
         run = self._runs[0] if self._runs else None
         if run is not None and run.box_path is not None and run.segment is not None:
+            assert self._tracker is not None
             active = self._box_index(run.segment.box)
-            reason = self._check_push(world, run, active)
+            reason, err = push_departure(world, run, self._tracker.index, active,
+                                         self._contact_offset(), self.config)
+            self.stats.max_box_error_m = max(self.stats.max_box_error_m, err)
             if reason is not None:
                 return reason
-        self._follow_coasting_box(world)
-        moved = np.hypot(*(world.boxes[:, :2] - self._expected[:, :2]).T)
-        turned = yaw_error_mod(world.boxes[:, 2], self._expected[:, 2])
-        if active >= 0:
-            moved[active] = turned[active] = 0.0
-        cfg = self.config
-        if (moved > cfg.bystander_tolerance).any() or (turned > cfg.yaw_tolerance).any():
-            logger.debug("bystander: box %d moved %.3f m; run %s, index %s/%s, robot %s",
-                         int(moved.argmax()), moved.max(), None if run is None or
-                         run.segment is None else run.segment.kind, self._tracker and
-                         self._tracker.index, None if run is None else len(run.poses),
-                         world.robot)
-            return "bystander"
-        return None
-
-    def _follow_coasting_box(self, world: WorldState) -> None:
-        """A box just released from a push is expected where it comes to rest.
-
-        A released box slides on for a few centimetres (its momentum against floor
-        friction, more with a late command), so until it first stops (or ``settle_time_s``
-        passes) its motion is its own push's follow-through, not a bystander moved; where it
-        stops is checked against its goal as usual.
-        """
-        i = self._coasting
-        if i < 0 or self._prev_boxes.shape != world.boxes.shape:
-            return
-        step = float(np.abs(world.boxes[i] - self._prev_boxes[i]).max())
-        if step > self.config.settle_step and \
-                world.t - self._coast_since < self.config.settle_time_s:
-            self._expected[i] = world.boxes[i]
-        else:
-            self._coasting = -1
-
-    def _check_push(self, world: WorldState, run: Run, box: int) -> str | None:
-        assert run.box_path is not None and self._tracker is not None
-        cfg, contact = self.config, self._contact_offset()
-        i = min(self._tracker.index, len(run.box_path) - 1)
-        err = drift_from_path(world.boxes[box], run.box_path, i)
-        self.stats.max_box_error_m = max(self.stats.max_box_error_m, err)
-        planned = box_in_car_frame(run.poses[i], run.box_path[i])
-        if abs(planned[0] - contact) < 0.02:  # the plan has the box on the bumper here
-            local = box_in_car_frame(world.robot, world.boxes[box])
-            turned = yaw_error_mod(world.boxes[box, 2] - world.robot[2],
-                                   run.box_path[i, 2] - run.poses[i, 2])
-            if (local[0] - contact > cfg.contact_gap or abs(local[1]) > cfg.contact_lateral
-                    or turned > cfg.yaw_tolerance):
-                return "contact"
-        return "drift" if err > cfg.drift_tolerance else None
+        return "bystander" if self._watch.bystander(world, active) else None
 
     def _trigger(self, world: WorldState, reason: str) -> None:
         """Start a re-plan: count it, back off if a box is at the bumper, plan when settled."""
@@ -339,18 +310,8 @@ class ExpertController:
             return
         self._tracker.stop()
         if box_near_bumper(world.robot, world.boxes, self._scenario):
-            for dist in (self.config.retreat, self.config.retreat / 2.0):
-                poses = retreat_poses(world.robot, dist, self._scenario, world.boxes)
-                if poses is not None:
-                    self._tracker.reset(poses, -1, False)
-                    break
+            self._back_off(world, (self.config.retreat, self.config.retreat / 2.0))
         self._pending, self._pending_since = True, world.t
-
-    def _boxes_moving(self, world: WorldState) -> bool:
-        prev = self._prev_boxes
-        if prev.shape != world.boxes.shape:
-            return False
-        return bool(np.abs(world.boxes - prev).max(initial=0.0) > self.config.settle_step)
 
     def _contact_offset(self) -> float:
         assert self._scenario is not None
@@ -360,22 +321,9 @@ class ExpertController:
         assert self._scenario is not None
         return [b.name for b in self._scenario.boxes].index(str(name))
 
-    def _ends_at_goal(self, segment: Segment, box: int) -> bool:
-        """Whether the plan puts the box at its goal with this segment.
-
-        Some deliveries stop short on purpose (e.g. before pushing on from another face).
-        """
-        if segment.kind is not SegmentKind.DELIVER or segment.box_path is None:
-            return False
-        boxes = self._expected.copy()
-        boxes[box] = segment.box_path[-1]
-        return bool(self._at_goal(boxes)[box])
-
     def _at_goal(self, boxes: FloatArray) -> NDArray[np.bool_]:
         assert self._scenario is not None
-        pos, yaw = goal_errors(self._scenario, boxes)
-        tol = self.source.goal_tolerance
-        return np.asarray((pos <= tol.position) & (yaw <= tol.yaw))
+        return boxes_at_goal(self._scenario, boxes, self.source.goal_tolerance)
 
 
 _STOP = DriveCommand(0.0, 0.0)

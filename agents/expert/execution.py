@@ -6,13 +6,14 @@ poses, so they are unit-testable without an env.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from agents.expert.tracker import run_slices
-from planners.plan import Segment
+from planners.plan import Segment, SegmentKind
 from relopush_gym.geometry import (
     offset_poses,
     outside_depth,
@@ -22,6 +23,10 @@ from relopush_gym.geometry import (
     yaw_error_mod,
 )
 from relopush_gym.scenario import Scenario, robot_corners
+from relopush_gym.specs import CarSpec
+from relopush_gym.state import DriveCommand
+from relopush_gym.state_source import GoalTolerance
+from relopush_gym.vehicle import bicycle_step
 
 FloatArray = NDArray[np.float64]
 
@@ -112,3 +117,34 @@ def goal_errors(scenario: Scenario, boxes: FloatArray) -> tuple[FloatArray, Floa
     goals = scenario.goal_poses()
     pos = np.hypot(boxes[:, 0] - goals[:, 0], boxes[:, 1] - goals[:, 1])
     return np.asarray(pos), yaw_error_mod(boxes[:, 2], goals[:, 2])
+
+
+def boxes_at_goal(scenario: Scenario, boxes: FloatArray,
+                  tolerance: GoalTolerance) -> NDArray[np.bool_]:
+    """Per box of ``boxes (N, 3)``: within the goal tolerance of its goal (pose only)."""
+    pos, yaw = goal_errors(scenario, boxes)
+    return np.asarray((pos <= tolerance.position) & (yaw <= tolerance.yaw))
+
+
+def delivers(segment: Segment, box: int, boxes: FloatArray, scenario: Scenario,
+             tolerance: GoalTolerance) -> bool:
+    """Whether ``segment`` puts box ``box`` at its goal (the others at ``boxes``).
+
+    Some deliveries stop short on purpose (e.g. before pushing on from another face).
+    """
+    if segment.kind is not SegmentKind.DELIVER or segment.box_path is None:
+        return False
+    moved = np.array(boxes, dtype=np.float64)
+    moved[box] = segment.box_path[-1]
+    return bool(boxes_at_goal(scenario, moved, tolerance)[box])
+
+
+def predict_pose(pose: FloatArray, in_flight: Iterable[DriveCommand], car: CarSpec,
+                 dt: float) -> FloatArray:
+    """Rear-axle pose ``(3,)`` once the commands still in flight have acted (latency).
+
+    Each command drives the bicycle model for one control period ``dt`` [s].
+    """
+    for cmd in in_flight:
+        pose = bicycle_step(pose, cmd.speed, cmd.steer, car.wheelbase, dt)[0]
+    return pose

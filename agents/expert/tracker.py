@@ -166,6 +166,10 @@ class PathTracker:
             self._last = last
         self.done = False
 
+    def sync(self, command: DriveCommand) -> None:
+        """Take ``command`` as the last one sent: the next is rate-limited from it."""
+        self._last = command
+
     def stop(self) -> None:
         """Abandon the run: from now on :meth:`command` brings the car to a stop."""
         self.done = True

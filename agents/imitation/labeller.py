@@ -32,7 +32,6 @@ from agents.expert.planning import Planner, execution_planner
 from planners.plan import Plan, PlanFailure
 from relopush_gym.geometry import wrap_to_pi
 from relopush_gym.scenario import Scenario
-from relopush_gym.state import DriveCommand
 from relopush_gym.state_source import EnvStateSource
 
 __all__ = ["ExpertLabeller", "LabelCost"]
@@ -140,21 +139,10 @@ class ExpertLabeller:
             self._retry_at, self._triggered_plan = 0, -1
         elif self._should_replan():
             self._replan()
-        self._sync_tracker()
+        # Labels are rate-limited from what the car does, not from the expert's last label.
+        self.controller.sync_to_car()
         self.cost.labels += 1
         return self.controller.act()
-
-    def _sync_tracker(self) -> None:
-        """Rate-limit the label from the car's actual speed and steering, not the tracker's.
-
-        The tracker limits each command relative to its own previous one; when the learner
-        drove, that is not what the car is doing, and labels would contradict the speed and
-        steering in the observation. (Private access: the tracker has no public hook yet.)
-        """
-        tracker = self.controller._tracker  # noqa: SLF001
-        if tracker is not None:
-            world = self.source.world_state
-            tracker._last = DriveCommand(float(world.speed), float(world.steer))  # noqa: SLF001
 
     @property
     def valid(self) -> bool:
@@ -173,8 +161,7 @@ class ExpertLabeller:
         self.cost.reanchors += 1
         self._retry_at = self.cost.labels + self.retry_steps
         self._triggered_plan = id(c.plan)
-        c.stats.failure = None
-        c._trigger(self.source.world_state, "labeller")  # noqa: SLF001 (no public hook yet)
+        c.replan("labeller")
 
     def _off_plan(self) -> bool:
         plan = self.controller.plan

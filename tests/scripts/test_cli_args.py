@@ -85,3 +85,14 @@ def test_bad_argument_is_one_line_exit_2_nothing_written(
     assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert (tmp_path / "exists.jsonl").read_text() == '{"old": 1}\n'
+
+
+def test_every_registered_id_is_a_valid_env_argument() -> None:
+    import gymnasium as gym
+
+    import relopush_gym
+    from scripts.args import env_id
+
+    assert {"ReloPush-Push1-v0", "ReloPush-Reach-v0", "ReloPush-m8-v0"} <= set(relopush_gym.ENV_IDS)
+    for name in relopush_gym.ENV_IDS:
+        assert env_id(name) == name and name in gym.registry

@@ -18,6 +18,7 @@ import relopush_gym  # noqa: F401
 from agents import ExpertConfig, ReloPushExpert
 from agents.evaluation import run_episode
 from agents.expert.config import expert_for_env, for_actuation
+from agents.expert.execution import predict_pose
 from agents.expert.tracker import PathTracker, TrackerConfig
 from relopush_gym.instances import load_instances, paper_instance_path
 from relopush_gym.randomization import VESC_DEADBAND
@@ -68,11 +69,14 @@ def test_predicted_pose_drives_the_commands_in_flight() -> None:
     for _ in range(5):
         env.step(expert.act())
     world, car = env.unwrapped.world_state, env.unwrapped.car  # type: ignore[attr-defined]
+    in_flight = list(controller._in_flight)
+    assert len(in_flight) == 2 and any(c.speed != 0.0 for c in in_flight)
     pose = world.robot
-    for cmd in controller._in_flight:
+    for cmd in in_flight:
         pose = bicycle_step(pose, cmd.speed, cmd.steer, car.wheelbase, 0.1)[0]
-    assert len(controller._in_flight) == 2
-    np.testing.assert_allclose(controller._predicted_robot(world), pose)
+    np.testing.assert_allclose(predict_pose(world.robot, in_flight, car, 0.1), pose)
+    assert not np.allclose(pose, world.robot)
+    np.testing.assert_array_equal(predict_pose(world.robot, [], car, 0.1), world.robot)
 
 
 def test_told_expert_delivers_a_paper_instance_under_real_robot() -> None:
