@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -32,20 +33,24 @@ def _by_key(groups: list[Group]) -> dict[tuple[str, ...], Group]:
     return {g.key: g for g in groups}
 
 
-def table_1(run: Run) -> list[str]:
-    """Table I: S %, T_p and L_t, ours beside the paper's."""
+def _plan_groups(run: Run) -> Iterator[tuple[str, str, Group]]:
+    """``(scenario, planner, group)`` of the bench records, in the paper's table order."""
     g = _by_key(summarize(run.bench_records(), ("instance_file", "planner"), PLAN_METRICS))
-    rows = []
     for f in pv.SCENARIOS:
         for p in pv.PLANNERS:
-            x = g.get((f, p))
-            if x is None:
-                continue
-            t = x.stats["T_p"]
-            rows.append([f, LABELS[p], str(x.n), f"{x.success_pct:.0f}", pv.paper_success(f, p),
-                         t.cell(1), t.value("median", 0), t.value("p95", 0), t.value("max", 0),
-                         pv.paper_cell(pv.T_P_MS, f, p), x.stats["L_t"].cell(1),
-                         pv.paper_cell(pv.L_T_M, f, p), x.failures_text()])
+            if (f, p) in g:
+                yield f, p, g[(f, p)]
+
+
+def table_1(run: Run) -> list[str]:
+    """Table I: S %, T_p and L_t, ours beside the paper's."""
+    rows = []
+    for f, p, x in _plan_groups(run):
+        t = x.stats["T_p"]
+        rows.append([f, LABELS[p], str(x.n), f"{x.success_pct:.0f}", pv.paper_success(f, p),
+                     t.cell(1), t.value("median", 0), t.value("p95", 0), t.value("max", 0),
+                     pv.paper_cell(pv.T_P_MS, f, p), x.stats["L_t"].cell(1),
+                     pv.paper_cell(pv.L_T_M, f, p), x.failures_text()])
     return _table(["scenario", "planner", "n", "S % ours", "S % paper", "T_p ms ours",
                    "median", "p95", "max", "T_p ms paper", "L_t m ours", "L_t m paper",
                    "failures (ours)"], rows)
@@ -53,17 +58,12 @@ def table_1(run: Run) -> list[str]:
 
 def table_2(run: Run) -> list[str]:
     """Table II: N_pre, N_obs and L_p, ours beside the paper's."""
-    g = _by_key(summarize(run.bench_records(), ("instance_file", "planner"), PLAN_METRICS))
     rows = []
-    for f in pv.SCENARIOS:
-        for p in pv.PLANNERS:
-            x = g.get((f, p))
-            if x is None:
-                continue
-            s = x.stats
-            rows.append([f, LABELS[p], s["N_pre"].cell(2), pv.paper_cell(pv.N_PRE, f, p, 2),
-                         s["N_obs"].cell(2), pv.paper_cell(pv.N_OBS, f, p, 2),
-                         s["L_p"].cell(1), pv.paper_cell(pv.L_P_M, f, p)])
+    for f, p, x in _plan_groups(run):
+        s = x.stats
+        rows.append([f, LABELS[p], s["N_pre"].cell(2), pv.paper_cell(pv.N_PRE, f, p, 2),
+                     s["N_obs"].cell(2), pv.paper_cell(pv.N_OBS, f, p, 2),
+                     s["L_p"].cell(1), pv.paper_cell(pv.L_P_M, f, p)])
     return _table(["scenario", "planner", "N_pre ours", "N_pre paper", "N_obs ours",
                    "N_obs paper", "L_p m ours", "L_p m paper"], rows)
 
