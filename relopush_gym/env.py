@@ -40,31 +40,26 @@ import numpy as np
 from gymnasium import spaces
 
 from relopush_gym.config import ConfigError, EnvConfig
-from relopush_gym.layouts import RandomLayoutParams, nominal_scenario, random_scenario
+from relopush_gym.episodes import draw_scenario, scenario_option
 from relopush_gym.observation import (
     BoxView,
     box_features,
     goal_features,
     observation_space,
-    proprio,
     vector_observation,
 )
 from relopush_gym.physics import PhysicsDivergence, PhysicsParams, PushWorld
-from relopush_gym.push_geometry import contact_offset
 from relopush_gym.randomization import CommandDelay
-from relopush_gym.render import Colour, Overlay, Palette, Renderer, crop_around, normalize_overlays
+from relopush_gym.render import Colour
 from relopush_gym.reward import (
     GoalStatus,
-    approach_potential,
-    box_potential,
     goal_reward,
-    goal_status,
-    pushing_poses,
     total_reward,
 )
-from relopush_gym.scenario import Scenario, fit_goals
+from relopush_gym.scenario import Scenario
+from relopush_gym.scene_view import SceneView
+from relopush_gym.scoring import BoxScorer
 from relopush_gym.state import DriveCommand, WorldState, validate_action
-from relopush_gym.tasks import TaskParams, push_scenario
 
 _log = logging.getLogger(__name__)
 
@@ -104,18 +99,10 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
         self._goal_poses = np.zeros((self.n_boxes, 3))
-        self._goal_feat = np.zeros((self.n_boxes, 4), dtype=np.float32)
-        self._desired = np.zeros(5 * self.n_boxes, dtype=np.float32)
-        self._status: GoalStatus | None = None
-        self._status_key = b""
-        self._cached: tuple[float, np.ndarray] = (0.0, np.zeros((0, 3)))
-        self._prev_boxes = np.zeros((self.n_boxes, 3))
-        self._phi = (0.0, 0.0)
-        self._offset = contact_offset(self.car, self.box_spec)
+        self._scorer = BoxScorer(cfg)
         self._tolerance = cfg.goal_tolerance
         self._last: tuple[Any, dict[str, Any]] | None = None
-        self._overlays: list[Overlay] = []
-        self._renderers: dict[str, Renderer] = {}
+        self._view = SceneView(cfg)
 
     # ----------------------------------------------------------------- properties
     @property
@@ -141,35 +128,10 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
 
     # ----------------------------------------------------------------- episode
     def _check_options(self, options: dict[str, Any] | None) -> Scenario | None:
-        opts = dict(options or {})
-        unknown = sorted(set(opts) - {"scenario"})
-        if unknown:
-            raise ValueError(f"unknown reset options {unknown}; known: ['scenario']")
-        s = opts.get("scenario")
-        if s is None:
-            return None
-        if not isinstance(s, Scenario):
-            raise ValueError(f"options['scenario'] must be a Scenario, got {type(s).__name__}")
-        if s.n_boxes != self.n_boxes:
-            raise ValueError(f"scenario has {s.n_boxes} boxes; this env observes {self.n_boxes}")
-        if s.workspace != self.workspace:
-            raise ValueError(f"scenario workspace {s.workspace} != env workspace {self.workspace}")
-        if s.car != self.car or s.box_spec != self.box_spec:
-            s = Scenario(s.boxes, s.goals, s.assignment, s.robot, s.workspace, self.car,
-                         self.box_spec, s.overlap_tolerance)
-        return fit_goals(s)
+        return scenario_option(options, self.config)
 
     def _draw_scenario(self) -> Scenario:
-        cfg, rng = self.config, self.np_random
-        if cfg.scenario == "random":
-            params = RandomLayoutParams(n_boxes=self.n_boxes, max_tries=cfg.max_generation_tries)
-            return random_scenario(rng, params, self.workspace, self.car, self.box_spec)
-        if cfg.scenario == "push":
-            task = TaskParams(self.n_boxes, cfg.goal_distance_min, cfg.goal_distance_max,
-                              max_tries=cfg.max_generation_tries)
-            return push_scenario(rng, task, self.workspace, self.car, self.box_spec)
-        return nominal_scenario(cfg.scenario, rng, cfg.jitter, self.workspace, self.car,
-                                self.box_spec)
+        return draw_scenario(self.config, self.np_random)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Any, dict[str, Any]]:
@@ -186,12 +148,9 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._delay = CommandDelay(self._random.action_latency)
         self._scenario = scenario
         self._goal_poses = scenario.goal_poses()
-        self._goal_feat = box_features(self._goal_poses)
-        self._desired = goal_features(self._goal_feat, np.ones(self.n_boxes, dtype=bool))
-        self._status = None
-        self._overlays = []
+        self._scorer.start(self._goal_poses)
+        self._view.overlays = []
         self._state = self._world.state()
-        self._phi = (0.0, 0.0)
         obs, _, _, info = self._evaluate(self._state, clipped=False, first=True)
         self._last = (obs, info)
         self._render_human()
@@ -231,12 +190,13 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         assert self._world is not None
         cfg, tol = self.config, self._tolerance
         contacts = self._world.contacts()
-        speed, rate = self._box_rates(state, first)
+        scorer = self._scorer
+        speed, rate = scorer.box_rates(state, first)
         settled = (speed < tol.rest_speed) & (rate < tol.rest_yaw_rate) & ~contacts.car
-        g = self._goal_status(state, settled)
+        g = scorer.status(state, settled)
         terms = dict(g.terms)
         if cfg.reward_type == "dense" and not cfg.goal_mode:
-            terms.update(self._shaping(state, g, first))
+            terms.update(scorer.shaping(state, g, first))
             terms["reward_wall"] = -cfg.wall_penalty if contacts.car_wall else 0.0
         reward = float(total_reward(terms))  # the order and sum of compute_reward
         info = {"is_success": g.success, "n_boxes_at_goal": g.n_counted,
@@ -249,42 +209,6 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         seen = self._observed = self._random.observe(state, self.np_random)
         return self._observe(state, seen, g, contacts.car), reward, g.success, info
 
-    def _box_rates(self, state: WorldState, first: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Mean centre speed [m/s] and yaw rate [rad/s] of each box over the last step."""
-        prev = state.boxes if first else self._prev_boxes
-        self._prev_boxes = state.boxes
-        if first or np.array_equal(prev, state.boxes):  # resting (asleep) boxes: most steps
-            zero = np.zeros(len(state.boxes))
-            return zero, zero.copy()
-        d = state.boxes - prev
-        dt = self.config.control_dt
-        turn = np.abs((d[:, 2] + np.pi) % (2.0 * np.pi) - np.pi)
-        return np.hypot(d[:, 0], d[:, 1]) / dt, turn / dt
-
-    def _goal_status(self, state: WorldState, settled: np.ndarray) -> GoalStatus:
-        """Goal status, box potential and pushing poses; cached while the boxes rest."""
-        key = state.boxes.tobytes() + settled.tobytes()
-        if self._status is None or key != self._status_key:
-            cfg = self.config
-            g = goal_status(box_features(state.boxes), self._goal_feat, settled, cfg)
-            todo = ~g.in_tolerance
-            push = pushing_poses(state.boxes[todo], self._goal_poses[todo], self._offset)
-            self._status, self._status_key = g, key
-            self._cached = (box_potential(g, cfg), push)
-        return self._status
-
-    def _shaping(self, state: WorldState, g: GoalStatus, first: bool) -> dict[str, float]:
-        """Potential-based terms ``discount * Phi(s') - Phi(s)``, ``Phi(terminal) = 0``."""
-        phi_box, push = self._cached
-        phi = (0.0, 0.0) if g.success else (
-            phi_box, approach_potential(state.robot, push, self.config))
-        gamma, prev = self.config.discount, self._phi
-        self._phi = phi
-        if first:
-            return {"reward_progress": 0.0, "reward_approach": 0.0}
-        return {"reward_progress": gamma * phi[0] - prev[0],
-                "reward_approach": gamma * phi[1] - prev[1]}
-
     def _observe(self, state: WorldState, seen: WorldState, g: GoalStatus,
                  contact: np.ndarray) -> Any:
         """The observation of ``seen`` (``state`` with pose noise under randomization).
@@ -296,41 +220,23 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
             return self._pixels(state)
         feats = g.features if seen is state else box_features(seen.boxes)
         obs = vector_observation(seen, BoxView(feats, g.settled, contact), self._goal_poses,
-                                 self._goal_feat, self.config, self._desired)
+                                 self._scorer.goal_feat, self.config, self._scorer.desired)
         if seen is not state and self.config.goal_mode:
             obs["achieved_goal"] = goal_features(g.features, g.settled)
         return obs
 
     # ----------------------------------------------------------------- rendering
-    def _renderer(self, key: str, scale: float) -> Renderer:
-        if key not in self._renderers:
-            self._renderers[key] = Renderer(self.workspace, self.car, self.box_spec.size, scale)
-        return self._renderers[key]
-
-    def _frame(self, key: str, scale: float, overlays: bool) -> np.ndarray:
-        r = self._renderer(key, scale)
-        r.draw(self.world_state, self._goal_poses, self._overlays if overlays else (),
-               target=self._target_pose())
-        return r.rgb()
-
     def _target_pose(self) -> np.ndarray | None:
         """A car pose to draw as the target outline (the Reach task); None here."""
         return None
 
     def _pixels(self, state: WorldState) -> Any:
-        cfg = self.config
-        frame = self._frame("pixels", cfg.pixel_scale, overlays=False)
-        if cfg.pixel_crop > 0.0:
-            frame = crop_around(frame, state.robot[:2], cfg.pixel_crop, cfg.pixel_scale,
-                                cfg.workspace_height, Palette().wall)
-        if cfg.pixel_proprio:
-            return {"pixels": frame, "proprio": proprio(state, cfg)}
-        return frame
+        return self._view.pixels(state, self._goal_poses, self._target_pose())
 
     def _render_human(self) -> None:
         if self.render_mode == "human":
-            self._frame("render", self.config.render_scale, overlays=True)
-            self._renderers["render"].show(self.metadata["render_fps"])
+            self._view.show(self.world_state, self._goal_poses, self._target_pose(),
+                            self.metadata["render_fps"])
 
     def render(self) -> np.ndarray | None:
         """``rgb_array``: an ``(H, W, 3)`` uint8 frame; ``human``: draw to a window."""
@@ -340,7 +246,8 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
                             "gym.make(\"ReloPush-m3-v0\", render_mode=\"rgb_array\")")
             return None
         if self.render_mode == "rgb_array":
-            return self._frame("render", self.config.render_scale, overlays=True)
+            return self._view.frame("render", self.world_state, self._goal_poses,
+                                    self._target_pose())
         self._render_human()
         return None
 
@@ -353,7 +260,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         Raises:
             ValueError: A malformed path or colour (nothing changes).
         """
-        self._overlays = normalize_overlays(paths, Palette().overlay)
+        self._view.set_overlays(paths)
 
     def displace_box(self, index: int, pose: np.ndarray) -> None:
         """Move box ``index`` to ``pose`` at rest mid-episode (a disturbance / test hook).
@@ -368,9 +275,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
 
     def close(self) -> None:
         """Release the renderers (safe to call twice)."""
-        for r in self._renderers.values():
-            r.close()
-        self._renderers = {}
+        self._view.close()
 
 
 class ReloPushGoalEnv(ReloPushEnv):

@@ -120,6 +120,7 @@ class ReloPushReachEnv(ReloPushEnv):
         start, self._target = reach_target(self.np_random, params, self.workspace, self.car,
                                            self.box_spec)
         self._target_feat = pose_goal(self._target, 1.0)
+        self._phi = (0.0, 0.0)  # the approach potential, restarted with every episode
         robot = (float(start[0]), float(start[1]), float(start[2]))
         return Scenario((), (), (), robot, self.workspace, self.car, self.box_spec)
 

@@ -205,14 +205,14 @@ def test_shaping_is_potential_based() -> None:
     env = gym.make("ReloPush-Push1-v0", discount=0.9)
     env.reset(seed=3)
     base = env.unwrapped
-    phi0 = sum(base._phi)
+    phi0 = sum(base._scorer.potentials)
     total, gamma = 0.0, 1.0
     rng = np.random.default_rng(1)
     for _ in range(50):
         *_, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
         total += gamma * (info["reward_progress"] + info["reward_approach"])
         gamma *= 0.9
-    assert total == pytest.approx(gamma * sum(base._phi) - phi0, abs=1e-9)
+    assert total == pytest.approx(gamma * sum(base._scorer.potentials) - phi0, abs=1e-9)
 
 
 def test_ego_features_are_car_relative() -> None:
