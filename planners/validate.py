@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners.plan import Plan, Segment
+from planners.validate_geometry import arcs, bodies, rect_corners, sat_depth
+from planners.validate_geometry import fill_in as fill_poses
 from relopush_gym.config import EnvConfig
 from relopush_gym.geometry import wrap_to_pi, yaw_error_mod
 from relopush_gym.scenario import Scenario
@@ -109,51 +111,9 @@ class ValidationReport:
     violations: frozenset[Violation] = field(default_factory=frozenset)
 
 
-def _arcs(p: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Per step ``(kappa, sigma, dyaw, residual (S, 2))`` of the motion between samples.
-
-    The arc from each pose that turns by the step's heading change over its chord's arc
-    length (sigma signed by the direction); the residual is from its end to the next pose.
-    """
-    d = np.diff(p[:, :2], axis=0)
-    dyaw = wrap_to_pi(np.diff(p[:, 2]))
-    chord = np.hypot(d[:, 0], d[:, 1])
-    half = dyaw / 2.0
-    ratio = np.where(np.abs(half) < 1e-9, 1.0, half / np.where(half == 0, 1.0, np.sin(half)))
-    length = chord * ratio
-    mid = p[:-1, 2] + half
-    sign = np.where(d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid) < 0.0, -1.0, 1.0)
-    sigma = sign * length
-    kappa = np.where(length > 1e-12, dyaw / np.where(length > 1e-12, sigma, 1.0), 0.0)
-    end = _arc_xy(p[:-1], kappa, sigma)
-    return kappa, sigma, dyaw, p[1:, :2] - end
-
-
-def _arc_xy(p0: FloatArray, kappa: FloatArray, sigma: FloatArray) -> FloatArray:
-    half = kappa * sigma / 2.0
-    sinc = np.where(np.abs(half) < 1e-9, 1.0, np.sin(half) / np.where(half == 0, 1.0, half))
-    chord = sigma * sinc
-    heading = p0[:, 2] + half
-    return p0[:, :2] + chord[:, None] * np.stack([np.cos(heading), np.sin(heading)], -1)
-
-
 def fill_in(path: FloatArray, rules: ValidationRules) -> FloatArray:
-    """Poses along the arcs between consecutive poses, <= fill_step / fill_yaw apart: (K, 3).
-
-    The residual of each arc (see ``ValidationRules.sideways``) is blended in linearly, so
-    the filled-in motion passes through every stored pose.
-    """
-    if len(path) < 2:
-        return path.copy()
-    kappa, sigma, dyaw, res = _arcs(path)
-    n = np.maximum(1, np.ceil(np.maximum(np.abs(sigma) / rules.fill_step,
-                                         np.abs(dyaw) / rules.fill_yaw))).astype(np.int64)
-    step = np.repeat(np.arange(len(n)), n)
-    t = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)) / n[step]
-    p0 = path[step]
-    xy = _arc_xy(p0, kappa[step], sigma[step] * t) + t[:, None] * res[step]
-    out = np.column_stack([xy, p0[:, 2] + dyaw[step] * t])
-    return np.vstack([out, path[-1:]])
+    """``path (N, 3)`` filled in every <= ``rules.fill_step`` and ``rules.fill_yaw``."""
+    return fill_poses(path, rules.fill_step, rules.fill_yaw)
 
 
 def _kinematics(seg: Segment, radius: float, rules: ValidationRules) -> list[Problem]:
@@ -161,7 +121,7 @@ def _kinematics(seg: Segment, radius: float, rules: ValidationRules) -> list[Pro
     out: list[tuple[Violation, str]] = []
     if len(p) < 2:
         return []
-    kappa, sigma, dyaw, res = _arcs(p)
+    kappa, sigma, dyaw, res = arcs(p)
     moving = np.abs(sigma) > 1e-9
     if np.any(~moving & (np.abs(dyaw) > 1e-9)):
         out.append((Violation.TURN_ON_SPOT, "turns without moving"))
@@ -179,52 +139,14 @@ def _kinematics(seg: Segment, radius: float, rules: ValidationRules) -> list[Pro
     return [Problem(v, None, d) for v, d in out]
 
 
-def _corners(centres: FloatArray, yaw: FloatArray, hx: float, hy: float) -> FloatArray:
-    """``(N, 4, 2)`` corners of rectangles with half extents ``hx``, ``hy`` along their axes."""
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    lx = np.array([1.0, -1.0, -1.0, 1.0]) * hx
-    ly = np.array([1.0, 1.0, -1.0, -1.0]) * hy
-    return np.stack([centres[:, :1] + c * lx - s * ly, centres[:, 1:2] + s * lx + c * ly], -1)
-
-
-def _sat_depth(ca: FloatArray, ya: FloatArray, cb: FloatArray, yb: FloatArray) -> FloatArray:
-    """Penetration depth [m] of K rectangles (corners ``ca``) into M (``cb``): ``(K, M)``.
-
-    The smallest overlap over the 4 candidate separating axes; <= 0 means apart or touching.
-    """
-    def axes(yaw: FloatArray) -> FloatArray:
-        c, s = np.cos(yaw), np.sin(yaw)
-        return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], 1)
-
-    k, m = len(ca), len(cb)
-    ax = np.concatenate([np.broadcast_to(axes(ya)[:, None], (k, m, 2, 2)),
-                         np.broadcast_to(axes(yb)[None], (k, m, 2, 2))], axis=2)
-    pa = np.einsum("kcd,kmad->kmac", ca, ax)
-    pb = np.einsum("mcd,kmad->kmac", cb, ax)
-    overlap = np.minimum(pa.max(-1), pb.max(-1)) - np.maximum(pa.min(-1), pb.min(-1))
-    return np.asarray(overlap.min(-1))
-
-
-def _bodies(poses: FloatArray, scenario: Scenario, pushing: bool) -> list[FloatArray]:
-    """Corners ``(K, 4, 2)`` of the car, and of the box held at the bumper when pushing."""
-    car, size = scenario.car, scenario.box_spec.size
-    u = np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], -1)
-    mid = poses[:, :2] + (car.front - car.back) / 2.0 * u
-    out = [_corners(mid, poses[:, 2], (car.front + car.back) / 2.0, car.width / 2.0)]
-    if pushing:
-        centre = poses[:, :2] + (car.front + size / 2.0) * u
-        out.append(_corners(centre, poses[:, 2], size / 2.0, size / 2.0))
-    return out
-
-
 def _geometry(poses: FloatArray, others: FloatArray, names: list[str], scenario: Scenario,
               pushing: bool, rules: ValidationRules) -> tuple[list[Problem], float]:
     """Walls and overlaps at every filled-in pose; also the deepest penetration found [m]."""
     ws, size = scenario.workspace, scenario.box_spec.size
     out, worst = [], 0.0
-    boxes = _corners(others[:, :2], others[:, 2], size / 2.0, size / 2.0) if len(others) \
+    boxes = rect_corners(others[:, :2], others[:, 2], size / 2.0, size / 2.0) if len(others) \
         else None
-    for corners in _bodies(poses, scenario, pushing):
+    for corners in bodies(poses, scenario, pushing):
         over = np.stack([-corners[..., 0], corners[..., 0] - ws.width,
                          -corners[..., 1], corners[..., 1] - ws.height], -1).max(axis=(1, 2))
         worst = max(worst, float(over.max()))
@@ -233,7 +155,7 @@ def _geometry(poses: FloatArray, others: FloatArray, names: list[str], scenario:
             out.append(Problem(Violation.WALL, None, f"the footprint crosses a wall by "
                                f"{over[bad].max():.4f} m at {np.round(poses[bad[0]], 3)}"))
         if boxes is not None:
-            depth = _sat_depth(corners, poses[:, 2], boxes, others[:, 2])
+            depth = sat_depth(corners, poses[:, 2], boxes, others[:, 2])
             worst = max(worst, float(depth.max()))
             hit = np.argwhere(depth > rules.overlap)
             if len(hit):

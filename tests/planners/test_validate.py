@@ -188,11 +188,14 @@ def test_goal_tolerance_is_the_envs_and_config_is_refused() -> None:
 
 
 def test_validator_imports_no_planner_helpers() -> None:
-    src = Path(__file__).parents[2] / "planners" / "validate.py"
-    mods = {n.module for n in ast.walk(ast.parse(src.read_text()))
-            if isinstance(n, ast.ImportFrom) and n.module}
-    ours = {m for m in mods if m.startswith("planners")}
-    assert ours == {"planners.plan"}, ours
+    """The validator uses the plan type and its own geometry, nothing the planners use."""
+    allowed = {"validate.py": {"planners.plan", "planners.validate_geometry"},
+               "validate_geometry.py": set()}
+    for name, expected in allowed.items():
+        src = Path(__file__).parents[2] / "planners" / name
+        mods = {n.module for n in ast.walk(ast.parse(src.read_text()))
+                if isinstance(n, ast.ImportFrom) and n.module}
+        assert {m for m in mods if m.startswith("planners")} == expected, name
 
 
 def test_segment_rejects_bad_shapes() -> None:
