@@ -47,6 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--label", default="", help="method name in relopush compare "
                         "(default: the algo, +her); runs with one label are seeds of one row")
+    parser.add_argument("--init", type=Path, default=None,
+                        help="start PPO from this saved policy (a bc:/dagger: zip or a PPO model)")
+    parser.add_argument("--critic-warmup", type=int, default=0,
+                        help="with --init: env steps during which only the critic learns")
     parser.add_argument("--out", type=Path, default=None, help="run directory")
     parser.add_argument("--curriculum", default=None,
                         help="'default' (Reach -> Push1 -> Push2 -> m2 -> m3) or a JSON stage "
@@ -91,7 +95,11 @@ def _config(args: argparse.Namespace) -> Any:
                       config=args.config, n_envs=args.n_envs, vec=args.vec, env_kwargs=kwargs,
                       eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
                       checkpoint_freq=args.checkpoint_freq, threads=args.threads,
-                      progress_bar=not args.no_progress, label=args.label)
+                      progress_bar=not args.no_progress, label=args.label,
+                      init=None if args.init is None else str(args.init),
+                      critic_warmup=args.critic_warmup)
+    if args.init is not None and not args.init.is_file():
+        raise ValueError(f"--init {args.init}: no such model file")
     load_hyperparams(cfg.algo, cfg.env_id, cfg.config)
     hp = resolve(cfg)
     import gymnasium as gym

@@ -25,6 +25,7 @@ from agents.rl.artifacts import PolicyFiles, read_json, save_policy, write_json
 from agents.rl.callbacks import CheckpointCallback, LearningCurveCallback, RunClock
 from agents.rl.envs import VEC_KINDS, load_normalization, make_vec_env
 from agents.rl.hyperparams import Hyperparams, load_hyperparams
+from agents.rl.warmstart import CriticWarmup, init_env_kwargs, warm_started_ppo
 
 __all__ = ["EVAL_SEED_OFFSET", "TrainConfig", "TrainResult", "goal_obs_mode", "resume", "train"]
 
@@ -57,6 +58,10 @@ class TrainConfig:
         threads: ``torch.set_num_threads``.
         progress_bar: Show SB3's progress bar.
         label: Method name for ``relopush compare`` (default: algo, ``+her``).
+        init: Start from this saved PPO-format policy (a BC or DAgger zip, or a PPO
+            model) instead of a fresh one (PPO only); its ``.json`` env kwargs apply.
+        critic_warmup: Env steps during which only the value function learns (with
+            ``init``; :class:`~agents.rl.warmstart.CriticWarmup`).
     """
 
     algo: str
@@ -75,6 +80,8 @@ class TrainConfig:
     threads: int = 1
     progress_bar: bool = False
     label: str = ""
+    init: str | None = None
+    critic_warmup: int = 0
 
     def __post_init__(self) -> None:
         if self.algo not in ALGO_NAMES:
@@ -89,6 +96,11 @@ class TrainConfig:
                 raise ValueError(f"{name} must be >= 1, got {value}")
         if self.eval_freq < 0:
             raise ValueError(f"eval_freq must be >= 0, got {self.eval_freq}")
+        if self.init is not None and self.algo != "ppo":
+            raise ValueError(f"--init starts PPO from a saved policy, not {self.algo!r}")
+        if self.critic_warmup < 0 or (self.critic_warmup and self.init is None):
+            raise ValueError(f"critic_warmup must be >= 0 and needs --init, got "
+                             f"{self.critic_warmup}")
 
 
 @dataclass(frozen=True)
@@ -110,6 +122,10 @@ def resolve(cfg: TrainConfig) -> Hyperparams:
     hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.config)
     kwargs = dict(hp.algo_kwargs)
     env_kwargs = hp.env_kwargs | cfg.env_kwargs
+    normalize = hp.normalize
+    if cfg.init is not None:  # the start policy saw raw observations
+        env_kwargs = hp.env_kwargs | init_env_kwargs(cfg.init) | cfg.env_kwargs
+        normalize = None if normalize is None else normalize | {"norm_obs": False}
     policy = hp.policy
     if cfg.her:
         kwargs.setdefault("replay_buffer_class", "HerReplayBuffer")
@@ -120,7 +136,7 @@ def resolve(cfg: TrainConfig) -> Hyperparams:
     if "replay_buffer_class" in kwargs:
         kwargs["replay_buffer_class"] = replay_buffer_class(kwargs["replay_buffer_class"])
     return replace(hp, policy=policy, env_kwargs=env_kwargs, algo_kwargs=kwargs,
-                   n_envs=cfg.n_envs or hp.n_envs)
+                   n_envs=cfg.n_envs or hp.n_envs, normalize=normalize)
 
 
 def _meta(cfg: TrainConfig, hp: Hyperparams) -> dict[str, Any]:
@@ -172,6 +188,8 @@ def _learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
            clock: RunClock, eval_env: VecEnv, total: int, extra: list[BaseCallback] | None = None,
            stage: str = "") -> TrainResult:
     cbs = _callbacks(cfg, hp, run, clock, eval_env, stage) + list(extra or [])
+    if cfg.critic_warmup:
+        cbs.append(CriticWarmup(cfg.critic_warmup))
     remaining = max(0, total - model.num_timesteps)
     if remaining:
         model.learn(remaining, callback=CallbackList(cbs), reset_num_timesteps=False,
@@ -191,7 +209,9 @@ def _setup(cfg: TrainConfig) -> None:
 
 
 def build_model(cfg: TrainConfig, hp: Hyperparams, env: VecEnv, run: Path) -> BaseAlgorithm:
-    """A fresh model of ``cfg.algo`` on ``env`` with TensorBoard logs under ``run/tb``."""
+    """A fresh model of ``cfg.algo`` on ``env`` (or ``cfg.init``'s policy), logs in ``run/tb``."""
+    if cfg.init is not None:
+        return warm_started_ppo(cfg.init, env, cfg.seed, str(run / "tb"), hp.algo_kwargs)
     return algo_class(cfg.algo)(hp.policy, env, seed=cfg.seed, device="cpu",
                                 tensorboard_log=str(run / "tb"), verbose=0, **hp.algo_kwargs)
 
