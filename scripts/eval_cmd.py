@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``relopush eval``."""
     parser.add_argument("--policy", type=policy_spec, default="expert",
                         help="policy spec: expert, random, ppo:PATH.zip, sac:PATH.zip, "
-                             "tqc:PATH.zip (see agents/policies.py)")
+                             "tqc:PATH.zip, bc:PATH.zip, dagger:PATH.zip "
+                             "(see agents/policies.py)")
     parser.add_argument("--env", type=a.env_id, default="ReloPush-m3-v0",
                         help="registered env id")
     parser.add_argument("--episodes", type=a.count, default=None,
