@@ -21,16 +21,21 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import VecEnv
 
+from relopush_gym.config import EnvConfig
+
 __all__ = ["CriticWarmup", "init_env_kwargs", "warm_started_ppo"]
 
 
 def init_env_kwargs(path: str | Path) -> dict[str, Any]:
-    """The env kwargs the start policy was trained with (its ``.json``; {} without one)."""
+    """The env kwargs the start policy was trained with (its ``.json``).
+
+    A policy whose record names no ``obs_mode`` saw the env's default one (an imitation
+    policy on ``state``, say), which then overrides the hyperparameter entry's.
+    """
     meta = Path(path).with_suffix(".json")
-    if not meta.is_file():
-        return {}
-    kwargs = json.loads(meta.read_text(encoding="utf-8")).get("env_kwargs", {})
-    return dict(kwargs) if isinstance(kwargs, dict) else {}
+    kwargs = json.loads(meta.read_text(encoding="utf-8")).get("env_kwargs", {}) \
+        if meta.is_file() else {}
+    return {"obs_mode": EnvConfig().obs_mode} | (dict(kwargs) if isinstance(kwargs, dict) else {})
 
 
 def warm_started_ppo(path: str | Path, env: VecEnv, seed: int, tensorboard_log: str,
