@@ -4,7 +4,7 @@
 # stay raw (the imitation policy saw raw ones). Small steps: the start is already good.
 default: &finetune
   policy: MlpPolicy
-  n_timesteps: !!float 4e5
+  n_timesteps: !!float 3e5
   n_envs: 8
   normalize: "{'norm_obs': False, 'norm_reward': True}"
   n_steps: 256
@@ -12,9 +12,9 @@ default: &finetune
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: !!float 5e-5
-  clip_range: 0.1
-  target_kl: 0.02
+  learning_rate: !!float 1e-5
+  clip_range: 0.05
+  target_kl: 0.01
   ent_coef: 0.0
 
 ReloPush-Push1-v0:
