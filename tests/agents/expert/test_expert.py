@@ -254,3 +254,23 @@ def test_expert_ends_push1_clear_of_a_box_at_rest(seed: int) -> None:
     assert info["is_success"] and not expert.failed
     assert not info["car_box_contacts"].any() and (info["box_speeds"] < 0.01).all()
     assert info["box_position_errors"].max() <= 0.05
+
+
+def test_a_requested_replan_plans_again_from_the_current_world() -> None:
+    """``replan`` (the labeller's hook) backs off, settles and plans anew; the episode goes on."""
+    env = gym.make("ReloPush-Push1-v0")
+    env.reset(seed=7)
+    expert = ReloPushExpert(env)
+    controller = expert.controllers[0]
+    controller.replan("before any plan")  # nothing to re-plan yet: ignored
+    assert controller.stats.n_replans == 0
+    for _ in range(30):
+        env.step(expert.act())
+    first = controller.plan
+    controller.replan("requested")
+    assert controller.stats.replan_reasons == ["requested"]
+    for _ in range(600):
+        *_, terminated, truncated, info = env.step(expert.act())
+        if terminated or truncated:
+            break
+    assert controller.plan is not first and info["is_success"]
