@@ -52,10 +52,19 @@ class PlannerConfig:
         blocker_clearance: Required clearance [m] of a blocker's new centre from other boxes
             and from the delivery corridor (reference 0.62 = 2*0.075 + 0.3 + 0.12 + 0.05).
         retry_orders: On a dead end, retry with another first delivery (an improvement).
+        deep_backtracks: With ``retry_orders``, when every attempt has dead-ended, the
+            attempts run once more with this many times the backtracking allowance (a
+            bounded depth-first search over delivery orders; 1 = no such pass).
         max_parks: With ``retry_orders``, a round whose deliveries all fail may push one
             remaining box straight out of the way and go on, at most this many times per
             attempt (an improvement; 0 = never).
         park_targets: Straight targets offered per box when parking, nearest first.
+        push_search: With ``retry_orders``, once the plain search has failed, a box the
+            round's graph cannot deliver gets forward Hybrid A* pushes to its goal's arrivals
+            (an improvement, ``planners.relopush.last_resort``).
+        push_search_expansions: Expansion cap of one such push search (deterministic).
+        push_search_time_s: Wall-clock safety cap of one push search [s], set well above the
+            expansion cap's cost so that results do not depend on machine load.
         goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
             (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
             env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
@@ -93,8 +102,12 @@ class PlannerConfig:
     blocker_step: float = 0.1
     blocker_clearance: float = 0.62
     retry_orders: bool = True
+    deep_backtracks: int = 20
     max_parks: int = 4
     park_targets: int = 3
+    push_search: bool = True
+    push_search_expansions: int = 6000
+    push_search_time_s: float = 5.0
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
@@ -108,10 +121,16 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         require_finite(self, ("r_push", "r_free", "sample_step", "prereloc_step", "blocker_step",
                               "goal_tolerance", "yaw_tolerance", "time_budget_s",
-                              "reach_time_s"))
+                              "reach_time_s", "push_search_time_s"))
         require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
                               "sweep_tolerance", "blocker_clearance", "fit_safety"),
                        strict=False)
+        if self.deep_backtracks < 1:
+            raise ValueError(f"PlannerConfig.deep_backtracks must be >= 1, "
+                             f"got {self.deep_backtracks}")
+        if self.push_search_expansions < 1:
+            raise ValueError(f"PlannerConfig.push_search_expansions must be >= 1, "
+                             f"got {self.push_search_expansions}")
         if self.max_parks < 0 or self.park_targets < 0:
             raise ValueError(f"PlannerConfig.max_parks and park_targets must be >= 0, got "
                              f"{self.max_parks}, {self.park_targets}")

@@ -14,6 +14,7 @@ from planners.validate import validate_plan
 from relopush_gym.scenario import Placement, Scenario, ScenarioError
 
 WS = (4.0, 5.2)
+_OLD = {"push_search": False, "deep_backtracks": 1}  # the search before issue 9 item 4
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +40,10 @@ def test_m3_needs_and_gets_a_prerelocation(planner: ReloPushPlanner) -> None:
     scenario = load_scenarios("m3", WS)[0]
     plan = _valid_plan(planner, scenario)
     assert plan.metrics.n_prerelocations >= 1
-    without = ReloPushPlanner(PlannerConfig(prerelocation=False, blocker_removal=False))
+    # the searched-push last resort (a forward Hybrid A* push) is another way round the
+    # prerelocation; the graph mechanisms alone need it
+    without = ReloPushPlanner(PlannerConfig(prerelocation=False, blocker_removal=False,
+                                            push_search=False))
     assert not without.plan(scenario, time_budget_s=20.0).success
 
 
@@ -181,9 +185,65 @@ def test_parking_a_box_solves_a_dead_end() -> None:
     from relopush_gym.instances import parse_line
 
     scenario = parse_line(_PARK_LINE)
-    stuck = ReloPushPlanner(PlannerConfig(max_parks=0)).plan(scenario)
+    stuck = ReloPushPlanner(PlannerConfig(max_parks=0, **_OLD)).plan(scenario)
     assert not stuck.success
     result = ReloPushPlanner(PlannerConfig()).plan(scenario)
     assert result.success
     assert validate_plan(scenario, result).ok
     assert result.metrics.n_blocker_removals >= 1
+
+
+# random layouts (relopush_gym.layouts via scripts.planner_sweep random --seed 9) that every
+# box solves alone but the search without the issue-9 passes could not plan
+_PUSH_LINE = ("mo:b1,3.3627183196448285,4.421829994724394,0.0,4;b2,2.9396273919639286,"
+              "0.6878541306883286,0.0,4;b3,1.5779588983803867,0.42118254341205014,0.0,4!robot:"
+              "1.1866083699754482,0.8651038460602907,-1.7313224158583398!goal:d1,"
+              "2.4831267221406614,1.8441024139375677,0.0,4;d2,3.019795745660907,"
+              "1.7233803899728501,0.0,4;d3,3.569374183794817,0.9802348799711194,0.0,4!"
+              "assign:b1,d1;b2,d2;b3,d3")
+_DEEP_LINE = ("mo:b1,2.1510187883824865,2.7562908232076104,0.0,4;b2,0.8974786724446121,"
+              "0.6339980973170278,0.0,4;b3,2.3168980651117597,2.0097811996127835,0.0,4;b4,"
+              "2.506811464513499,3.786643952584488,0.0,4;b5,1.1678721520090831,"
+              "2.8908822378180505,0.0,4!robot:3.3976039557717517,0.9543714862568716,"
+              "0.22552343059236835!goal:d1,1.609244374127115,0.9968470677618289,0.0,4;d2,"
+              "1.2227972569241619,2.3784434734091646,0.0,4;d3,3.4846319321165034,"
+              "2.399311635416046,0.0,4;d4,2.6105499551782265,2.1048273519397735,0.0,4;d5,"
+              "1.9883816545874646,3.4312654987934015,0.0,4!assign:b1,d1;b2,d2;b3,d3;b4,d4;b5,d5")
+
+
+def _line(text: str) -> Scenario:
+    from relopush_gym.instances import parse_line
+    from relopush_gym.scenario import fit_goals
+
+    return fit_goals(parse_line(text))
+
+
+def test_searched_push_delivers_the_box_the_graph_cannot() -> None:
+    scenario = _line(_PUSH_LINE)  # random_3 #3: b2 sits 0.69 m from the bottom wall
+    assert not ReloPushPlanner(PlannerConfig(**_OLD)).plan(scenario, 30.0).success
+    # every other pass (deep backtracking, parking) without the searched pushes fails too
+    assert not ReloPushPlanner(PlannerConfig(push_search=False)).plan(scenario, 30.0).success
+    result = _valid_plan(ReloPushPlanner(PlannerConfig()), scenario)
+    assert len(result.delivery_order) == 3
+
+
+def test_deep_backtracking_finds_another_delivery_order() -> None:
+    scenario = _line(_DEEP_LINE)  # random_5 #19
+    assert not ReloPushPlanner(PlannerConfig(**_OLD)).plan(scenario, 30.0).success
+    config = PlannerConfig(push_search=False, max_parks=0)  # the deep pass alone
+    result = _valid_plan(ReloPushPlanner(config), scenario)
+    assert len(result.delivery_order) == 5
+
+
+def test_later_passes_run_only_after_a_dead_end() -> None:
+    planner = ReloPushPlanner(PlannerConfig())
+    assert planner.passes() == [(1, False), (20, False), (1, True)]
+    assert ReloPushPlanner(PlannerConfig(paper_mode=True)).passes() == [(1, False)]
+    # a paper instance is planned in the first pass, so the later passes change nothing
+    scenario = load_scenarios("m4", WS)[3]
+    new = _valid_plan(planner, scenario)
+    old = _valid_plan(ReloPushPlanner(PlannerConfig(**_OLD)), scenario)
+    assert new.delivery_order == old.delivery_order
+    assert len(new.segments) == len(old.segments)
+    assert all(np.array_equal(a.path, b.path) for a, b in zip(new.segments, old.segments,
+                                                            strict=True))

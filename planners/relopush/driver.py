@@ -1,0 +1,189 @@
+"""The shared search driver of the graph planners: budget, passes, backtracking, restarts.
+
+A subclass yields a round's options (deliveries to try, cheapest first); the driver tries
+them depth first in copies of the live state (``episode.EpisodeState``). An option whose
+motions cannot be built is crossed out on its own; a round with no workable option is a dead
+end. With ``retry_orders`` a dead end backtracks to an earlier round's next option (at most
+N + 1 times per attempt) and restarts with the stuck boxes first (at most N restarts). When
+all attempts fail, later passes search further, each only after the one before has failed,
+so none changes a plan that an earlier pass finds: a deep pass (``deep_backtracks`` times
+the backtracking allowance) and the last-resort pass (searched pushes and parking,
+``last_resort``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planners.config import PlannerConfig
+from planners.plan import FailureReason, Plan, PlanFailure, compute_metrics
+from planners.relopush.episode import (
+    BudgetExceeded,
+    EpisodeState,
+    MotionFailed,
+    Mover,
+    reach_search,
+)
+from planners.relopush.last_resort import push_searcher
+from planners.relopush.push_graph import PushGraph
+from planners.relopush.push_poses import delivered_mask, fit_arrivals, vertex_poses
+from relopush_gym.geometry import square_corners
+from relopush_gym.scenario import Scenario
+
+FloatArray = NDArray[np.float64]
+Option = Callable[[EpisodeState], None]
+
+
+class _DeadEnd(Exception):  # noqa: N818
+    def __init__(self, reason: FailureReason, detail: str) -> None:
+        super().__init__(detail)
+        self.reason, self.detail = reason, detail
+
+
+def scenario_problem(scenario: Scenario) -> str | None:
+    """Why a scenario cannot be planned at all (a goal square crossing a wall), else None."""
+    ws, size = scenario.workspace, scenario.box_spec.size
+    for g in scenario.goals:
+        c = square_corners(g.pose, size)[0]
+        if c[:, 0].min() < 0 or c[:, 1].min() < 0 or c[:, 0].max() > ws.width or \
+                c[:, 1].max() > ws.height:
+            return f"goal {g.name} at ({g.x:.3f}, {g.y:.3f}) crosses a wall (see fit_goals)"
+    return None
+
+
+class GraphPlanner:
+    """Shared driver: budget, state, backtracking search and plan assembly."""
+
+    name = "graph"
+
+    def __init__(self, config: PlannerConfig | None = None) -> None:
+        self.config = config or PlannerConfig()
+        self._reach = reach_search(self.config)
+        self._push_search = push_searcher(self.config)
+        # per-plan search state, reset by _setup / _search
+        self._goal_sides = np.zeros((0, 3))
+        self._priority: list[int] = []
+        self._stuck: list[int] = []
+        self._graphs: dict[tuple[bytes, bytes, bool], PushGraph] = {}
+        self._backtracks = 0
+        self._bt_mult = 1  # backtracking allowance multiplier of the running pass
+        self._last_resorts = False  # whether the running pass offers the last resorts
+
+    # --- subclass hooks -------------------------------------------------------------------
+    def options(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
+        """Deliveries to try this round, cheapest first."""
+        raise NotImplementedError
+
+    # --- driver ---------------------------------------------------------------------------
+    def plan(self, scenario: Scenario, time_budget_s: float | None = None) -> Plan | PlanFailure:
+        """Plan ``scenario``; never raises for expected failures, stops at the time budget."""
+        t0 = time.perf_counter()
+        budget = self.config.time_budget_s if time_budget_s is None else float(time_budget_s)
+        problem = scenario_problem(scenario)
+        if problem or not np.isfinite(budget) or budget <= 0:
+            detail = problem or f"time budget must be > 0, got {budget!r}"
+            return PlanFailure(FailureReason.INVALID_SCENARIO, detail, time.perf_counter() - t0)
+        mover = Mover(scenario, self.config, time.perf_counter() + budget, self._reach)
+        state = self._setup(scenario)
+        try:
+            final = self._search(mover, state)
+        except BudgetExceeded:
+            return PlanFailure(FailureReason.TIME_BUDGET_EXCEEDED,
+                               f"no plan within {budget:.3g} s", time.perf_counter() - t0)
+        except _DeadEnd as e:
+            return PlanFailure(e.reason, e.detail, time.perf_counter() - t0)
+        segs = tuple(final.segments)
+        return Plan(segs, compute_metrics(segs, time.perf_counter() - t0), final.boxes,
+                    tuple(final.order))
+
+    def _setup(self, scenario: Scenario) -> EpisodeState:
+        """Per-plan goal data and the initial state."""
+        sc, cfg = scenario, self.config
+        goals = sc.goal_poses()
+        boxes = sc.box_poses().astype(np.float64)
+        done = delivered_mask(boxes, goals, cfg.goal_tolerance, cfg.yaw_tolerance)
+        self._priority, self._graphs = [], {}
+        # on the final arc the car's outer rear corner swings this much wider than when straight
+        hw = sc.car.half_width
+        swing = float(np.hypot(cfg.r_push + hw, sc.car.back) - (cfg.r_push + hw))
+        swing += cfg.fit_clearance
+        self._goal_sides = fit_arrivals(vertex_poses(goals), sc.car, sc.box_spec,
+                                        sc.workspace.width, sc.workspace.height,
+                                        cfg.wall_margin + swing,
+                                        cfg.goal_tolerance - cfg.fit_safety)
+        return EpisodeState(boxes, np.asarray(sc.robot, dtype=np.float64), done)
+
+    def passes(self) -> list[tuple[int, bool]]:
+        """The search passes: (backtracking multiplier, last resorts offered), in order."""
+        cfg = self.config
+        out = [(1, False)]
+        if cfg.use_retry_orders and cfg.deep_backtracks > 1:
+            out.append((cfg.deep_backtracks, False))
+        if cfg.use_retry_orders and (cfg.max_parks > 0 or cfg.push_search):
+            out.append((1, True))
+        return out
+
+    def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:
+        """Each pass of :meth:`passes` in turn, each only after the one before dead-ended.
+
+        So a later pass can add solutions but never changes a plan an earlier one finds.
+        """
+        passes = self.passes()
+        for k, (mult, last) in enumerate(passes):
+            self._bt_mult, self._last_resorts, self._priority = mult, last, []
+            try:
+                return self._attempts(mover, state)
+            except _DeadEnd:
+                if k == len(passes) - 1:
+                    raise
+            finally:
+                self._bt_mult, self._last_resorts = 1, False
+        raise AssertionError("unreachable")
+
+    def _attempts(self, mover: Mover, state: EpisodeState) -> EpisodeState:
+        """Greedy search; with retries, restart with the stuck boxes delivered first."""
+        restarts = len(state.delivered) if self.config.use_retry_orders else 0
+        for attempt in range(restarts + 1):
+            self._backtracks, self._stuck = 0, []
+            try:
+                return self._solve(mover, state.copy())
+            except _DeadEnd:
+                new = [b for b in self._stuck if b not in self._priority]
+                if attempt == restarts or not new:
+                    raise
+                self._priority = new + self._priority
+        raise AssertionError("unreachable")
+
+    def _solve(self, mover: Mover, state: EpisodeState) -> EpisodeState:
+        if state.delivered.all():
+            return state
+        err: MotionFailed | _DeadEnd | None = None
+        for option in self.options(mover, state):
+            trial = state.copy()
+            try:
+                option(trial)
+            except MotionFailed as e:
+                err = e
+                continue
+            if not self.config.use_retry_orders:
+                return self._solve(mover, trial)
+            try:
+                return self._solve(mover, trial)
+            except _DeadEnd as e:
+                err = e
+                self._backtracks += 1
+                if self._backtracks > self._bt_mult * (len(state.delivered) + 1):
+                    raise
+        if not self._stuck:
+            self._stuck = [int(b) for b in np.flatnonzero(~state.delivered)]
+        if err is None:
+            raise _DeadEnd(FailureReason.NO_PUSH_EDGE,
+                           f"no push edge reaches a goal ({int((~state.delivered).sum())} left)")
+        raise _DeadEnd(err.reason, err.detail)
+
+
+__all__ = ["GraphPlanner", "Option", "scenario_problem"]
