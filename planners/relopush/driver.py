@@ -5,16 +5,17 @@ them depth first in copies of the live state (``episode.EpisodeState``). An opti
 motions cannot be built is crossed out on its own; a round with no workable option is a dead
 end. With ``retry_orders`` a dead end backtracks to an earlier round's next option (at most
 N + 1 times per attempt) and restarts with the stuck boxes first (at most N restarts). When
-all attempts fail, later passes search further, each only after the one before has failed,
-so none changes a plan that an earlier pass finds: a deep pass (``deep_backtracks`` times
-the backtracking allowance) and the last-resort pass (searched pushes and parking,
-``last_resort``).
+all attempts fail, later passes search further, each only after the ones before have
+failed, so none changes a plan that an earlier pass finds: parking, a deep pass
+(``deep_backtracks`` times the backtracking allowance), then searched pushes with parking
+(``last_resort``).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,6 +37,15 @@ from relopush_gym.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 Option = Callable[[EpisodeState], None]
+
+
+@dataclass(frozen=True, slots=True)
+class SearchPass:
+    """One pass of the search: backtracking allowance multiplier, last resorts offered."""
+
+    backtracks: int = 1
+    park: bool = False
+    push: bool = False
 
 
 class _DeadEnd(Exception):  # noqa: N818
@@ -70,8 +80,7 @@ class GraphPlanner:
         self._stuck: list[int] = []
         self._graphs: dict[tuple[bytes, bytes, bool], PushGraph] = {}
         self._backtracks = 0
-        self._bt_mult = 1  # backtracking allowance multiplier of the running pass
-        self._last_resorts = False  # whether the running pass offers the last resorts
+        self._pass = SearchPass()  # the running pass
 
     # --- subclass hooks -------------------------------------------------------------------
     def options(self, mover: Mover, state: EpisodeState) -> Iterator[Option]:
@@ -117,14 +126,22 @@ class GraphPlanner:
                                         cfg.goal_tolerance - cfg.fit_safety)
         return EpisodeState(boxes, np.asarray(sc.robot, dtype=np.float64), done)
 
-    def passes(self) -> list[tuple[int, bool]]:
-        """The search passes: (backtracking multiplier, last resorts offered), in order."""
+    def passes(self) -> list[SearchPass]:
+        """The search passes in order (each runs only after the ones before dead-ended).
+
+        Plain; with parking (as before issue 9 item 4, so its plans are kept exactly); deep
+        backtracking; searched pushes and parking.
+        """
         cfg = self.config
-        out = [(1, False)]
-        if cfg.use_retry_orders and cfg.deep_backtracks > 1:
-            out.append((cfg.deep_backtracks, False))
-        if cfg.use_retry_orders and (cfg.max_parks > 0 or cfg.push_search):
-            out.append((1, True))
+        out = [SearchPass()]
+        if not cfg.use_retry_orders:
+            return out
+        if cfg.max_parks > 0:
+            out.append(SearchPass(park=True))
+        if cfg.deep_backtracks > 1:
+            out.append(SearchPass(backtracks=cfg.deep_backtracks))
+        if cfg.push_search:
+            out.append(SearchPass(park=cfg.max_parks > 0, push=True))
         return out
 
     def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:
@@ -133,15 +150,15 @@ class GraphPlanner:
         So a later pass can add solutions but never changes a plan an earlier one finds.
         """
         passes = self.passes()
-        for k, (mult, last) in enumerate(passes):
-            self._bt_mult, self._last_resorts, self._priority = mult, last, []
+        for k, this in enumerate(passes):
+            self._pass, self._priority = this, []
             try:
                 return self._attempts(mover, state)
             except _DeadEnd:
                 if k == len(passes) - 1:
                     raise
             finally:
-                self._bt_mult, self._last_resorts = 1, False
+                self._pass = SearchPass()
         raise AssertionError("unreachable")
 
     def _attempts(self, mover: Mover, state: EpisodeState) -> EpisodeState:
@@ -176,7 +193,7 @@ class GraphPlanner:
             except _DeadEnd as e:
                 err = e
                 self._backtracks += 1
-                if self._backtracks > self._bt_mult * (len(state.delivered) + 1):
+                if self._backtracks > self._pass.backtracks * (len(state.delivered) + 1):
                     raise
         if not self._stuck:
             self._stuck = [int(b) for b in np.flatnonzero(~state.delivered)]
@@ -186,4 +203,4 @@ class GraphPlanner:
         raise _DeadEnd(err.reason, err.detail)
 
 
-__all__ = ["GraphPlanner", "Option", "scenario_problem"]
+__all__ = ["GraphPlanner", "Option", "SearchPass", "scenario_problem"]

@@ -60,7 +60,7 @@ class ReloPushPlanner(GraphPlanner):
                 if path_blockers(graph, list(key)):
                     yield partial(self.deliver, mover, graph=graph, verts=list(key),
                                   choice=choice)
-        if self._last_resorts:
+        if self._pass.park or self._pass.push:
             yield from self.last_resorts(mover, state, {int(graph.owner[k[0]])
                                                         for k, graph in tried.items()})
 
@@ -73,10 +73,10 @@ class ReloPushPlanner(GraphPlanner):
         """
         cfg = self.config
         todo = [int(b) for b in np.flatnonzero(~state.delivered) if int(b) not in routed]
-        if cfg.push_search:
+        if self._pass.push:
             yield from searched_pushes(mover, state, self._goal_sides, todo,
                                        self._push_search)
-        if state.parks < cfg.max_parks:
+        if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)
 
     def _graph(self, mover: Mover, state: EpisodeState, extended: bool) -> PushGraph:

@@ -10,6 +10,7 @@ import pytest
 from planners import FailureReason, Plan, PlanFailure, PlannerConfig, ReloPushPlanner
 from planners.benchmark import load_scenarios
 from planners.plan import SegmentKind
+from planners.relopush.driver import SearchPass
 from planners.validate import validate_plan
 from relopush_gym.scenario import Placement, Scenario, ScenarioError
 
@@ -237,8 +238,9 @@ def test_deep_backtracking_finds_another_delivery_order() -> None:
 
 def test_later_passes_run_only_after_a_dead_end() -> None:
     planner = ReloPushPlanner(PlannerConfig())
-    assert planner.passes() == [(1, False), (20, False), (1, True)]
-    assert ReloPushPlanner(PlannerConfig(paper_mode=True)).passes() == [(1, False)]
+    assert planner.passes() == [SearchPass(), SearchPass(park=True), SearchPass(backtracks=20),
+                                SearchPass(park=True, push=True)]
+    assert ReloPushPlanner(PlannerConfig(paper_mode=True)).passes() == [SearchPass()]
     # a paper instance is planned in the first pass, so the later passes change nothing
     scenario = load_scenarios("m4", WS)[3]
     new = _valid_plan(planner, scenario)
