@@ -73,15 +73,19 @@ class LearningCurveCallback(EvalCallback):
 
     Each evaluation appends a line to ``learning.jsonl`` (env steps, wall-clock, success
     rate, mean return and length); the best policy by success rate (ties: return) is saved
-    as ``best.*`` with its normalisation statistics.
+    as ``best.*`` with its normalisation statistics. Evaluations before ``best_from`` env
+    steps are logged but never saved as best (a warm-started run's actor is still the start
+    policy's during its critic warm-up).
     """
 
     def __init__(self, eval_env: Any, run_dir: Path, clock: RunClock, meta: dict[str, Any],
-                 eval_freq: int, n_eval_episodes: int, stage: str = "") -> None:
+                 eval_freq: int, n_eval_episodes: int, stage: str = "",
+                 best_from: int = 0) -> None:
         super().__init__(eval_env, n_eval_episodes=n_eval_episodes, eval_freq=eval_freq,
                          log_path=str(run_dir / "eval"), deterministic=True, verbose=0)
         self.run_dir, self.clock, self.meta, self.stage = run_dir, clock, meta, stage
         self._best: tuple[float, float] = (-np.inf, -np.inf)
+        self.best_from = best_from
 
     def _on_step(self) -> bool:
         n_before = len(self.evaluations_timesteps)
@@ -102,7 +106,7 @@ class LearningCurveCallback(EvalCallback):
             f.write(json.dumps(row) + "\n")
         self.logger.record("eval/success_rate_logged", success)
         key = (success, float(self.last_mean_reward))
-        if key > self._best:
+        if key > self._best and self.num_timesteps > self.best_from:
             self._best = key
             save_policy(self.model, self.model.get_env(), self.run_dir / "best.zip",
                         self.meta | {"num_timesteps": int(self.num_timesteps),

@@ -180,7 +180,7 @@ def _callbacks(cfg: TrainConfig, hp: Hyperparams, run: Path, clock: RunClock,
                                                   is_off_policy(cfg.algo))]
     if cfg.eval_freq > 0:
         cbs.append(LearningCurveCallback(eval_env, run, clock, meta, max(1, cfg.eval_freq // n),
-                                         cfg.eval_episodes, stage))
+                                         cfg.eval_episodes, stage, best_from=cfg.critic_warmup))
     return cbs
 
 

@@ -49,6 +49,9 @@ def test_warm_start_keeps_the_actor_during_the_critic_warmup(tmp_path, tiny_cfg,
     assert any(not torch.equal(start[k], after[k]) for k in critic)
     meta = json.loads(result.model_path.with_suffix(".json").read_text())
     assert meta["env_kwargs"]["max_episode_steps"] == 40
+    # evaluations ran (every 100 steps), but the start policy is never the run's "best"
+    assert (tmp_path / "warm" / "learning.jsonl").read_text().count("\n") >= 2
+    assert not (tmp_path / "warm" / "best.zip").exists()
 
 
 def test_after_the_warmup_the_actor_learns_and_obs_stay_raw(tmp_path, tiny_cfg, bc_zip):
@@ -56,6 +59,8 @@ def test_after_the_warmup_the_actor_learns_and_obs_stay_raw(tmp_path, tiny_cfg, 
     result = train(_cfg(tiny_cfg, tmp_path / "warm", bc_zip, 512, 128))
     after = _params(PPO.load(result.model_path, device="cpu"))
     assert not torch.equal(start["action_net.weight"], after["action_net.weight"])
+    best = json.loads((tmp_path / "warm" / "best.json").read_text())
+    assert best["num_timesteps"] > 128  # chosen among fine-tuned actors only
     norm = PPO.load(result.model_path, device="cpu").get_vec_normalize_env()
     assert norm is None  # the loaded model alone; the statistics file must not normalise obs
     with open(result.model_path.with_name("model.vecnormalize.pkl"), "rb") as f:
