@@ -81,12 +81,12 @@ positive = float_range(0.0, lo_open=True)
 
 
 def env_id(text: str) -> str:
-    """A ReloPush env id registered with Gymnasium."""
-    from relopush_gym import EPISODE_STEPS
+    """A ReloPush env id registered with Gymnasium (a paper id or a learning id)."""
+    from relopush_gym import EPISODE_STEPS, TASK_IDS
 
-    if text not in EPISODE_STEPS:
-        raise argparse.ArgumentTypeError(f"unknown env {text!r}; known: "
-                                         f"{', '.join(EPISODE_STEPS)}")
+    known = [*EPISODE_STEPS, *TASK_IDS]
+    if text not in known:
+        raise argparse.ArgumentTypeError(f"unknown env {text!r}; known: {', '.join(known)}")
     return text
 
 

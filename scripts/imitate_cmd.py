@@ -54,7 +54,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--beta-decay", type=float, default=0.5)
     parser.add_argument("--max-steps", type=int, default=1500, help="rollout step cap")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--dagger-seed", type=int, default=200_000,
+                        help="DAgger: rollout seeds start here (keep clear of --eval-seed)")
     parser.add_argument("--eval-episodes", type=int, default=0, help="evaluation episodes")
+    parser.add_argument("--eval-seed", type=int, default=0,
+                        help="evaluation episode k resets with seed+k (Push1 docs: 100000)")
     parser.add_argument("--eval-env", default=None, help="evaluation env (default: data's)")
     parser.add_argument("--eval-instances", default=None, help="instance file or m2..m8")
     parser.add_argument("--eval-every-round", action="store_true",
@@ -77,7 +81,7 @@ def _spec(args: argparse.Namespace) -> Any:
                         features=args.features, seed=args.seed)
     dagger = DAggerConfig(rounds=args.rounds, episodes_per_round=args.round_episodes,
                           beta0=args.beta0, beta_decay=args.beta_decay,
-                          max_steps=args.max_steps, bc=round_bc)
+                          max_steps=args.max_steps, seed=args.dagger_seed, bc=round_bc)
     return ImitateSpec(root=str(args.root), dataset_ids=tuple(args.dataset), out=str(args.out),
                        bc=bc, dagger=dagger, successful_only=not args.all_episodes,
                        max_episodes=args.max_episodes, init=args.init)
@@ -92,7 +96,8 @@ def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str
         else {}
     if args.eval_max_steps is not None:
         kw["max_episode_steps"] = args.eval_max_steps
-    job = LearnedEval(str(path), args.eval_env or env_id, args.eval_episodes, seed=0,
+    job = LearnedEval(str(path), args.eval_env or env_id, args.eval_episodes,
+                      seed=args.eval_seed,
                       instances=resolve_instances(args.eval_instances),
                       env_kwargs=tuple(sorted(kw.items())))
     out = path.with_name(f"{path.stem}{tag}.eval.jsonl")

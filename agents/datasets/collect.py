@@ -21,6 +21,7 @@ import numpy as np
 
 import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.metadata import dataset_metadata, flat_metadata, package_versions
+from agents.datasets.noise import ActionNoise, NoiseConfig
 from agents.datasets.recorder import RecordEpisode
 from agents.datasets.shards import DatasetLayout, ShardWriter, merge_shards
 from agents.evaluation import run_episode
@@ -47,6 +48,9 @@ class CollectSpec:
         env_kwargs: ``gym.make`` keyword arguments (e.g. ``obs_mode``), JSON-able.
         jpeg_encoding: JPEG-encode pixel observations.
         code_permalink: Link to the code version, stored in the dataset metadata.
+        noise: DART noise on the executed action (:mod:`agents.datasets.noise`); with it the
+            stored actions are the expert's clean labels and ``infos["executed_action"]``
+            what the car was given.
     """
 
     env_id: str
@@ -60,6 +64,7 @@ class CollectSpec:
     env_kwargs: tuple[tuple[str, Any], ...] = ()
     jpeg_encoding: bool = True
     code_permalink: str | None = None
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
 
     def __post_init__(self) -> None:
         if self.n_episodes < 1:
@@ -73,8 +78,13 @@ class CollectSpec:
 
     def metadata(self) -> dict[str, Any]:
         """Dataset-level metadata."""
-        return dataset_metadata("expert", f"ReloPush expert ({self.planner}) demonstrations in "
-                                f"{self.env_id} {dict(self.env_kwargs)}", self.code_permalink)
+        noise = (f"; executed actions perturbed by {asdict(self.noise)} (DART), stored "
+                 "actions are the expert's clean labels, infos/executed_action what ran"
+                 if self.noise.active else "")
+        md = dataset_metadata("expert", f"ReloPush expert ({self.planner}) demonstrations in "
+                              f"{self.env_id} {dict(self.env_kwargs)}{noise}",
+                              self.code_permalink)
+        return md | {"action_noise": json.dumps(asdict(self.noise))}
 
 
 @functools.lru_cache(maxsize=4)
@@ -109,13 +119,18 @@ def episode_record(spec: CollectSpec, k: int, env: gym.Env, line: str,
             "scenario": dump_line(env.unwrapped.scenario),  # type: ignore[attr-defined]
             "instance": line, "instances_file": spec.instances or "",
             "success": bool(metrics["success"]), "failed": not metrics["success"],
-            "ended_by": ended_by, "versions": package_versions(), "metrics": metrics}
+            "ended_by": ended_by, "versions": package_versions(), "metrics": metrics,
+            "action_noise": asdict(spec.noise),
+            "actions": "expert_labels" if spec.noise.active else "executed"}
 
 
 def collect_episode(spec: CollectSpec, k: int) -> dict[str, Any]:
     """Run episode ``k`` with the expert and store it as a shard; returns its metadata."""
     inner = gym.make(spec.env_id, **dict(spec.env_kwargs))
-    env = RecordEpisode(inner)
+    # The recorder stores what the expert asked for; the noise wrapper below it executes
+    # the perturbed action (DART), so labels stay clean.
+    env = RecordEpisode(ActionNoise(inner, spec.noise, spec.seed) if spec.noise.active
+                        else inner)
     try:
         # As the evaluation harness builds it: the env's goal tolerance and actuation model.
         tolerance = EnvStateSource(env).goal_tolerance

@@ -18,6 +18,9 @@ def episode_metadata(dataset: minari.MinariDataset, index: int) -> dict[str, Any
 def replay_observations(dataset: minari.MinariDataset, index: int) -> Any:
     """Re-run episode ``index``'s actions in the recovered env from its seed and instance.
 
+    A noise-injected (DART) episode stores the expert's labels as its actions; it is replayed
+    with what actually ran, ``infos["executed_action"]``.
+
     Returns:
         The observations of the replay, stacked like the stored ones (``T + 1`` entries).
     """
@@ -31,7 +34,10 @@ def replay_observations(dataset: minari.MinariDataset, index: int) -> Any:
     try:
         obs, _ = env.reset(seed=int(md["seed"]), options=options)
         out = [obs]
-        for action in np.asarray(episode.actions):
+        infos = episode.infos if isinstance(episode.infos, dict) else {}
+        executed = infos.get("executed_action")
+        actions = np.asarray(episode.actions) if executed is None else np.asarray(executed)[1:]
+        for action in actions:
             obs, *_ = env.step(action)
             out.append(obs)
         return stack(out)

@@ -39,7 +39,9 @@ class DAggerConfig:
         beta0: Probability of executing the expert's action in round 0.
         beta_decay: Factor on beta per round.
         max_steps: Step cap of a rollout episode (a lost learner wanders otherwise).
-        seed: Episode seeds of round r are ``seed + r * episodes_per_round + k``.
+        seed: Episode seeds of round r are ``seed + r * episodes_per_round + k`` (away from
+            the evaluation seeds 100000.. of docs/rl.md and docs/imitation.md, so a policy is
+            never evaluated on a layout it was trained on).
         bc: Training settings per round (``epochs`` are the epochs per round).
     """
 
@@ -48,7 +50,7 @@ class DAggerConfig:
     beta0: float = 0.5
     beta_decay: float = 0.5
     max_steps: int = 1500
-    seed: int = 100_000
+    seed: int = 200_000
     bc: BCConfig = field(default_factory=lambda: BCConfig(epochs=8))
 
     def __post_init__(self) -> None:
