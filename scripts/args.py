@@ -81,7 +81,7 @@ positive = float_range(0.0, lo_open=True)
 
 
 def env_id(text: str) -> str:
-    """A ReloPush env id registered with Gymnasium."""
+    """A ReloPush env id registered with Gymnasium (a paper id or a learning id)."""
     from relopush_gym import ENV_IDS
 
     if text not in ENV_IDS:
