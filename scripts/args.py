@@ -52,6 +52,20 @@ def int_range(lo: int | None = None, hi: int | None = None) -> Callable[[str], i
     return parse
 
 
+def int_pair(lo: int = 1) -> Callable[[str], tuple[int, int]]:
+    """``LO,HI`` (or one ``N`` for ``N,N``): two ints with ``lo <= LO <= HI``."""
+    def parse(text: str) -> tuple[int, int]:
+        first, _, second = text.partition(",")
+        a = int(_number(first, int))
+        b = int(_number(second, int)) if second else a
+        if not lo <= a <= b:
+            raise argparse.ArgumentTypeError(f"must be LO,HI with {lo} <= LO <= HI, got {text!r}")
+        return a, b
+
+    parse.__name__ = "LO,HI"
+    return parse
+
+
 def float_range(lo: float | None = None, hi: float | None = None,
                 lo_open: bool = False) -> Callable[[str], float]:
     """A finite float type in ``[lo, hi]`` (``(lo, hi]`` when ``lo_open``)."""

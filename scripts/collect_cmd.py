@@ -22,6 +22,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from scripts import args as a
 from scripts.eval_cmd import add_expert_arguments, resolve_instances
 
 
@@ -40,14 +41,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env-kwargs", default="{}",
                         help='extra gym.make kwargs as JSON, e.g. \'{"n_boxes": 1}\'')
     parser.add_argument("--no-jpeg", action="store_true", help="store pixels losslessly")
-    parser.add_argument("--action-noise", type=float, default=0.0,
+    parser.add_argument("--action-noise", type=a.float_range(0.0), default=0.0,
                         help="DART: std of Gaussian noise on the executed action (normalised "
                              "units); stored actions stay the expert's clean labels")
-    parser.add_argument("--burst-rate", type=float, default=0.0,
+    parser.add_argument("--burst-rate", type=a.float_range(0.0, 1.0), default=0.0,
                         help="DART: chance per step of a perturbation burst (constant offset)")
-    parser.add_argument("--burst-steps", default="3,10",
+    parser.add_argument("--burst-steps", type=a.int_pair(1), default=(3, 10),
                         help="DART: burst length range in steps, LO,HI")
-    parser.add_argument("--burst-scale", type=float, default=0.5,
+    parser.add_argument("--burst-scale", type=a.float_range(0.0), default=0.5,
                         help="DART: a burst's offset is uniform in +-this per component")
     add_expert_arguments(parser)
     parser.add_argument("--out", type=Path, required=True, help="Minari datasets root")
@@ -115,9 +116,8 @@ def _spec(args: argparse.Namespace, kwargs: dict[str, Any]) -> Any:
     from agents.datasets.noise import NoiseConfig
     from agents.expert import expert_config
 
-    lo, _, hi = args.burst_steps.partition(",")
     noise = NoiseConfig(sigma=args.action_noise, burst_rate=args.burst_rate,
-                        burst_steps=(int(lo), int(hi or lo)), burst_scale=args.burst_scale)
+                        burst_steps=args.burst_steps, burst_scale=args.burst_scale)
     return CollectSpec(
         env_id=args.env, n_episodes=args.episodes, dataset_id=args.dataset_id,
         root=str(args.out), seed=args.seed, instances=resolve_instances(args.instances),
