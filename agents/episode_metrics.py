@@ -147,8 +147,8 @@ class StepLog:
 
 
 def episode_metrics(base: Any, policy: Any, info: dict[str, Any], acc: StepLog,
-             n_steps: int, solved: bool, wall: float, episode: int,
-             seed: int | None, disturbed: bool) -> EpisodeMetrics:
+                    n_steps: int, solved: bool, wall: float, episode: int,
+                    seed: int | None, disturbed: bool) -> EpisodeMetrics:
     """The record of an episode that ended with ``info`` (expert stats where present)."""
     stats = getattr(policy, "stats", None)
     pos = np.asarray(info.get("box_position_errors", []), dtype=np.float64)
@@ -171,4 +171,6 @@ def episode_metrics(base: Any, policy: Any, info: dict[str, Any], acc: StepLog,
         seed=seed,
         replan_reasons=() if stats is None else tuple(stats.replan_reasons),
         disturbed=disturbed,
+        episode_return=acc.ret,
+        n_contact_releases=acc.releases,
     )

@@ -97,10 +97,10 @@ def run_episode(env: gym.Env, policy: Policy, seed: int | None = None,
             break
     if on_step is not None:
         on_step(env, policy)
-    metrics = episode_metrics(base, policy, info, acc, n_steps, solved, time.perf_counter() - start,
-                       episode, seed, knock is not None and knock.done)
-    metrics = replace(metrics, policy=policy_name, env_id=env_id, episode_return=acc.ret,
-                      n_contact_releases=acc.releases, policy_time_s=think)
+    metrics = episode_metrics(base, policy, info, acc, n_steps, solved,
+                              time.perf_counter() - start, episode, seed,
+                              knock is not None and knock.done)
+    metrics = replace(metrics, policy=policy_name, env_id=env_id, policy_time_s=think)
     return EpisodeTrace(metrics, np.asarray(acc.robot), np.asarray(acc.boxes))
 
 

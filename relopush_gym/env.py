@@ -98,7 +98,6 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._world: PushWorld | None = None
         self._scenario: Scenario | None = None
         self._state: WorldState | None = None
-        self._goal_poses = np.zeros((self.n_boxes, 3))
         self._scorer = BoxScorer(cfg)
         self._tolerance = cfg.goal_tolerance
         self._last: tuple[Any, dict[str, Any]] | None = None
@@ -147,8 +146,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         self._world = PushWorld(scenario, self._physics, materials)
         self._delay = CommandDelay(self._random.action_latency)
         self._scenario = scenario
-        self._goal_poses = scenario.goal_poses()
-        self._scorer.start(self._goal_poses)
+        self._scorer.start(scenario.goal_poses())
         self._view.overlays = []
         self._state = self._world.state()
         obs, _, _, info = self._evaluate(self._state, clipped=False, first=True)
@@ -219,7 +217,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         if self.config.obs_mode == "pixels":
             return self._pixels(state)
         feats = g.features if seen is state else box_features(seen.boxes)
-        obs = vector_observation(seen, BoxView(feats, g.settled, contact), self._goal_poses,
+        obs = vector_observation(seen, BoxView(feats, g.settled, contact), self._scorer.goal_poses,
                                  self._scorer.goal_feat, self.config, self._scorer.desired)
         if seen is not state and self.config.goal_mode:
             obs["achieved_goal"] = goal_features(g.features, g.settled)
@@ -231,11 +229,11 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
         return None
 
     def _pixels(self, state: WorldState) -> Any:
-        return self._view.pixels(state, self._goal_poses, self._target_pose())
+        return self._view.pixels(state, self._scorer.goal_poses, self._target_pose())
 
     def _render_human(self) -> None:
         if self.render_mode == "human":
-            self._view.show(self.world_state, self._goal_poses, self._target_pose(),
+            self._view.show(self.world_state, self._scorer.goal_poses, self._target_pose(),
                             self.metadata["render_fps"])
 
     def render(self) -> np.ndarray | None:
@@ -246,7 +244,7 @@ class ReloPushEnv(gym.Env[Any, np.ndarray]):
                             "gym.make(\"ReloPush-m3-v0\", render_mode=\"rgb_array\")")
             return None
         if self.render_mode == "rgb_array":
-            return self._view.frame("render", self.world_state, self._goal_poses,
+            return self._view.frame("render", self.world_state, self._scorer.goal_poses,
                                     self._target_pose())
         self._render_human()
         return None

@@ -24,7 +24,7 @@ from relopush_gym.state import WorldState
 
 
 class BoxScorer:
-    """Goal status, box rates and shaping potentials of one env's episode.
+    """Goals, goal status, box rates and shaping potentials of one env's episode.
 
     Args:
         config: The env's config (tolerances, weights, ``discount``, ``control_dt``).
