@@ -14,7 +14,7 @@ failed, so none changes a plan that an earlier pass finds: parking, a deep pass
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +27,7 @@ from planners.relopush.episode import (
     EpisodeState,
     MotionFailed,
     Mover,
+    Option,
     reach_search,
 )
 from planners.relopush.last_resort import push_searcher
@@ -36,7 +37,6 @@ from relopush_gym.geometry import square_corners
 from relopush_gym.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
-Option = Callable[[EpisodeState], None]
 
 
 @dataclass(frozen=True, slots=True)

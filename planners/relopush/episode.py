@@ -10,6 +10,7 @@ out. Exceeding the deadline raises :class:`BudgetExceeded`.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -61,6 +62,10 @@ class EpisodeState:
         tail = None if self.tail is None else self.tail.copy()
         return EpisodeState(self.boxes.copy(), self.robot.copy(), self.delivered.copy(),
                             list(self.segments), tail, list(self.order), self.parks)
+
+
+#: A round's candidate move: applied to a copy of the state, raises MotionFailed if unbuildable.
+Option = Callable[[EpisodeState], None]
 
 
 def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:

@@ -15,7 +15,8 @@ failed, so they add solutions but never change a plan found without them.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
+from dataclasses import replace
 from functools import partial
 
 import numpy as np
@@ -24,12 +25,11 @@ from numpy.typing import NDArray
 from planners.config import PlannerConfig
 from planners.plan import SegmentKind
 from planners.relopush.blockers import blocker_targets
-from planners.relopush.episode import EpisodeState, Mover
+from planners.relopush.episode import EpisodeState, Mover, Option
 from planners.relopush.push_poses import axle_behind, vertex_poses
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 
 FloatArray = NDArray[np.float64]
-Option = Callable[[EpisodeState], None]
 
 
 def push_searcher(config: PlannerConfig) -> HybridAStar:
@@ -39,11 +39,9 @@ def push_searcher(config: PlannerConfig) -> HybridAStar:
     the expansion count binds and results do not depend on machine load.
     """
     base = config.hybrid_astar or HybridAStarConfig()
-    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    return HybridAStar(HybridAStarConfig(**{
-        **fields, "turning_radius": config.r_push, "allow_reverse": False,
-        "max_expansions": config.push_search_expansions,
-        "time_budget_s": config.push_search_time_s}))
+    return HybridAStar(replace(base, turning_radius=config.r_push, allow_reverse=False,
+                               max_expansions=config.push_search_expansions,
+                               time_budget_s=config.push_search_time_s))
 
 
 def searched_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
