@@ -197,9 +197,12 @@ def _learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
     ckpt = cbs[0]
     assert isinstance(ckpt, CheckpointCallback)
     ckpt.save()
-    files = save_policy(model, model.get_env(), run / "model.zip",
+    train_env = model.get_env()
+    files = save_policy(model, train_env, run / "model.zip",
                         _meta(cfg, hp) | {"num_timesteps": int(model.num_timesteps)})
     eval_env.close()
+    if train_env is not None:  # closes its Monitor files now, not whenever GC gets to them
+        train_env.close()
     return TrainResult(files.model, int(model.num_timesteps), clock.elapsed())
 
 
@@ -230,7 +233,12 @@ def train(cfg: TrainConfig) -> TrainResult:
     write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp)})
     _setup(cfg)
     train_env, eval_env = _envs(cfg, hp, run, cfg.seed, None)
-    model = build_model(cfg, hp, train_env, run)
+    try:
+        model = build_model(cfg, hp, train_env, run)
+    except (ValueError, FileNotFoundError):  # e.g. an --init policy for another env
+        train_env.close()
+        eval_env.close()
+        raise
     return _learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps)
 
 
