@@ -43,6 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="learn from failed episodes too")
     parser.add_argument("--max-episodes", type=int, default=None,
                         help="use only the first n episodes (learning curves)")
+    parser.add_argument("--ensemble", type=int, default=1,
+                        help="BC: train this many seeds and save the policy that averages "
+                             "their actions (members kept under OUT/members/)")
     parser.add_argument("--init", default=None,
                         help="DAgger: start from this policy zip (skip the initial BC)")
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds")
@@ -84,7 +87,8 @@ def _spec(args: argparse.Namespace) -> Any:
                           max_steps=args.max_steps, seed=args.dagger_seed, bc=round_bc)
     return ImitateSpec(root=str(args.root), dataset_ids=tuple(args.dataset), out=str(args.out),
                        bc=bc, dagger=dagger, successful_only=not args.all_episodes,
-                       max_episodes=args.max_episodes, init=args.init)
+                       max_episodes=args.max_episodes, init=args.init,
+                       ensemble=args.ensemble)
 
 
 def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str, Any],
@@ -124,8 +128,8 @@ def main(args: argparse.Namespace) -> int:
     if args.root is None:
         raise SystemExit("relopush imitate: give --root or set MINARI_DATASETS_PATH")
     torch.set_num_threads(1)
-    spec = _spec(args)
     try:
+        spec = _spec(args)
         env_id, kwargs = env_of(spec)
     except (FileNotFoundError, ValueError) as e:
         raise SystemExit(f"relopush imitate: {e}") from None

@@ -5,7 +5,8 @@ Example::
     relopush rl-bench --env ReloPush-Push1-v0 --env-kwargs '{"obs_mode": "ego"}'
 
 Prints env steps/s of DummyVecEnv and SubprocVecEnv, and of PPO and SAC training with 1 and
-2 torch threads, with the share of training time spent in the env. Record the results with
+2 torch threads, with the shares of training time spent in the env, in gradient updates
+and in the rest (action inference, buffers). Record the results with
 the machine line in docs/rl.md.
 """
 
@@ -50,7 +51,9 @@ def main(args: argparse.Namespace) -> int:
                 r = train_throughput(algo, args.env, kw, akw, n_envs, steps, threads,
                                      {"norm_obs": True, "norm_reward": False})
                 print(f"{algo} threads={threads} n_envs={n_envs}: {r.steps_per_s:6.0f} env "
-                      f"steps/s over {r.steps} steps; env share {100 * r.env_share:.0f} %",
+                      f"steps/s over {r.steps} steps; env {100 * r.env_share:.0f} %, updates "
+                      f"{100 * r.update_share:.0f} %, rest (inference, buffers) "
+                      f"{100 * (1 - r.env_share - r.update_share):.0f} %",
                       flush=True)
     print(f"machine after: {machine()}")
     return 0

@@ -1,17 +1,18 @@
 """End-to-end imitation runs: datasets in, a saved SB3 policy (and DAgger datasets) out.
 
-:func:`run_bc` trains on Minari datasets; :func:`run_dagger` starts from BC and runs DAgger
-rounds, storing every round's labelled episodes as shards of a Minari dataset
-``<namespace>/dagger-v0`` in the same datasets root. Both save
-``<out>/<algo>_<env id>.zip`` (a PPO zip) and a JSON of what they did beside it.
+:func:`run_bc` trains on Minari datasets (one policy, or an ensemble of several BC seeds);
+:func:`run_dagger` starts from BC and runs DAgger rounds, storing every round's labelled
+episodes as shards of a Minari dataset ``<namespace>/dagger-v0`` in the same datasets root.
+Both save ``<out>/<algo>_<env id>.zip`` (a PPO zip) and a JSON of what they did beside it.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,10 @@ from agents.datasets.shards import DatasetLayout, ShardWriter, datasets_root, me
 from agents.imitation.bc import BCConfig, make_policy, policy_kwargs, train_bc
 from agents.imitation.dagger import DAggerConfig, Rollout, RoundResult, dagger_round
 from agents.imitation.data import Demonstrations, load_datasets
+from agents.imitation.ensemble import combine
 from agents.imitation.policy import load_policy, save_policy
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["ImitateSpec", "dagger_dataset_id", "run_bc", "run_dagger"]
 
@@ -44,6 +48,9 @@ class ImitateSpec:
         successful_only: Learn only from episodes whose metadata says success.
         max_episodes: Use only the first n episodes (learning curves); None: all.
         init: DAgger: start from this policy zip instead of training BC first.
+        ensemble: BC: train this many members (seeds ``bc.seed + k``) on the same data
+            and save their :class:`~agents.imitation.ensemble.EnsemblePolicy` (each
+            member is kept under ``<out>/members/``, and a finished member is reused).
     """
 
     root: str
@@ -54,6 +61,11 @@ class ImitateSpec:
     successful_only: bool = True
     max_episodes: int | None = None
     init: str | None = None
+    ensemble: int = 1
+
+    def __post_init__(self) -> None:
+        if self.ensemble < 1:
+            raise ValueError(f"ImitateSpec.ensemble must be >= 1, got {self.ensemble}")
 
 
 def env_of(spec: ImitateSpec) -> tuple[str, dict[str, Any]]:
@@ -93,13 +105,39 @@ def _info(spec: ImitateSpec, algo: str, env_id: str, kwargs: dict[str, Any],
 
 
 def run_bc(spec: ImitateSpec) -> tuple[Path, dict[str, Any]]:
-    """Behaviour cloning; returns the saved zip and the training record."""
+    """Behaviour cloning (of one policy or an ensemble); returns the saved zip and record."""
     env_id, kwargs = env_of(spec)
     demos = _demos(spec)
-    policy, losses = _bc(spec, env_id, kwargs, demos)
-    info = _info(spec, "bc", env_id, kwargs, demos) | losses
-    return save_policy(policy, policy_path(spec, "bc", env_id), policy_kwargs(spec.bc),
-                       info), info
+    path = policy_path(spec, "bc", env_id)
+    if spec.ensemble == 1:
+        policy, losses = _bc(spec, env_id, kwargs, demos)
+        info = _info(spec, "bc", env_id, kwargs, demos) | losses
+        return save_policy(policy, path, policy_kwargs(spec.bc), info), info
+    members, records = [], []
+    for k in range(spec.ensemble):
+        member, record = _member(spec, k, env_id, kwargs, demos)
+        members.append(member)
+        records.append(record)
+    info = _info(spec, "bc", env_id, kwargs, demos) | {
+        "ensemble": records, "bc_val_loss": [float(np.mean([r["bc_val_loss"][-1]
+                                                            for r in records]))]}
+    kw = policy_kwargs(spec.bc) | {"n_members": spec.ensemble}
+    return save_policy(combine(members, policy_kwargs(spec.bc)), path, kw, info), info
+
+
+def _member(spec: ImitateSpec, k: int, env_id: str, kwargs: dict[str, Any],
+            demos: Demonstrations) -> tuple[ActorCriticPolicy, dict[str, Any]]:
+    """Ensemble member ``k`` (BC seed ``bc.seed + k``): loaded if saved, else trained."""
+    member_spec = replace(spec, bc=replace(spec.bc, seed=spec.bc.seed + k), ensemble=1,
+                          out=str(Path(spec.out) / "members" / str(k)))
+    path = policy_path(member_spec, "bc", env_id)
+    if path.is_file():
+        logger.info("ensemble member %d: reusing %s", k, path)
+        return load_policy(path), json.loads(path.with_suffix(".json").read_text("utf-8"))
+    policy, losses = _bc(member_spec, env_id, kwargs, demos)
+    info = _info(member_spec, "bc", env_id, kwargs, demos) | losses
+    save_policy(policy, path, policy_kwargs(member_spec.bc), info)
+    return policy, info
 
 
 def dagger_dataset_id(expert_id: str) -> str:

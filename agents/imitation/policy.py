@@ -46,13 +46,14 @@ def save_policy(policy: ActorCriticPolicy, path: str | Path, kwargs: dict[str, A
     Args:
         policy: The trained policy.
         path: Target ``.zip`` path.
-        kwargs: The ``policy_kwargs`` it was built with (``bc.policy_kwargs``).
+        kwargs: The ``policy_kwargs`` it was built with (``bc.policy_kwargs``; an
+            :class:`~agents.imitation.ensemble.EnsemblePolicy` adds ``n_members``).
         info: Training facts (dataset, epochs, losses) written to ``<path>.json``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     venv = DummyVecEnv([lambda: _Spaces(policy.observation_space, policy.action_space)])
-    model = PPO(ActorCriticPolicy, venv, policy_kwargs=kwargs, device="cpu", n_steps=64,
+    model = PPO(type(policy), venv, policy_kwargs=kwargs, device="cpu", n_steps=64,
                 batch_size=64, verbose=0)
     model.policy.load_state_dict(policy.state_dict())
     tmp = path.with_name(f".{path.stem}.tmp.zip")

@@ -67,7 +67,11 @@ def vec_throughput(env_id: str, env_kwargs: dict[str, Any], vec: str, n_envs: in
 
 @dataclass(frozen=True)
 class TrainThroughput:
-    """One measured ``learn`` call: env steps/s and the env's share of its wall-clock."""
+    """One measured ``learn`` call: env steps/s and the shares of its wall-clock.
+
+    ``env_share``: inside the VecEnv's reset/step; ``update_share``: inside the algorithm's
+    ``train`` (gradient updates); the rest is action inference, buffers and SB3 bookkeeping.
+    """
 
     algo: str
     threads: int
@@ -75,6 +79,7 @@ class TrainThroughput:
     steps: int
     wall_s: float
     env_share: float
+    update_share: float = 0.0
 
     @property
     def steps_per_s(self) -> float:
@@ -94,8 +99,24 @@ def train_throughput(algo: str, env_id: str, env_kwargs: dict[str, Any], algo_kw
     if warm:
         model.learn(warm)
     timed.env_s = 0.0
+    update_s = _time_updates(model)
     t = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
     wall = time.perf_counter() - t
     timed.close()
-    return TrainThroughput(algo, threads, n_envs, steps, wall, timed.env_s / wall)
+    return TrainThroughput(algo, threads, n_envs, steps, wall, timed.env_s / wall,
+                           update_s[0] / wall)
+
+
+def _time_updates(model: Any) -> list[float]:
+    """Wrap ``model.train`` (on the instance) to add its wall-clock [s] to the returned cell."""
+    cell, train = [0.0], model.train
+
+    def timed_train(*args: Any, **kwargs: Any) -> Any:
+        t = time.perf_counter()
+        try:
+            return train(*args, **kwargs)
+        finally:
+            cell[0] += time.perf_counter() - t
+    model.train = timed_train
+    return cell

@@ -106,3 +106,20 @@ def test_shipped_m3_policy_loads_and_acts() -> None:
     obs, _ = env.reset(seed=0)
     action, _ = PPO.load(path).predict(obs, deterministic=True)
     assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)
+
+
+def test_run_bc_ensemble_keeps_and_reuses_its_members(root: Path, tmp_path: Path) -> None:
+    from agents.imitation.ensemble import EnsemblePolicy
+    from agents.imitation.pipeline import run_bc
+
+    spec = ImitateSpec(str(root), (ID,), str(tmp_path), BCConfig(epochs=1, hidden=(16,),
+                                                                 val_fraction=0.0),
+                       ensemble=2)
+    path, info = run_bc(spec)
+    members = sorted(tmp_path.glob("members/*/bc_*.zip"))
+    assert [p.parent.name for p in members] == ["0", "1"]
+    assert [r["bc"]["seed"] for r in info["ensemble"]] == [0, 1]
+    assert isinstance(load_policy(path), EnsemblePolicy)
+    stamps = [p.stat().st_mtime_ns for p in members]
+    run_bc(spec)  # a rerun (after a stop) reuses the finished members
+    assert [p.stat().st_mtime_ns for p in members] == stamps
