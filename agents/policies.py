@@ -114,11 +114,22 @@ class _ExpertLoader:
         from relopush_gym.state_source import EnvStateSource
 
         cfg = expert_for_env(ctx.expert if ctx.expert is not None else ExpertConfig(), env)
+        if hasattr(env.unwrapped, "target"):  # Reach: no box, a car pose to park at
+            return ReloPushExpert(env, _reach_planner(env, ctx), cfg)
         tol = EnvStateSource(env).goal_tolerance  # the env's success test, for the planner
         planner = (execution_planner(ctx.planner, cfg, tol) if ctx.planner_config is None
                    else make_planner(ctx.planner, ctx.planner_config.with_(
                        goal_tolerance=tol.position, yaw_tolerance=tol.yaw)))
         return ReloPushExpert(env, planner, cfg)
+
+
+def _reach_planner(env: Any, ctx: BuildContext) -> Any:
+    """Hybrid A* to the Reach env's target pose (read at every plan call)."""
+    from agents.expert.planning import TargetPlanner
+    from planners.reach import ReachPlanner
+
+    unwrapped = env.unwrapped
+    return TargetPlanner(ReachPlanner(ctx.planner_config), lambda: unwrapped.target)
 
 
 @dataclass(frozen=True)

@@ -1,16 +1,22 @@
 """How the expert gets its plans: the :class:`Planner` protocol and the execution planner.
 
 The expert plans with clearance first (obstacle and wall margins) and falls back to the plain
-planner, so it never solves fewer instances than the planner does.
+planner, so it never solves fewer instances than the planner does. On the Reach task
+(:class:`TargetPlanner`) it plans a free drive to the env's target pose.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Protocol
 
+import numpy as np
+from numpy.typing import NDArray
+
 from agents.expert.config import ExpertConfig
 from planners.plan import Plan, PlanFailure
+from planners.reach import ReachPlanner
 from relopush_gym.scenario import Scenario
 from relopush_gym.state_source import GoalTolerance
 
@@ -74,3 +80,20 @@ def execution_planner(name: str, config: ExpertConfig,
     planners = tuple(make_planner(name, base.with_(obstacle_margin=o, wall_margin=w))
                      for o, w in unique)
     return planners[0] if len(planners) == 1 else FallbackPlanner(planners)
+
+
+@dataclass(frozen=True, slots=True)
+class TargetPlanner:
+    """The :class:`Planner` of a task whose goal is a car pose read at plan time (Reach).
+
+    Attributes:
+        planner: Plans a free drive to a pose.
+        target: Returns the current episode's target rear-axle pose (``env.target``).
+    """
+
+    planner: ReachPlanner
+    target: Callable[[], NDArray[np.float64]]
+
+    def plan(self, scenario: Scenario, time_budget_s: float = 10.0) -> Plan | PlanFailure:
+        """A drive from the scenario's robot pose to the current target."""
+        return self.planner.plan_to(scenario, self.target(), time_budget_s)

@@ -274,3 +274,14 @@ def test_a_requested_replan_plans_again_from_the_current_world() -> None:
         if terminated or truncated:
             break
     assert controller.plan is not first and info["is_success"]
+
+
+def test_expert_parks_the_car_in_reach_through_the_policy_spec() -> None:
+    from agents.evaluation import EvalSpec, episode_record
+
+    spec = EvalSpec(env_id="ReloPush-Reach-v0", n_episodes=3, seed=100, policy="expert")
+    records = [episode_record(spec, k) for k in range(3)]
+    # Each episode ends parked: within 5 cm and 10 deg of the target and at rest, which is
+    # the env's own success test (its is_success), in well under the 300-step limit.
+    assert [r["success"] for r in records] == [True, True, True]
+    assert all(r["n_steps"] < 200 and r["driven_length_m"] > 0.3 for r in records)
