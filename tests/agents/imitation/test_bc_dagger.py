@@ -100,12 +100,22 @@ def test_run_dagger_stores_rounds_as_a_minari_dataset(root: Path, tmp_path: Path
     assert md["source"] == "dagger" and md["round"] == 0 and md["beta"] == 0.5
 
 
-def test_shipped_m3_policy_loads_and_acts() -> None:
+def test_shipped_m3_policy_solves_a_paper_instance_in_physics() -> None:
+    from agents.evaluation import EvalSpec, episode_record
+    from planners.benchmark import resolve_instances
+
     path = Path(__file__).resolve().parents[3] / "agents" / "zoo" / "bc_ReloPush-m3-v0.zip"
     env = gym.make("ReloPush-m3-v0")
     obs, _ = env.reset(seed=0)
     action, _ = PPO.load(path).predict(obs, deterministic=True)
     assert action.shape == (2,) and np.all(np.abs(action) <= 1.0)
+    env.close()
+    # Paper m3 instance 0 (of the 94 of 100 it solves, docs/imitation.md): all three boxes
+    # delivered, in about the expert's 530 steps.
+    spec = EvalSpec(env_id="ReloPush-m3-v0", n_episodes=1, policy=f"bc:{path}",
+                    instances=str(resolve_instances("m3")), env_kwargs=(("max_episode_steps", 1200),))
+    record = episode_record(spec, 0)
+    assert record["success"] and record["n_steps"] < 700
 
 
 def test_run_bc_ensemble_keeps_and_reuses_its_members(root: Path, tmp_path: Path) -> None:
