@@ -113,7 +113,8 @@ def test_shipped_m3_policy_solves_a_paper_instance_in_physics() -> None:
     # Paper m3 instance 0 (of the 94 of 100 it solves, docs/imitation.md): all three boxes
     # delivered, in about the expert's 530 steps.
     spec = EvalSpec(env_id="ReloPush-m3-v0", n_episodes=1, policy=f"bc:{path}",
-                    instances=str(resolve_instances("m3")), env_kwargs=(("max_episode_steps", 1200),))
+                    instances=str(resolve_instances("m3")),
+                    env_kwargs=(("max_episode_steps", 1200),))
     record = episode_record(spec, 0)
     assert record["success"] and record["n_steps"] < 700
 
