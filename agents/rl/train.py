@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
@@ -135,8 +136,26 @@ def resolve(cfg: TrainConfig) -> Hyperparams:
         policy = "MultiInputPolicy"
     if "replay_buffer_class" in kwargs:
         kwargs["replay_buffer_class"] = replay_buffer_class(kwargs["replay_buffer_class"])
-    return replace(hp, policy=policy, env_kwargs=env_kwargs, algo_kwargs=kwargs,
-                   n_envs=cfg.n_envs or hp.n_envs, normalize=normalize)
+    out = replace(hp, policy=policy, env_kwargs=env_kwargs, algo_kwargs=kwargs,
+                  n_envs=cfg.n_envs or hp.n_envs, normalize=normalize)
+    if cfg.her:
+        _check_her_start(cfg.env_id, out)
+    return out
+
+
+def _check_her_start(env_id: str, hp: Hyperparams) -> None:
+    """HER samples only finished episodes: one must end before the first gradient step.
+
+    Raises:
+        ValueError: ``learning_starts`` below ``n_envs x max_episode_steps`` (SB3 would
+            fail at the first update, after the whole warm-up).
+    """
+    horizon = hp.env_kwargs.get("max_episode_steps") or gym.spec(env_id).max_episode_steps
+    starts = int(hp.algo_kwargs.get("learning_starts", 100))
+    if horizon is not None and starts < hp.n_envs * int(horizon):
+        raise ValueError(f"--her on {env_id}: learning_starts {starts} < n_envs {hp.n_envs} x "
+                         f"max_episode_steps {horizon}, so no episode has ended when learning "
+                         "starts; raise learning_starts, or lower n_envs or max_episode_steps")
 
 
 def _meta(cfg: TrainConfig, hp: Hyperparams) -> dict[str, Any]:

@@ -40,11 +40,15 @@ ReloPush-Push2-v0:
 
 ReloPush-m2-v0:
   <<: *sac-defaults
-  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
+  # 1000-step (100 s) episodes: --her samples only finished episodes, so one must end within
+  # learning_starts (5000) env steps over 4 envs; the expert needs about 50 s here.
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 1000}
 
 ReloPush-m3-v0:
   <<: *sac-defaults
-  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 3000}
+  # 1000-step (100 s) episodes: --her samples only finished episodes, so one must end within
+  # learning_starts (5000) env steps over 4 envs; the expert needs about 50 s here.
+  env_kwargs: {obs_mode: ego, discount: 1.0, max_episode_steps: 1000}
 
 ReloPush-Random-v0:
   <<: *sac-defaults

@@ -86,3 +86,16 @@ def test_bad_configs_are_rejected() -> None:
         TrainConfig(algo="dqn", env_id="ReloPush-Random-v0", out="x")
     with pytest.raises(ValueError, match="timesteps"):
         TrainConfig(algo="ppo", env_id="ReloPush-Random-v0", out="x", timesteps=0)
+
+
+def test_her_warm_up_shorter_than_one_episode_per_env_is_refused_up_front() -> None:
+    from agents.rl.train import TrainConfig, resolve
+
+    # The shipped entry: 4 envs x 1000-step episodes fit in learning_starts 5000.
+    hp = resolve(TrainConfig(algo="sac", env_id="ReloPush-m2-v0", out="x", her=True,
+                             n_envs=4))
+    assert hp.env_kwargs["max_episode_steps"] == 1000
+    # 8 envs would first end an episode after 8000 env steps: SB3 would raise only at its
+    # first gradient step, after the whole warm-up.
+    with pytest.raises(ValueError, match="no episode has ended"):
+        resolve(TrainConfig(algo="sac", env_id="ReloPush-m2-v0", out="x", her=True, n_envs=8))
