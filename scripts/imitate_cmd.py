@@ -127,6 +127,8 @@ def main(args: argparse.Namespace) -> int:
 
     if args.root is None:
         raise SystemExit("relopush imitate: give --root or set MINARI_DATASETS_PATH")
+    if args.ensemble != 1 and args.algo != "bc":
+        raise SystemExit(f"relopush imitate: --ensemble is for --algo bc, not {args.algo}")
     torch.set_num_threads(1)
     try:
         spec = _spec(args)

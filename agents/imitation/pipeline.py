@@ -131,11 +131,17 @@ def _member(spec: ImitateSpec, k: int, env_id: str, kwargs: dict[str, Any],
     member_spec = replace(spec, bc=replace(spec.bc, seed=spec.bc.seed + k), ensemble=1,
                           out=str(Path(spec.out) / "members" / str(k)))
     path = policy_path(member_spec, "bc", env_id)
+    info = _info(member_spec, "bc", env_id, kwargs, demos)
     if path.is_file():
+        saved = json.loads(path.with_suffix(".json").read_text("utf-8"))
+        if any(saved.get(key) != json.loads(json.dumps(info[key], default=str))
+               for key in ("datasets", "n_pairs", "bc")):
+            raise ValueError(f"{path} was trained on other data or settings; remove it or "
+                             "choose another --out")
         logger.info("ensemble member %d: reusing %s", k, path)
-        return load_policy(path), json.loads(path.with_suffix(".json").read_text("utf-8"))
+        return load_policy(path), saved
     policy, losses = _bc(member_spec, env_id, kwargs, demos)
-    info = _info(member_spec, "bc", env_id, kwargs, demos) | losses
+    info |= losses
     save_policy(policy, path, policy_kwargs(member_spec.bc), info)
     return policy, info
 

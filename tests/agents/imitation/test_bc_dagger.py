@@ -134,3 +134,8 @@ def test_run_bc_ensemble_keeps_and_reuses_its_members(root: Path, tmp_path: Path
     stamps = [p.stat().st_mtime_ns for p in members]
     run_bc(spec)  # a rerun (after a stop) reuses the finished members
     assert [p.stat().st_mtime_ns for p in members] == stamps
+    other = ImitateSpec(str(root), (ID,), str(tmp_path), BCConfig(epochs=2, hidden=(16,),
+                                                                  val_fraction=0.0),
+                        ensemble=2)
+    with pytest.raises(ValueError, match="other data or settings"):
+        run_bc(other)  # ... but not members trained with other settings
