@@ -94,3 +94,10 @@ def test_the_deprecated_expert_alias_warns_and_points_to_agents() -> None:
     with pytest.warns(DeprecationWarning, match="agents.ReloPushExpert"):
         alias = planners.ReloPushExpert
     assert alias is agents.ReloPushExpert
+
+
+def test_test_module_basenames_are_unique() -> None:
+    # tests/ has no __init__.py files: pytest imports each test module by its basename, so
+    # two files of one name in different folders fail collection ("import file mismatch").
+    names = sorted(p.name for p in (ROOT / "tests").rglob("test_*.py"))
+    assert sorted(set(names)) == names, sorted({n for n in names if names.count(n) > 1})
