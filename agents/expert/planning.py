@@ -9,16 +9,18 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from agents.expert.config import ExpertConfig
 from planners.plan import Plan, PlanFailure
-from planners.reach import ReachPlanner
 from relopush_gym.scenario import Scenario
 from relopush_gym.state_source import GoalTolerance
+
+if TYPE_CHECKING:  # the planner pulls in numba kernels: imported where it is built
+    from planners.reach import ReachPlanner
 
 
 class Planner(Protocol):
