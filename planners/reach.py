@@ -14,9 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
-from planners.geometry.collision import CollisionWorld, Footprint
+from planners.geometry.collision import Footprint
 from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind, compute_metrics
-from planners.relopush.episode import motion_directions, reach_search
+from planners.relopush.episode import collision_world, motion_directions, reach_search
 from planners.search.hybrid_astar import SearchStatus
 from relopush_gym.scenario import Scenario
 
@@ -45,10 +45,8 @@ class ReachPlanner:
             target: Rear-axle pose ``(x [m], y [m], yaw [rad])``.
             time_budget_s: Wall-clock cap [s] of the search.
         """
-        t0, c = time.perf_counter(), self.config
-        world = CollisionWorld(scenario.workspace, scenario.box_poses(),
-                               scenario.box_spec.size, c.wall_margin, c.obstacle_margin,
-                               c.sweep_tolerance)
+        t0 = time.perf_counter()
+        world = collision_world(scenario, self.config, scenario.box_poses())
         start = np.asarray(scenario.robot, dtype=np.float64)
         goal = np.asarray(target, dtype=np.float64)
         res = self._search.plan(start, goal, world, Footprint.car(scenario.car),

@@ -84,6 +84,13 @@ def motion_directions(path: FloatArray) -> NDArray[np.int8]:
     return np.append(step, step[-1]).astype(np.int8)
 
 
+def collision_world(scenario: Scenario, config: PlannerConfig,
+                    boxes: FloatArray) -> CollisionWorld:
+    """The scenario's walls plus boxes ``(N, 3)`` as obstacles, with ``config``'s margins."""
+    return CollisionWorld(scenario.workspace, boxes, scenario.box_spec.size,
+                          config.wall_margin, config.obstacle_margin, config.sweep_tolerance)
+
+
 def reach_search(config: PlannerConfig) -> HybridAStar:
     """The free-driving Hybrid A* of ``config`` (reverse allowed, radius ``r_free``)."""
     hcfg = config.hybrid_astar or HybridAStarConfig(
@@ -135,9 +142,7 @@ class Mover:
 
     def world(self, boxes: FloatArray) -> CollisionWorld:
         """Walls plus every box at ``boxes`` as obstacles."""
-        c = self.config
-        return CollisionWorld(self.scenario.workspace, boxes, self.scenario.box_spec.size,
-                              c.wall_margin, c.obstacle_margin, c.sweep_tolerance)
+        return collision_world(self.scenario, self.config, boxes)
 
     def contact(self, centre_xy: FloatArray, heading: float) -> FloatArray:
         """Rear-axle pose pushing a box at ``centre_xy`` along ``heading``."""
