@@ -152,7 +152,14 @@ def main(args: argparse.Namespace) -> int:
             curve.append({"round": result.round, "n_pairs": result.n_pairs, "success": rate})
             save_json(path.with_name(f"{path.stem}.curve.json"), {"curve": curve})
 
-    path, info = run_bc(spec) if args.algo == "bc" else run_dagger(spec, on_round)
+    if args.algo == "bc":
+        with tqdm(total=args.epochs * args.ensemble, desc="bc", unit="epoch") as bar:
+            def on_epoch(_: int, history: Any) -> None:
+                bar.set_postfix(val_mse=f"{history.val_loss[-1]:.4f}")
+                bar.update()
+            path, info = run_bc(spec, on_epoch)
+    else:
+        path, info = run_dagger(spec, on_round)
     print(f"saved {path} ({info['n_episodes']} demonstration episodes, {info['n_pairs']} pairs, "
           f"final BC val MSE {info['bc_val_loss'][-1]:.5f})")
     if args.eval_episodes:

@@ -24,7 +24,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.metadata import dataset_metadata, flat_metadata, package_versions
 from agents.datasets.shards import DatasetLayout, ShardWriter, datasets_root, merge_shards
-from agents.imitation.bc import BCConfig, make_policy, policy_kwargs, train_bc
+from agents.imitation.bc import BCConfig, BCHistory, make_policy, policy_kwargs, train_bc
 from agents.imitation.dagger import DAggerConfig, Rollout, RoundResult, dagger_round
 from agents.imitation.data import Demonstrations, load_datasets
 from agents.imitation.ensemble import combine
@@ -90,12 +90,16 @@ def _demos(spec: ImitateSpec) -> Demonstrations:
     return demos if spec.max_episodes is None else demos.first_episodes(spec.max_episodes)
 
 
-def _bc(spec: ImitateSpec, env_id: str, kwargs: dict[str, Any], demos: Demonstrations
-        ) -> tuple[ActorCriticPolicy, dict[str, Any]]:
+#: Called after every BC epoch with the epoch and the losses so far (progress bars).
+OnEpoch = Callable[[int, BCHistory], None]
+
+
+def _bc(spec: ImitateSpec, env_id: str, kwargs: dict[str, Any], demos: Demonstrations,
+        on_epoch: OnEpoch | None = None) -> tuple[ActorCriticPolicy, dict[str, Any]]:
     env = gym.make(env_id, **kwargs)
     policy = make_policy(env.observation_space, env.action_space, spec.bc)
     env.close()
-    history = train_bc(policy, demos, spec.bc)
+    history = train_bc(policy, demos, spec.bc, on_epoch)
     return policy, {"bc_train_loss": history.train_loss, "bc_val_loss": history.val_loss}
 
 
@@ -107,18 +111,18 @@ def _info(spec: ImitateSpec, algo: str, env_id: str, kwargs: dict[str, Any],
             "bc": asdict(spec.bc), "versions": package_versions()}
 
 
-def run_bc(spec: ImitateSpec) -> tuple[Path, dict[str, Any]]:
+def run_bc(spec: ImitateSpec, on_epoch: OnEpoch | None = None) -> tuple[Path, dict[str, Any]]:
     """Behaviour cloning (of one policy or an ensemble); returns the saved zip and record."""
     env_id, kwargs = env_of(spec)
     demos = _demos(spec)
     path = policy_path(spec, "bc", env_id)
     if spec.ensemble == 1:
-        policy, losses = _bc(spec, env_id, kwargs, demos)
+        policy, losses = _bc(spec, env_id, kwargs, demos, on_epoch)
         info = _info(spec, "bc", env_id, kwargs, demos) | losses
         return save_policy(policy, path, policy_kwargs(spec.bc), info), info
     members, records = [], []
     for k in range(spec.ensemble):
-        member, record = _member(spec, k, env_id, kwargs, demos)
+        member, record = _member(spec, k, env_id, kwargs, demos, on_epoch)
         members.append(member)
         records.append(record)
     info = _info(spec, "bc", env_id, kwargs, demos) | {
@@ -129,7 +133,8 @@ def run_bc(spec: ImitateSpec) -> tuple[Path, dict[str, Any]]:
 
 
 def _member(spec: ImitateSpec, k: int, env_id: str, kwargs: dict[str, Any],
-            demos: Demonstrations) -> tuple[ActorCriticPolicy, dict[str, Any]]:
+            demos: Demonstrations, on_epoch: OnEpoch | None = None
+            ) -> tuple[ActorCriticPolicy, dict[str, Any]]:
     """Ensemble member ``k`` (BC seed ``bc.seed + k``): loaded if saved, else trained."""
     member_spec = replace(spec, bc=replace(spec.bc, seed=spec.bc.seed + k), ensemble=1,
                           out=str(Path(spec.out) / "members" / str(k)))
@@ -143,7 +148,7 @@ def _member(spec: ImitateSpec, k: int, env_id: str, kwargs: dict[str, Any],
                              "choose another --out")
         logger.info("ensemble member %d: reusing %s", k, path)
         return load_policy(path), saved
-    policy, losses = _bc(member_spec, env_id, kwargs, demos)
+    policy, losses = _bc(member_spec, env_id, kwargs, demos, on_epoch)
     info |= losses
     save_policy(policy, path, policy_kwargs(member_spec.bc), info)
     return policy, info
