@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -47,9 +46,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ensemble", type=int, default=1,
                         help="BC: train this many seeds and save the policy that averages "
                              "their actions (members kept under OUT/members/)")
-    parser.add_argument("--mixture", type=int, default=1,
-                        help="K >= 2: a mixture of K Gaussians fitted by likelihood, acting "
-                             "with the most probable one (multimodal demonstrations)")
     parser.add_argument("--init", default=None,
                         help="DAgger: start from this policy zip (skip the initial BC)")
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds")
@@ -82,10 +78,10 @@ def _spec(args: argparse.Namespace) -> Any:
 
     hidden = tuple(int(h) for h in args.hidden.split(","))
     bc = BCConfig(epochs=args.epochs, batch_size=args.batch_size, learning_rate=args.lr,
-                  hidden=hidden, features=args.features, seed=args.seed,
-                  mixture=args.mixture)
-    round_bc = replace(bc, epochs=args.round_epochs,
-                       learning_rate=args.round_lr or args.lr / 3)
+                  hidden=hidden, features=args.features, seed=args.seed)
+    round_bc = BCConfig(epochs=args.round_epochs, batch_size=args.batch_size,
+                        learning_rate=args.round_lr or args.lr / 3, hidden=hidden,
+                        features=args.features, seed=args.seed)
     dagger = DAggerConfig(rounds=args.rounds, episodes_per_round=args.round_episodes,
                           beta0=args.beta0, beta_decay=args.beta_decay,
                           max_steps=args.max_steps, seed=args.dagger_seed, bc=round_bc)

@@ -2,9 +2,8 @@
 
 The policy is a plain SB3 actor-critic (so it saves, loads, predicts and can be fine-tuned
 with PPO like any SB3 model); BC fits the mean of its Gaussian to the demonstrated actions by
-mean squared error, or (``mixture`` K >= 2) a mixture of K Gaussians by maximum likelihood
-(:mod:`agents.imitation.mixture`). The critic is left untouched. Validation is on whole
-held-out episodes, since neighbouring steps of one episode are nearly identical.
+mean squared error. The critic is left untouched. Validation is on whole held-out episodes,
+since neighbouring steps of one episode are nearly identical.
 """
 
 from __future__ import annotations
@@ -22,12 +21,10 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 
 from agents.imitation.data import Demonstrations
 from agents.imitation.features import EgoFeatures
-from agents.imitation.mixture import MixtureHead, MixturePolicy, mixture_nll
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["BCConfig", "BCHistory", "bc_loss", "make_policy", "policy_kwargs", "policy_mean",
-           "train_bc"]
+__all__ = ["BCConfig", "BCHistory", "make_policy", "policy_kwargs", "policy_mean", "train_bc"]
 
 
 #: Observation encodings of :class:`BCConfig`.
@@ -50,10 +47,6 @@ class BCConfig:
         val_fraction: Share of episodes held out for validation (0 disables it).
         seed: Seed of the network initialisation and of the batch order.
         log_std_init: Initial log standard deviation of the Gaussian (for RL fine-tuning).
-        mixture: 1: a Gaussian head whose mean is fitted by MSE; K >= 2: a
-            :class:`~agents.imitation.mixture.MixturePolicy` of K Gaussians fitted by
-            maximum likelihood, acting with the most probable component's mean (for
-            multimodal demonstrations).
     """
 
     epochs: int = 30
@@ -65,7 +58,6 @@ class BCConfig:
     val_fraction: float = 0.1
     seed: int = 0
     log_std_init: float = -1.5
-    mixture: int = 1
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1:
@@ -74,15 +66,13 @@ class BCConfig:
         if self.features not in FEATURES:
             raise ValueError(f"BCConfig.features must be one of {FEATURES}, got "
                              f"{self.features!r}")
-        if self.mixture < 1:
-            raise ValueError(f"BCConfig.mixture must be >= 1, got {self.mixture}")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ValueError(f"BCConfig.val_fraction must be in [0, 1), got {self.val_fraction}")
 
 
 @dataclass(slots=True)
 class BCHistory:
-    """Per-epoch training loss (:func:`bc_loss`) and validation MSE of the action mean."""
+    """Per-epoch training and validation MSE of the action mean."""
 
     train_loss: list[float] = field(default_factory=list)
     val_loss: list[float] = field(default_factory=list)
@@ -95,8 +85,6 @@ def policy_kwargs(config: BCConfig) -> dict[str, Any]:
     if config.features.startswith("ego"):
         kwargs["features_extractor_class"] = EgoFeatures
         kwargs["features_extractor_kwargs"] = {"motion": config.features == "ego"}
-    if config.mixture > 1:
-        kwargs["n_components"] = config.mixture
     return kwargs
 
 
@@ -104,29 +92,16 @@ def make_policy(observation_space: gym.Space[Any], action_space: gym.Space[Any],
                 config: BCConfig) -> ActorCriticPolicy:
     """A fresh SB3 actor-critic for the spaces (ego features for a flat state obs)."""
     torch.manual_seed(config.seed)
-    cls = MixturePolicy if config.mixture > 1 else ActorCriticPolicy
-    return cls(observation_space, action_space, lambda _: 3e-4, **policy_kwargs(config))
-
-
-def actor_latent(policy: ActorCriticPolicy, obs: torch.Tensor) -> torch.Tensor:
-    """The actor's latent for a batch (the input of its action head)."""
-    features = policy.extract_features(obs, policy.pi_features_extractor)
-    assert isinstance(features, torch.Tensor)  # one extractor (not shared) gives one tensor
-    latent: torch.Tensor = policy.mlp_extractor.forward_actor(features)
-    return latent
+    return ActorCriticPolicy(observation_space, action_space, lambda _: 3e-4,
+                             **policy_kwargs(config))
 
 
 def policy_mean(policy: ActorCriticPolicy, obs: torch.Tensor) -> torch.Tensor:
     """The mean action of the policy's Gaussian for a batch (what ``predict`` returns)."""
-    result: torch.Tensor = policy.action_net(actor_latent(policy, obs))
+    features = policy.extract_features(obs, policy.pi_features_extractor)
+    assert isinstance(features, torch.Tensor)  # one extractor (not shared) gives one tensor
+    result: torch.Tensor = policy.action_net(policy.mlp_extractor.forward_actor(features))
     return result
-
-
-def bc_loss(policy: ActorCriticPolicy, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-    """The training loss of a batch: MSE of the mean, or the mixture's negative log-likelihood."""
-    if isinstance(policy.action_net, MixtureHead):
-        return mixture_nll(policy.action_net, actor_latent(policy, obs), act)
-    return ((policy_mean(policy, obs) - act) ** 2).mean()
 
 
 def _split(demos: Demonstrations, fraction: float, rng: np.random.Generator
@@ -177,7 +152,7 @@ def train_bc(policy: ActorCriticPolicy, demos: Demonstrations, config: BCConfig,
         order, total = rng.permutation(train_idx), 0.0
         for start in range(0, order.size, config.batch_size):
             i = order[start:start + config.batch_size]
-            loss = bc_loss(policy, obs[i], act[i])
+            loss = ((policy_mean(policy, obs[i]) - act[i]) ** 2).mean()
             opt.zero_grad()
             loss.backward()
             opt.step()

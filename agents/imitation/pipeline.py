@@ -66,9 +66,6 @@ class ImitateSpec:
     def __post_init__(self) -> None:
         if self.ensemble < 1:
             raise ValueError(f"ImitateSpec.ensemble must be >= 1, got {self.ensemble}")
-        if self.ensemble > 1 and self.bc.mixture > 1:
-            raise ValueError("ImitateSpec: ensembles average Gaussian means; they cannot "
-                             "combine mixture policies (give --ensemble or --mixture)")
 
 
 def env_of(spec: ImitateSpec) -> tuple[str, dict[str, Any]]:
