@@ -110,6 +110,7 @@ class Mover:
         self.push_fp = Footprint.pushing(scenario.car, scenario.box_spec)
         self.reach = reach or reach_search(config)
         self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
+        self._worlds: dict[bytes, CollisionWorld] = {}
 
     def _released(self, state: EpisodeState, world: CollisionWorld) -> list[int]:
         """Boxes the car backs away from; the retreat check ignores them.
@@ -141,8 +142,17 @@ class Mover:
             raise BudgetExceeded
 
     def world(self, boxes: FloatArray) -> CollisionWorld:
-        """Walls plus every box at ``boxes`` as obstacles."""
-        return collision_world(self.scenario, self.config, boxes)
+        """Walls plus every box at ``boxes`` as obstacles.
+
+        One world per box layout for the whole plan (restarts, backtracks and the rounds'
+        motions revisit layouts), so its kernel arguments and query memo are reused.
+        """
+        key = boxes.tobytes()
+        hit = self._worlds.get(key)
+        if hit is None:
+            hit = collision_world(self.scenario, self.config, boxes)
+            self._worlds[key] = hit
+        return hit
 
     def contact(self, centre_xy: FloatArray, heading: float) -> FloatArray:
         """Rear-axle pose pushing a box at ``centre_xy`` along ``heading``."""

@@ -29,9 +29,15 @@ from planners.geometry._dubins_kernels import (
     dubins_point,
     dubins_solve,
     mod2pi,
+    wrap_pi,
 )
 from planners.geometry._reeds_shepp import RS_TYPES, _advance, rs_all, rs_between
-from planners.search._search_kernels import cheap_heuristic, expand_kernel, lattice_key
+from planners.search._search_kernels import (
+    cheap_heuristic,
+    lattice_key,
+    prim_free,
+    prim_start_gap,
+)
 
 
 @njit(cache=True)
@@ -220,24 +226,38 @@ def shot_choice(pose: np.ndarray, goal: np.ndarray, rho: float, reverse: bool, s
 def _expand(i: int, nodes: tuple, heap: tuple, closed: np.ndarray, cnt: np.ndarray,
             prims: np.ndarray, costs: np.ndarray, coll: tuple, heur: tuple,
             keyp: tuple, rho: float) -> None:
-    """Push every free, unclosed, grid-reachable child of node ``i``."""
+    """Push every free, unclosed, grid-reachable child of node ``i``.
+
+    The cheap tests (closed cell, unreachable grid cell) run before the collision check, so
+    a child they reject costs no swept check; the children pushed, their order and values
+    are those of checking every primitive first (:func:`expand_kernel`).
+    """
     pose, g, parent, prim, h, full, key = nodes
     rects, radii, obs, skip, bounds = coll
     grid, hres, slack, goal = heur
     inv_res, ny, bins = keyp
-    free, ends = expand_kernel(pose[i, 0], pose[i, 1], pose[i, 2], prims, rects, radii, obs,
-                               skip, bounds)
+    px, py, th = pose[i, 0], pose[i, 1], pose[i, 2]
+    c, s = math.cos(th), math.sin(th)
+    last = prims.shape[1] - 1
+    g0 = math.nan  # clearance of the start, computed when the first child needs a check
+    origin = np.zeros(3)
     for p in range(prims.shape[0]):
-        if not free[p]:
-            continue
-        k = lattice_key(ends[p, 0], ends[p, 1], ends[p, 2], inv_res, ny, bins)
+        lx, ly = prims[p, last, 0], prims[p, last, 1]
+        ex, ey = px + c * lx - s * ly, py + s * lx + c * ly
+        eth = wrap_pi(th + prims[p, last, 2])
+        k = lattice_key(ex, ey, eth, inv_res, ny, bins)
         if k < 0 or k >= closed.shape[0] or closed[k]:
             continue
-        hc = cheap_heuristic(ends[p, 0], ends[p, 1], ends[p, 2], grid, hres, slack, goal, rho)
+        hc = cheap_heuristic(ex, ey, eth, grid, hres, slack, goal, rho)
         if math.isinf(hc):
             continue
+        if math.isnan(g0):
+            g0 = prim_start_gap(px, py, th, rects, radii, obs, skip, bounds)
+        if not prim_free(px, py, th, c, s, g0, origin, prims[p], rects, radii, obs, skip,
+                         bounds):
+            continue
         n = cnt[0]
-        pose[n, :] = ends[p]
+        pose[n, 0], pose[n, 1], pose[n, 2] = ex, ey, eth
         g[n] = g[i] + costs[prim[i] + 1, p]
         parent[n], prim[n], h[n], full[n], key[n] = i, p, hc, False, k
         cnt[0] += 1

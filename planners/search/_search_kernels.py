@@ -54,6 +54,29 @@ def expand_kernel(
 
 
 @njit(cache=True)
+def prim_start_gap(px: float, py: float, th: float, rects: np.ndarray, radii: np.ndarray,
+                   obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray) -> float:
+    """The start clearance :func:`prim_free` needs (swept checks), else 0."""
+    if bounds[4] > 0.0:
+        return pose_gap(px, py, th, rects, radii, obs, skip, bounds, 0.3)
+    return 0.0
+
+
+@njit(cache=True)
+def prim_free(px: float, py: float, th: float, c: float, s: float, g0: float,
+              origin: np.ndarray, prim: np.ndarray, rects: np.ndarray, radii: np.ndarray,
+              obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray) -> bool:
+    """One primitive's check as in :func:`expand_kernel`.
+
+    ``g0``: :func:`prim_start_gap`; ``origin``: ``zeros(3)`` (the primitive's body frame).
+    """
+    if bounds[4] > 0.0:
+        return _prim_swept(px, py, th, g0, pair_arc(origin, prim[prim.shape[0] - 1]),
+                           rects, radii, obs, skip, bounds)
+    return _prim_samples(px, py, th, c, s, prim, rects, radii, obs, skip, bounds)
+
+
+@njit(cache=True)
 def _prim_samples(px: float, py: float, th: float, c: float, s: float, prim: np.ndarray,
                   rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
                   bounds: np.ndarray) -> bool:
