@@ -34,7 +34,8 @@ def check_poses(poses: ArrayLike, name: str = "poses") -> FloatArray:
         p = p[None, :]
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (N, 3), got {p.shape}")
-    if not np.all(np.isfinite(p)):
+    # a finite sum proves every entry finite (the elementwise test only when it is not)
+    if not math.isfinite(np.add.reduce(p, None)) and not np.isfinite(p).all():
         raise ValueError(f"{name} contains NaN or inf")
     return np.ascontiguousarray(p)
 
@@ -77,6 +78,31 @@ class Footprint:
         """Largest distance [m] from the rear axle to any footprint point."""
         a = self.as_array()
         return float(np.max(np.hypot(np.abs(a[:, :2]).max(1), np.abs(a[:, 2:]).max(1))))
+
+
+_FOOTPRINT_ARGS: dict[tuple[Footprint, float], tuple[FloatArray, FloatArray]] = {}
+
+
+def _footprint_args(footprint: Footprint, half: float) -> tuple[FloatArray, FloatArray]:
+    """``(rects, radii)`` kernel arrays of ``footprint`` against squares of half side ``half``.
+
+    Shared by every world with the same ``half`` (planning builds many worlds).
+    """
+    hit = _FOOTPRINT_ARGS.get((footprint, half))
+    if hit is None:
+        rects = footprint.as_array()
+        hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
+        lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
+        radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
+                                 0.5 * (rects[:, 2] + rects[:, 3]), lim,
+                                 np.full(len(rects), footprint.reach)])
+        rects.setflags(write=False)
+        radii = np.ascontiguousarray(radii)
+        radii.setflags(write=False)
+        hit = (rects, radii)
+        if len(_FOOTPRINT_ARGS) < 256:
+            _FOOTPRINT_ARGS[(footprint, half)] = hit
+    return hit
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,14 +185,7 @@ class CollisionWorld:
         """
         hit = self._args.get(footprint)
         if hit is None:
-            rects = footprint.as_array()
-            hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
-            half = self.box_size / 2.0 + self.obstacle_margin
-            lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
-            radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
-                                     0.5 * (rects[:, 2] + rects[:, 3]), lim,
-                                     np.full(len(rects), footprint.reach)])
-            hit = (rects, np.ascontiguousarray(radii))
+            hit = _footprint_args(footprint, self.box_size / 2.0 + self.obstacle_margin)
             self._args[footprint] = hit
         return hit[0], hit[1], self._obs, self._bounds
 

@@ -53,7 +53,8 @@ def straight_poses(start: ArrayLike, length: float, step: float) -> FloatArray:
     """
     s0 = np.asarray(start, dtype=np.float64).reshape(3)
     n = max(1, int(np.ceil(abs(length) / step - 1e-9)))
-    t = np.linspace(0.0, length, n + 1)
+    t = np.arange(n + 1, dtype=np.float64) * (length / n)  # np.linspace(0, length, n + 1)
+    t[-1] = length
     out = np.repeat(s0[None], n + 1, axis=0)
     out[:, 0] += t * np.cos(s0[2])
     out[:, 1] += t * np.sin(s0[2])
