@@ -189,6 +189,10 @@ class CollisionWorld:
             self._args[footprint] = hit
         return hit[0], hit[1], self._obs, self._bounds
 
+    def skip_mask(self, ignore: ArrayLike | None) -> NDArray[np.bool_]:
+        """The kernels' ``(M,)`` skip mask of the obstacle indices ``ignore`` (-1 skipped)."""
+        return self._skip(ignore)
+
     def _skip(self, ignore: ArrayLike | None) -> NDArray[np.bool_]:
         if ignore is None:
             return self._none_skipped

@@ -11,7 +11,7 @@ weight is the relocation distance plus the new Dubins length.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.geometry.dubins import edges_free, first_free, is_long_path
+from planners.relopush import _prereloc_kernel as PK
 from planners.relopush.push_graph import EdgeBatch, EdgeMotion, PreRelocation, PushGraph
-from planners.relopush.push_poses import axle_behind, straight_poses
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -57,79 +57,29 @@ class PreRelocator:
     offset: float
     box_size: float
     extended: bool = False
-    _ray_cache: dict[int, list[FloatArray]] = field(default_factory=dict)
     _all: tuple[Candidates, IntArray, IntArray] | None = None
-
-    def _reach(self, n: int, heading: float) -> FloatArray:
-        """Candidate distances [m] of box ``n`` along ``heading`` that keep it inside."""
-        cfg, ws = self.config, self.world.workspace
-        p = self.boxes[n]
-        u = np.array([np.cos(heading), np.sin(heading)])
-        half = self.box_size / 2.0 * (abs(np.cos(p[2])) + abs(np.sin(p[2]))) + cfg.wall_margin
-        with np.errstate(divide="ignore"):
-            lim = [((ws.width - half - p[0]) if u[0] > 0 else (p[0] - half)) / abs(u[0]),
-                   ((ws.height - half - p[1]) if u[1] > 0 else (p[1] - half)) / abs(u[1])]
-        reach = min(v for v in lim if np.isfinite(v))
-        steps = np.arange(1, int(np.floor(reach / cfg.prereloc_step + 1e-9)) + 1)
-        return np.asarray(steps * cfg.prereloc_step, dtype=np.float64)
-
-    def _rays(self, n: int, headings: FloatArray) -> list[FloatArray]:
-        """Free relocation distances [m] of box ``n`` along each heading (straight pushes).
-
-        A distance is free when the car can stand behind the box to start the push and the
-        whole straight push up to it is clear; all 4 rays are checked in one kernel call.
-        """
-        if n in self._ray_cache:
-            return self._ray_cache[n]
-        cfg = self.config
-        dists = [self._reach(n, float(h)) for h in headings]
-        starts = axle_behind(np.column_stack([np.repeat(self.boxes[n:n + 1, :2], 4, axis=0),
-                                              headings]), self.offset)
-        stand = self.world.poses_free(axle_behind(starts, cfg.standoff), self.car_fp,
-                                      ignore=[n])
-        lines = [straight_poses(s0, float(d[-1]) if len(d) else 0.0, cfg.sample_step)
-                 for s0, d in zip(starts, dists, strict=True)]
-        free = self.world.poses_free(np.vstack(lines), self.push_fp, ignore=[n])
-        out, at = [], 0
-        for k, (line, d) in enumerate(zip(lines, dists, strict=True)):
-            ok = free[at:at + len(line)]
-            at += len(line)
-            if not stand[k] or len(d) == 0:
-                out.append(np.zeros(0))
-                continue
-            bad = np.flatnonzero(~ok)
-            if len(bad) == 0:
-                out.append(d)
-                continue
-            free_len = float(np.hypot(*(line[max(bad[0] - 1, 0), :2] - line[0, :2])))
-            out.append(np.asarray(d[d <= free_len + 1e-9], dtype=np.float64))
-        self._ray_cache[n] = out
-        return out
 
     def box_candidates(self, graph: PushGraph, r: int) -> list[Candidates]:
         """Nearest-first candidates for pushes leaving each side of ``remaining[r]``.
 
-        The 4 sides share the rays and candidate centres; only the final heading, hence the
-        contact pose and the re-approach check, differs (one batched check for all 4).
+        Candidate centres lie along the box's 4 push directions, ``prereloc_step`` apart, up
+        to the walls, on rays the car can start (it stands ``standoff`` behind the box) and
+        only as far as the straight push is clear; the 4 sides share them, each keeping
+        those it can re-approach (the car stands behind the new centre) or that lie straight
+        ahead. One kernel call (``_prereloc_kernel``) for all 4 sides.
         """
-        n = int(graph.remaining[r])
-        heads = graph.vertices[4 * r: 4 * r + 4, 2]
-        parts = [np.column_stack([np.full(len(d), h), d])
-                 for h, d in zip(heads, self._rays(n, heads), strict=True)]
-        hd = np.vstack(parts)
-        hd = hd[np.argsort(hd[:, 1], kind="stable")]
-        centre = self.boxes[n, :2][None] + hd[:, 1:2] * np.column_stack(
-            [np.cos(hd[:, 0]), np.sin(hd[:, 0])])
-        c = len(hd)
-        q0 = axle_behind(np.column_stack([np.tile(centre, (4, 1)), np.repeat(heads, c)]),
-                         self.offset)
-        stand = self.world.poses_free(axle_behind(q0, self.config.standoff), self.car_fp,
-                                      ignore=[n]).reshape(4, c)
-        along = np.cos(hd[None, :, 0] - heads[:, None]) > 1.0 - 1e-9
-        ok = stand | along
-        q0 = q0.reshape(4, c, 3)
-        return [Candidates(hd[ok[k], 0], hd[ok[k], 1], centre[ok[k]], q0[k][ok[k]])
-                for k in range(4)]
+        n, cfg, ws = int(graph.remaining[r]), self.config, self.world.workspace
+        geo = np.array([self.offset, cfg.standoff, cfg.sample_step, cfg.prereloc_step,
+                        self.box_size, cfg.wall_margin, ws.width, ws.height])
+        car = self.world.kernel_args(self.car_fp)
+        push = self.world.kernel_args(self.push_fp)
+        heads = np.ascontiguousarray(graph.vertices[4 * r: 4 * r + 4, 2])
+        h, d, centre, q0, count = PK.box_candidates_kernel(
+            np.ascontiguousarray(self.boxes[n]), heads, geo, car[:2], push[:2], car[2],
+            self.world.skip_mask([n]), car[3])
+        at = np.concatenate([[0], np.cumsum(count)])
+        return [Candidates(h[at[k]:at[k + 1]], d[at[k]:at[k + 1]], centre[at[k]:at[k + 1]],
+                           q0[at[k]:at[k + 1]]) for k in range(4)]
 
     def _table(self, graph: PushGraph) -> tuple[Candidates, IntArray, IntArray]:
         """Every box vertex's candidates concatenated, with per-vertex start and count."""
