@@ -176,18 +176,25 @@ def shortest_batch(q0: np.ndarray, q1: np.ndarray, rho: float) -> tuple[np.ndarr
 
 
 @njit(cache=True)
+def is_long(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+            rho: float) -> bool:
+    """Shkel/Lim Long-path test of one pair (see :func:`planners.geometry.dubins.is_long_path`)."""
+    dx, dy = x1 - x0, y1 - y0
+    d = math.sqrt(dx * dx + dy * dy) / rho
+    th = math.atan2(dy, dx)
+    a, b = (th0 - th) % _TWO_PI, (th1 - th) % _TWO_PI
+    c = math.cos(a) + math.cos(b)
+    thres = abs(math.sin(a)) + abs(math.sin(b)) + math.sqrt(max(4.0 - c * c, 0.0))
+    return thres - d < 0.0
+
+
+@njit(cache=True)
 def long_path_batch(q0: np.ndarray, q1: np.ndarray, rho: float) -> np.ndarray:
     """Shkel/Lim Long-path test per pair (see :func:`planners.geometry.dubins.is_long_path`)."""
     n = q0.shape[0]
     out = np.empty(n, dtype=np.bool_)
     for i in range(n):
-        dx, dy = q1[i, 0] - q0[i, 0], q1[i, 1] - q0[i, 1]
-        d = math.sqrt(dx * dx + dy * dy) / rho
-        th = math.atan2(dy, dx)
-        a, b = (q0[i, 2] - th) % _TWO_PI, (q1[i, 2] - th) % _TWO_PI
-        c = math.cos(a) + math.cos(b)
-        thres = abs(math.sin(a)) + abs(math.sin(b)) + math.sqrt(max(4.0 - c * c, 0.0))
-        out[i] = thres - d < 0.0
+        out[i] = is_long(q0[i, 0], q0[i, 1], q0[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], rho)
     return out
 
 
@@ -278,7 +285,6 @@ def first_free_kernel(
     length = np.zeros(n_e)
     skip = np.zeros(obs.shape[0], dtype=np.bool_)
     seg = np.empty(3)
-    one = np.empty((1, 3))
     for e in range(n_e):
         for j in range(ignore.shape[1]):
             if ignore[e, j] >= 0:
@@ -286,10 +292,8 @@ def first_free_kernel(
         x1, y1, t1 = q1s[e, 0], q1s[e, 1], q1s[e, 2]
         for i in range(starts[e], starts[e] + counts[e]):
             x0, y0, th0 = cand_q0[i, 0], cand_q0[i, 1], cand_q0[i, 2]
-            if need_long:
-                one[0, 0], one[0, 1], one[0, 2] = x0, y0, th0
-                if not long_path_batch(one, q1s[e:e + 1], rho)[0]:
-                    continue
+            if need_long and not is_long(x0, y0, th0, x1, y1, t1, rho):
+                continue
             w, seg[0], seg[1], seg[2] = dubins_solve(x0, y0, th0, x1, y1, t1, rho)
             total = (seg[0] + seg[1] + seg[2]) * rho
             if _samples_free(x0, y0, th0, w, seg, rho, total, step, rects, radii, obs, skip,
