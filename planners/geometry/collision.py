@@ -96,10 +96,7 @@ def _footprint_args(footprint: Footprint, half: float) -> tuple[FloatArray, Floa
         radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
                                  0.5 * (rects[:, 2] + rects[:, 3]), lim,
                                  np.full(len(rects), footprint.reach)])
-        rects.setflags(write=False)
-        radii = np.ascontiguousarray(radii)
-        radii.setflags(write=False)
-        hit = (rects, radii)
+        hit = (rects, np.ascontiguousarray(radii))
         if len(_FOOTPRINT_ARGS) < 256:
             _FOOTPRINT_ARGS[(footprint, half)] = hit
     return hit

@@ -6,7 +6,7 @@ from u to v": the rear axle follows the Dubins curve at ``r_push`` from the cont
 u to the contact pose of v, and the edge exists when the whole pushing footprint (car + box)
 stays inside the walls and clear of every box but the pushed one and the target one.
 Invalid edges may be repaired by a planner-specific callback (ReloPush: prerelocation; NPR:
-a Hybrid A* push). All-pairs shortest paths come from one vectorised Floyd-Warshall pass
+a Hybrid A* push). All-pairs shortest paths come from one Floyd-Warshall pass (numba)
 (at most 64 vertices), reused for every cost matrix.
 """
 
@@ -14,8 +14,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from planners.geometry.collision import CollisionWorld, Footprint
@@ -86,10 +88,13 @@ class PushGraph:
     nxt: IntArray = field(init=False)
     approachable: NDArray[np.bool_] = field(init=False)
 
+    _prereloc: NDArray[np.bool_] = field(init=False, repr=False)
+
     def __post_init__(self) -> None:
         v = len(self.vertices)
         self.weight = np.full((v, v), np.inf)
         self.approachable = np.ones(v, dtype=bool)
+        self._prereloc = np.zeros((v, v), dtype=bool)  # edge u -> v starts with a prereloc
 
     @property
     def m(self) -> int:
@@ -109,52 +114,36 @@ class PushGraph:
         if motion.length < self.weight[u, v]:
             self.weight[u, v] = motion.length
             self.motions[(u, v)] = motion
+            self._prereloc[u, v] = motion.prereloc is not None
 
     def solve(self) -> None:
-        """All-pairs shortest paths (Floyd-Warshall, vectorised over one pivot at a time)."""
-        d = self.weight.copy()
-        n = len(d)
-        np.fill_diagonal(d, 0.0)
-        nxt = np.where(np.isfinite(self.weight), np.arange(n)[None, :], -1)
-        np.fill_diagonal(nxt, np.arange(n))
-        for k in range(n):
-            via = d[:, k:k + 1] + d[k:k + 1, :]
-            better = via < d
-            d = np.where(better, via, d)
-            nxt = np.where(better, nxt[:, k:k + 1], nxt)
-        self.dist, self.nxt = d, nxt
+        """All-pairs shortest paths (Floyd-Warshall, :func:`_floyd_warshall`)."""
+        self.dist, self.nxt = _floyd_warshall(self.weight)
 
-    def _first_hops(self, u: int) -> tuple[IntArray, FloatArray]:
-        """Targets and weights of the edges that can START a delivery from vertex ``u``.
+    def _first_hop_weights(self, u: int) -> FloatArray:
+        """Weights ``(V,)`` of the edges that can START a delivery from vertex ``u``, else inf.
 
         A plain first edge needs the car to stand ``standoff`` behind ``u``
         (``approachable``); a prerelocation edge starts elsewhere, its start was checked.
         """
-        targets = np.flatnonzero(np.isfinite(self.weight[u]))
-        ok = [bool(self.approachable[u]) or self.motions[(u, int(t))].prereloc is not None
-              for t in targets]
-        t = targets[np.asarray(ok, dtype=bool)] if len(targets) else targets
-        return t.astype(np.int64), self.weight[u, t]
+        w = self.weight[u]
+        if self.approachable[u]:
+            return w
+        return np.where(self._prereloc[u], w, np.inf)
 
     def cost_matrix(self, r: int) -> FloatArray:
         """``(4, 4)`` delivery costs from the sides of ``remaining[r]`` to its goal's sides."""
-        cols = np.array([self.goal_vertex(r, k) for k in range(4)], dtype=np.int64)
-        out = np.full((4, 4), np.inf)
-        for i in range(4):
-            t, w = self._first_hops(self.box_vertex(r, i))
-            if len(t):
-                out[i] = (w[:, None] + self.dist[t[:, None], cols[None, :]]).min(axis=0)
+        cols = 4 * self.m + 4 * r + np.arange(4)
+        w = np.stack([self._first_hop_weights(self.box_vertex(r, i)) for i in range(4)])
+        out: FloatArray = (w[:, :, None] + self.dist[None, :, cols]).min(axis=1)
         return out
 
     def delivery_path(self, r: int, i: int, j: int) -> list[int]:
         """Vertices of the cheapest delivery from side ``i`` of ``remaining[r]`` to side ``j``."""
         u, goal = self.box_vertex(r, i), self.goal_vertex(r, j)
-        t, w = self._first_hops(u)
-        if not len(t):
-            return []
-        total = w + self.dist[t, goal]
+        total = self._first_hop_weights(u) + self.dist[:, goal]
         k = int(np.argmin(total))
-        return [u] + self.path(int(t[k]), goal) if np.isfinite(total[k]) else []
+        return [u] + self.path(k, goal) if np.isfinite(total[k]) else []
 
     def path(self, u: int, v: int) -> list[int]:
         """Vertex sequence of the shortest path ``u -> v`` (empty when unreachable)."""
@@ -165,6 +154,54 @@ class PushGraph:
             u = int(self.nxt[u, v])
             out.append(u)
         return out
+
+
+@njit(cache=True)
+def _floyd_warshall(weight: FloatArray) -> tuple[FloatArray, IntArray]:
+    """``(dist, next hop)`` of all pairs; ``next`` is -1 where unreachable.
+
+    Pivot by pivot, in place (row and column ``k`` do not change while ``k`` is the pivot,
+    the weights being >= 0), so the values are those of the vectorised pivot update.
+    """
+    n = weight.shape[0]
+    d = weight.copy()
+    nxt = np.full((n, n), -1, dtype=np.int64)
+    for i in range(n):
+        for j in range(n):
+            if np.isfinite(weight[i, j]):
+                nxt[i, j] = j
+        d[i, i] = 0.0
+        nxt[i, i] = i
+    for k in range(n):
+        for i in range(n):
+            dik = d[i, k]
+            for j in range(n):
+                via = dik + d[k, j]
+                if via < d[i, j]:
+                    d[i, j] = via
+                    nxt[i, j] = nxt[i, k]
+    return d, nxt
+
+
+@lru_cache(maxsize=16)
+def _edge_pairs(m: int) -> tuple[IntArray, IntArray]:
+    """``(src, dst)`` vertex indices of the candidate edges of a round with ``m`` boxes."""
+    r = np.arange(m)
+    ra, rb = np.meshgrid(r, r, indexing="ij")
+    pairs = np.column_stack([ra.ravel(), rb.ravel()])
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    k = np.arange(4)
+    ki, kj = [a.ravel() for a in np.meshgrid(k, k, indexing="ij")]
+    src_bb = (4 * pairs[:, :1] + ki[None]).ravel()
+    dst_bb = (4 * pairs[:, 1:] + kj[None]).ravel()
+    ga, gb = [a.ravel() for a in np.meshgrid(r, r, indexing="ij")]
+    src_bg = (4 * ga[:, None] + ki[None]).ravel()
+    dst_bg = (4 * m + 4 * gb[:, None] + kj[None]).ravel()
+    src = np.concatenate([src_bb, src_bg]).astype(np.int64)
+    dst = np.concatenate([dst_bb, dst_bg]).astype(np.int64)
+    src.setflags(write=False)
+    dst.setflags(write=False)
+    return src, dst
 
 
 def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray
@@ -188,20 +225,7 @@ def edge_batch(graph: PushGraph) -> EdgeBatch:
     ``Y -> X -> goal(Y)`` ends with an edge from a vertex of X. Goals already filled get no
     vertices (the original added them and checked edges into them: wasted work).
     """
-    m = graph.m
-    r = np.arange(m)
-    ra, rb = np.meshgrid(r, r, indexing="ij")
-    pairs = np.column_stack([ra.ravel(), rb.ravel()])
-    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    k = np.arange(4)
-    ki, kj = [a.ravel() for a in np.meshgrid(k, k, indexing="ij")]
-    src_bb = (4 * pairs[:, :1] + ki[None]).ravel()
-    dst_bb = (4 * pairs[:, 1:] + kj[None]).ravel()
-    ga, gb = [a.ravel() for a in np.meshgrid(r, r, indexing="ij")]
-    src_bg = (4 * ga[:, None] + ki[None]).ravel()
-    dst_bg = (4 * m + 4 * gb[:, None] + kj[None]).ravel()
-    src = np.concatenate([src_bb, src_bg]).astype(np.int64)
-    dst = np.concatenate([dst_bb, dst_bg]).astype(np.int64)
+    src, dst = _edge_pairs(graph.m)
     tgt = np.where(graph.is_goal[dst], -1, graph.owner[dst])
     ignore = np.column_stack([graph.owner[src], tgt]).astype(np.int64)
     q0 = axle_behind(graph.vertices[src], graph.offset)
