@@ -20,10 +20,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
 from scripts import args as a
 from scripts.eval_cmd import add_expert_arguments, resolve_instances
+from scripts.progress import Progress
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -95,12 +94,15 @@ def main(args: argparse.Namespace) -> int:
     start, cpu0, n_ok, n = time.perf_counter(), _cpu_seconds(), 0, 0
     try:
         records = collect(spec, workers=args.workers, resume=args.resume)
-        for record in tqdm(records, desc="collect", unit="ep"):
-            n += 1
-            n_ok += bool(record["success"])
+        with Progress(args.episodes, "collect", "episode") as bar:
+            for record in records:
+                n += 1
+                n_ok += bool(record["success"])
+                bar.update(record)
     except (FileExistsError, ValueError, gym.error.Error) as e:
         raise SystemExit(f"relopush collect: {e}") from None
     wall, cpu = time.perf_counter() - start, _cpu_seconds() - cpu0
+    print(f"merging the shards into {spec.dataset_id} ...", flush=True)
     dataset = merge(spec)
     print(f"collected {n} episodes ({n_ok} successful) in {wall:.1f} s with "
           f"{args.workers} worker(s): {3600.0 * n / max(wall, 1e-9) / args.workers:.0f} "
