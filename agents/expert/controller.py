@@ -88,6 +88,15 @@ class ExpertController:
         """Whether the expert gave up this episode (planning failed or too many re-plans)."""
         return self.stats.failure is not None
 
+    @property
+    def waiting(self) -> bool:
+        """Whether a re-plan holds the car: stopping or letting the boxes settle.
+
+        Not while it backs off (that is driving). Such a stop answers "a re-plan is under
+        way", not "what to do in this state", so a learner should not be taught it.
+        """
+        return self._pending and self._tracker is not None and self._tracker.done
+
     def new_episode(self) -> None:
         """Forget the current plan: the next :meth:`act` plans afresh (SB3's episode start)."""
         self._episode_start = True

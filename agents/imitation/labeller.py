@@ -146,8 +146,12 @@ class ExpertLabeller:
 
     @property
     def valid(self) -> bool:
-        """Whether the last label came from a plan (not a stop after a planning failure)."""
-        return not self.controller.failed
+        """Whether the last label says what to do here (a label to learn from).
+
+        Not a failed plan's stop, nor a stop that holds the car while a re-plan settles:
+        learning those taught a learner to stall wherever the labeller had re-planned.
+        """
+        return not (self.controller.failed or self.controller.waiting)
 
     def _should_replan(self) -> bool:
         if self.controller.failed:

@@ -70,6 +70,30 @@ def test_labeller_counts_plans_and_reuses_them(root: Path) -> None:
     assert labeller.cost.plans == 2
 
 
+def test_labels_that_hold_the_car_for_a_replan_are_not_for_learning() -> None:
+    """While a re-plan waits for a moving box to settle, the labeller's stops are invalid."""
+    env = gym.make("ReloPush-Push1-v0")
+    env.reset(seed=7)
+    labeller = ExpertLabeller(env)
+    base, first = env.unwrapped, True
+    for _ in range(30):
+        env.step(labeller.label(episode_start=first))
+        first = False
+    assert labeller.valid
+    labeller.controller.replan("requested")
+    seen = []
+    for k in range(40):
+        if k < 5:  # the box keeps moving for 5 steps: the re-plan has to wait
+            box = base.world_state.boxes[0] + np.array([0.01, 0.0, 0.0])
+            base.displace_box(0, box)
+        action = labeller.label()
+        seen.append((labeller.controller.waiting, labeller.valid))
+        assert not (labeller.controller.waiting and labeller.valid)
+        env.step(action)
+    assert any(w for w, _ in seen), "the re-plan never waited"
+    assert seen[-1] == (False, True)  # planned again: labels count once more
+
+
 def test_one_dagger_round_aggregates_expert_labels(root: Path) -> None:
     demos = load_datasets(root, [ID])
     env = _env()
