@@ -126,11 +126,26 @@ class LearnedEval:
 
 
 @functools.lru_cache(maxsize=2)
-def _cached_policy(path: str) -> ActorCriticPolicy:
+def _loaded(path: str, stamp: tuple[int, int, int]) -> ActorCriticPolicy:
     import torch
 
     torch.set_num_threads(1)
     return load_policy(path)
+
+
+def _cached_policy(path: str) -> ActorCriticPolicy:
+    """The policy at ``path``, loaded once per version of the file.
+
+    Keyed by the file's inode, modification time and size as well: DAgger replaces its
+    zip every round, and a cache keyed by the path alone evaluated round 0 every round.
+    """
+    st = os.stat(path)
+    return _loaded(path, (st.st_ino, st.st_mtime_ns, st.st_size))
+
+
+def _algo(path: str) -> str:
+    """``dagger`` for a ``dagger_<env>.zip``, else ``bc`` (the ``relopush eval`` spec)."""
+    return "dagger" if Path(path).name.startswith("dagger_") else "bc"
 
 
 def run_learned(job: LearnedEval, k: int) -> EpisodeMetrics:
@@ -139,7 +154,9 @@ def run_learned(job: LearnedEval, k: int) -> EpisodeMetrics:
     try:
         policy: Any = LearnedPolicy(_cached_policy(job.policy_path))
         options, _ = instance_options(job.instances, k)
-        return run_episode(env, policy, job.seed + k, options, episode=k).metrics
+        return run_episode(env, policy, job.seed + k, options, episode=k,
+                           policy_name=f"{_algo(job.policy_path)}:{job.policy_path}",
+                           env_id=job.env_id).metrics
     finally:
         env.close()
 

@@ -163,3 +163,23 @@ def test_run_bc_ensemble_keeps_and_reuses_its_members(root: Path, tmp_path: Path
                         ensemble=2)
     with pytest.raises(ValueError, match="other data or settings"):
         run_bc(other)  # ... but not members trained with other settings
+
+
+def test_evaluation_reloads_a_policy_file_that_was_overwritten(tmp_path: Path) -> None:
+    """DAgger saves every round to one path: each evaluation must see that round's weights."""
+    from agents.imitation.policy import LearnedEval, _cached_policy, evaluate_learned
+
+    env = _env()
+    path = tmp_path / "dagger_ReloPush-Random-v0.zip"
+    weights = []
+    for seed in (0, 1):
+        cfg = BCConfig(hidden=(8,), seed=seed)
+        save_policy(make_policy(env.observation_space, env.action_space, cfg), path,
+                    policy_kwargs(cfg), {})
+        loaded = _cached_policy(str(path))
+        weights.append(loaded.action_net.weight.detach().numpy().copy())
+        (m,) = evaluate_learned(LearnedEval(str(path), "ReloPush-Random-v0", 1,
+                                            env_kwargs=(("max_episode_steps", 3),
+                                                        ("n_boxes", 1))))
+        assert m.policy == f"dagger:{path}" and m.n_steps == 3
+    assert not np.allclose(weights[0], weights[1])
