@@ -59,6 +59,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--dagger-seed", type=int, default=200_000,
                         help="DAgger: rollout seeds start here (keep clear of --eval-seed)")
+    parser.add_argument("--label-off-path", type=float, default=0.2,
+                        help="DAgger: the labeller re-plans when the car is farther than this "
+                             "from its plan [m]")
+    parser.add_argument("--label-off-heading", type=float, default=0.6,
+                        help="DAgger: ... or its heading is off by more [rad]")
     parser.add_argument("--eval-episodes", type=int, default=0, help="evaluation episodes")
     parser.add_argument("--eval-seed", type=int, default=0,
                         help="evaluation episode k resets with seed+k (Push1 docs: 100000)")
@@ -84,7 +89,8 @@ def _spec(args: argparse.Namespace) -> Any:
                         features=args.features, seed=args.seed)
     dagger = DAggerConfig(rounds=args.rounds, episodes_per_round=args.round_episodes,
                           beta0=args.beta0, beta_decay=args.beta_decay,
-                          max_steps=args.max_steps, seed=args.dagger_seed, bc=round_bc)
+                          max_steps=args.max_steps, seed=args.dagger_seed, bc=round_bc,
+                          off_path=args.label_off_path, off_heading=args.label_off_heading)
     return ImitateSpec(root=str(args.root), dataset_ids=tuple(args.dataset), out=str(args.out),
                        bc=bc, dagger=dagger, successful_only=not args.all_episodes,
                        max_episodes=args.max_episodes, init=args.init,

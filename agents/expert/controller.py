@@ -89,13 +89,13 @@ class ExpertController:
         return self.stats.failure is not None
 
     @property
-    def waiting(self) -> bool:
-        """Whether a re-plan holds the car: stopping or letting the boxes settle.
+    def replanning(self) -> bool:
+        """Whether a re-plan is under way: the car stops, backs off or waits for the boxes.
 
-        Not while it backs off (that is driving). Such a stop answers "a re-plan is under
-        way", not "what to do in this state", so a learner should not be taught it.
+        Those commands answer "a re-plan is under way" (the planner cannot start with a box
+        on the bumper), not "what to do in this state", so a learner should not copy them.
         """
-        return self._pending and self._tracker is not None and self._tracker.done
+        return self._pending
 
     def new_episode(self) -> None:
         """Forget the current plan: the next :meth:`act` plans afresh (SB3's episode start)."""

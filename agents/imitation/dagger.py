@@ -43,6 +43,9 @@ class DAggerConfig:
             the evaluation seeds 100000.. of docs/rl.md and docs/imitation.md, so a policy is
             never evaluated on a layout it was trained on).
         bc: Training settings per round (``epochs`` are the epochs per round).
+        off_path: The labeller re-plans when the car is farther than this from its plan [m]
+            (:class:`~agents.imitation.labeller.ExpertLabeller`).
+        off_heading: ... or its heading is farther than this from the nearest plan pose [rad].
     """
 
     rounds: int = 4
@@ -52,12 +55,17 @@ class DAggerConfig:
     max_steps: int = 1500
     seed: int = 200_000
     bc: BCConfig = field(default_factory=lambda: BCConfig(epochs=8))
+    off_path: float = 0.2
+    off_heading: float = 0.6
 
     def __post_init__(self) -> None:
         if self.rounds < 1 or self.episodes_per_round < 1 or self.max_steps < 1:
             raise ValueError("DAggerConfig.rounds, episodes_per_round and max_steps must be "
                              f">= 1, got {self.rounds}, {self.episodes_per_round}, "
                              f"{self.max_steps}")
+        if not (self.off_path > 0.0 and self.off_heading > 0.0):
+            raise ValueError(f"DAggerConfig.off_path and off_heading must be > 0, got "
+                             f"{self.off_path}, {self.off_heading}")
         if not 0.0 <= self.beta0 <= 1.0 or not 0.0 <= self.beta_decay <= 1.0:
             raise ValueError(f"DAggerConfig.beta0 and beta_decay must be in [0, 1], got "
                              f"{self.beta0}, {self.beta_decay}")
@@ -161,7 +169,7 @@ def dagger_round(r: int, policy: ActorCriticPolicy, demos: Demonstrations,
     """
     beta = config.beta(r)
     env = RecordEpisode(make_env())
-    labeller = ExpertLabeller(env)
+    labeller = ExpertLabeller(env, off_path=config.off_path, off_heading=config.off_heading)
     rng = np.random.default_rng(config.seed + r)
     rollouts = []
     try:

@@ -148,10 +148,11 @@ class ExpertLabeller:
     def valid(self) -> bool:
         """Whether the last label says what to do here (a label to learn from).
 
-        Not a failed plan's stop, nor a stop that holds the car while a re-plan settles:
-        learning those taught a learner to stall wherever the labeller had re-planned.
+        Not a failed plan's stop, nor a command of a re-plan in progress (stopping, backing
+        off, waiting for the boxes): learning those taught a learner to stall or reverse
+        wherever the labeller had re-planned.
         """
-        return not (self.controller.failed or self.controller.waiting)
+        return not (self.controller.failed or self.controller.replanning)
 
     def _should_replan(self) -> bool:
         if self.controller.failed:

@@ -70,7 +70,7 @@ def test_labeller_counts_plans_and_reuses_them(root: Path) -> None:
     assert labeller.cost.plans == 2
 
 
-def test_labels_that_hold_the_car_for_a_replan_are_not_for_learning() -> None:
+def test_labels_of_a_replan_in_progress_are_not_for_learning() -> None:
     """While a re-plan waits for a moving box to settle, the labeller's stops are invalid."""
     env = gym.make("ReloPush-Push1-v0")
     env.reset(seed=7)
@@ -87,8 +87,8 @@ def test_labels_that_hold_the_car_for_a_replan_are_not_for_learning() -> None:
             box = base.world_state.boxes[0] + np.array([0.01, 0.0, 0.0])
             base.displace_box(0, box)
         action = labeller.label()
-        seen.append((labeller.controller.waiting, labeller.valid))
-        assert not (labeller.controller.waiting and labeller.valid)
+        seen.append((labeller.controller.replanning, labeller.valid))
+        assert not (labeller.controller.replanning and labeller.valid)
         env.step(action)
     assert any(w for w, _ in seen), "the re-plan never waited"
     assert seen[-1] == (False, True)  # planned again: labels count once more
