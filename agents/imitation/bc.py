@@ -24,7 +24,8 @@ from agents.imitation.features import EgoFeatures
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["BCConfig", "BCHistory", "make_policy", "policy_kwargs", "policy_mean", "train_bc"]
+__all__ = ["BCConfig", "BCHistory", "OnEpoch", "make_policy", "policy_kwargs", "policy_mean",
+           "train_bc"]
 
 
 #: Observation encodings of :class:`BCConfig`.
@@ -78,6 +79,10 @@ class BCHistory:
     val_loss: list[float] = field(default_factory=list)
 
 
+#: Called after every BC epoch with the epoch and the losses so far (progress bars).
+OnEpoch = Callable[[int, BCHistory], None]
+
+
 def policy_kwargs(config: BCConfig) -> dict[str, Any]:
     """SB3 ``policy_kwargs`` of the network (the same for BC and for a PPO zip of it)."""
     kwargs: dict[str, Any] = {"net_arch": {"pi": list(config.hidden), "vf": [64, 64]},
@@ -124,7 +129,7 @@ def _mse(policy: ActorCriticPolicy, obs: torch.Tensor, act: torch.Tensor,
 
 
 def train_bc(policy: ActorCriticPolicy, demos: Demonstrations, config: BCConfig,
-             on_epoch: Callable[[int, BCHistory], None] | None = None) -> BCHistory:
+             on_epoch: OnEpoch | None = None) -> BCHistory:
     """Fit the policy's action mean to the demonstrations (in place).
 
     Args:

@@ -24,7 +24,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.metadata import dataset_metadata, flat_metadata, package_versions
 from agents.datasets.shards import DatasetLayout, ShardWriter, datasets_root, merge_shards
-from agents.imitation.bc import BCConfig, BCHistory, make_policy, policy_kwargs, train_bc
+from agents.imitation.bc import BCConfig, OnEpoch, make_policy, policy_kwargs, train_bc
 from agents.imitation.dagger import DAggerConfig, Rollout, RoundResult, dagger_round
 from agents.imitation.data import Demonstrations, load_datasets
 from agents.imitation.ensemble import combine
@@ -85,10 +85,6 @@ def policy_path(spec: ImitateSpec, algo: str, env_id: str) -> Path:
 def _demos(spec: ImitateSpec) -> Demonstrations:
     demos = load_datasets(spec.root, spec.dataset_ids, spec.successful_only)
     return demos if spec.max_episodes is None else demos.first_episodes(spec.max_episodes)
-
-
-#: Called after every BC epoch with the epoch and the losses so far (progress bars).
-OnEpoch = Callable[[int, BCHistory], None]
 
 
 def _bc(spec: ImitateSpec, env_id: str, kwargs: dict[str, Any], demos: Demonstrations,
