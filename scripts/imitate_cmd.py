@@ -162,9 +162,9 @@ def main(args: argparse.Namespace) -> int:
             path, info = run_bc(spec, on_epoch)
     else:
         path, info = run_dagger(spec, on_round)
-    rounds = info.get("rounds") or [{"val_loss": info["bc_val_loss"][-1]}]
+    val = info["rounds"][-1]["val_loss"] if info.get("rounds") else info["bc_val_loss"][-1]
     print(f"saved {path} ({info['n_episodes']} demonstration episodes, {info['n_pairs']} pairs, "
-          f"final validation MSE {rounds[-1]['val_loss']:.5f})")
+          f"final validation MSE {val:.5f})")
     if args.eval_episodes:
         evaluate(path, args, env_id, kwargs)
     return 0
