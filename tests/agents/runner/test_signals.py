@@ -39,19 +39,32 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _spawn(argv: list[str]) -> subprocess.Popen[bytes]:
+def _spawn(argv: list[str], new_session: bool = False) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, preexec_fn=_default_sigint)
+                            stderr=subprocess.PIPE, preexec_fn=_default_sigint,
+                            start_new_session=new_session)
+
+
+def _kill_group(proc: subprocess.Popen[bytes]) -> None:
+    """Kill what a SIGKILLed parent left: its pool workers live on as orphans otherwise."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 def test_sigkill_leaves_every_finished_line_valid_and_resume_finishes(tmp_path: Path) -> None:
     for workers in (1, 2):
         out = tmp_path / f"r{workers}.jsonl"
-        proc = _spawn([sys.executable, "-c", CHILD, str(out), str(workers)])
-        _wait_lines(part_path(out), 5, proc)
-        proc.kill()
-        proc.wait(timeout=30)
+        # Its own session, so that the workers the kill orphans can be found and ended.
+        proc = _spawn([sys.executable, "-c", CHILD, str(out), str(workers)], new_session=True)
+        try:
+            _wait_lines(part_path(out), 5, proc)
+            proc.kill()  # the parent alone, as a crash would
+            proc.wait(timeout=30)
+        finally:
+            _kill_group(proc)
         raw = part_path(out).read_bytes()
         assert raw.endswith(b"\n")
         lines = [json.loads(x) for x in raw.splitlines()]
