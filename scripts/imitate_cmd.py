@@ -19,9 +19,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from scripts.eval_cmd import resolve_instances
+from scripts.progress import Progress
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -114,10 +114,11 @@ def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str
     tmp = out.with_name(f".{out.name}.part")
     ok = []
     with open(tmp, "w", encoding="utf-8") as f:
-        for m in tqdm(evaluate_learned(job, args.eval_workers), total=job.n_episodes,
-                      desc=f"eval {job.env_id}", unit="ep"):
-            f.write(json.dumps(m.to_json()) + "\n")
-            ok.append(m.success)
+        with Progress(job.n_episodes, f"eval {job.env_id}", unit="episode") as bar:
+            for m in evaluate_learned(job, args.eval_workers):
+                f.write(json.dumps(m.to_json()) + "\n")
+                ok.append(m.success)
+                bar.update({"success": m.success})
     tmp.replace(out)
     rate = float(np.mean(ok))
     print(f"{path.name}{tag}: {sum(ok)}/{len(ok)} successful ({100 * rate:.1f} %) in "
@@ -155,10 +156,9 @@ def main(args: argparse.Namespace) -> int:
             save_json(path.with_name(f"{path.stem}.curve.json"), {"curve": curve})
 
     if args.algo == "bc":
-        with tqdm(total=args.epochs * args.ensemble, desc="bc", unit="epoch") as bar:
+        with Progress(args.epochs * args.ensemble, "bc", unit="epoch") as bar:
             def on_epoch(_: int, history: Any) -> None:
-                bar.set_postfix(val_mse=f"{history.val_loss[-1]:.4f}")
-                bar.update()
+                bar.update(val_mse=f"{history.val_loss[-1]:.4f}")
             path, info = run_bc(spec, on_epoch)
     else:
         path, info = run_dagger(spec, on_round)

@@ -19,6 +19,8 @@ class Progress:
         self.total, self.desc, self.unit, self.every_s = total, desc, unit, every_s
         self.stream = sys.stderr if stream is None else stream
         self.done = self.failed = 0
+        self.postfix: dict[str, str] = {}
+        self._judged = False  # whether any record said success or not (else no "failed")
         self._t0 = self._last = time.monotonic()
         is_tty = self.stream.isatty() if tty is None else tty
         self._bar: Any = None
@@ -33,13 +35,21 @@ class Progress:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def update(self, record: dict[str, Any] | None = None, n: int = 1) -> None:
-        """Count ``n`` finished jobs (a failure when ``record['success']`` is false)."""
+    def update(self, record: dict[str, Any] | None = None, n: int = 1,
+               **postfix: str) -> None:
+        """Count ``n`` finished jobs (a failure when ``record['success']`` is false).
+
+        ``postfix`` values (e.g. ``val_mse="0.0150"``) are shown after the counts until
+        replaced.
+        """
         self.done += n
         self.failed += int(record is not None and not record.get("success", True))
+        self._judged |= record is not None
+        self.postfix.update(postfix)
         if self._bar is not None:
             self._bar.update(n)
-            self._bar.set_postfix(failed=self.failed, refresh=False)
+            counts = {"failed": self.failed} if self._judged else {}
+            self._bar.set_postfix(**counts, **self.postfix, refresh=False)
             return
         now = time.monotonic()
         if now - self._last >= self.every_s or self.done >= self.total:
@@ -51,8 +61,10 @@ class Progress:
         rate = self.done / el if el > 0 else 0.0
         left = f", ~{(self.total - self.done) / rate:.0f} s left" if rate and \
             self.done < self.total else ""
-        print(f"{self.desc}: {self.done}/{self.total} {self.unit}s done "
-              f"({self.failed} failed), {el:.0f} s{left}", file=self.stream, flush=True)
+        failed = f" ({self.failed} failed)" if self._judged else ""
+        extra = "".join(f", {k} {v}" for k, v in self.postfix.items())
+        print(f"{self.desc}: {self.done}/{self.total} {self.unit}s done{failed}, "
+              f"{el:.0f} s{left}{extra}", file=self.stream, flush=True)
 
     def close(self) -> None:
         """Close the bar."""

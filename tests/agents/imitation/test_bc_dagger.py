@@ -183,3 +183,19 @@ def test_evaluation_reloads_a_policy_file_that_was_overwritten(tmp_path: Path) -
                                                         ("n_boxes", 1))))
         assert m.policy == f"dagger:{path}" and m.n_steps == 3
     assert not np.allclose(weights[0], weights[1])
+
+
+def test_imitate_cli_trains_saves_and_evaluates(root: Path, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    from scripts.cli import main
+
+    out = tmp_path / "out"
+    assert main(["imitate", "--algo", "bc", "--root", str(root), "--dataset", ID, "--out",
+                 str(out), "--epochs", "2", "--batch-size", "64", "--hidden", "32,32",
+                 "--eval-episodes", "2", "--eval-seed", "5", "--eval-max-steps", "5"]) == 0
+    captured = capsys.readouterr()
+    zip_path = out / "bc_ReloPush-Random-v0.zip"
+    assert f"saved {zip_path}" in captured.out and "final validation MSE" in captured.out
+    assert "/2 successful" in captured.out and "bc: 2/2 epochs done" in captured.err
+    records = (out / "bc_ReloPush-Random-v0.eval.jsonl").read_text().splitlines()
+    assert len(records) == 2 and load_policy(zip_path) is not None

@@ -94,3 +94,13 @@ def test_progress_on_a_pipe_prints_plain_lines_not_frames() -> None:
         for _ in range(50):
             bar.update()
     assert quiet.getvalue() == ""
+
+
+def test_progress_shows_a_postfix_and_no_failures_without_records() -> None:
+    buf = io.StringIO()
+    with Progress(2, "bc", "epoch", every_s=0.0, stream=buf, tty=False) as bar:
+        bar.update(val_mse="0.0200")
+        bar.update(val_mse="0.0150")
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("bc: 1/2 epochs done, ") and lines[0].endswith("val_mse 0.0200")
+    assert lines[1].endswith("val_mse 0.0150") and "failed" not in buf.getvalue()
