@@ -109,7 +109,7 @@ def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str
     job = LearnedEval(str(path), args.eval_env or env_id, args.eval_episodes,
                       seed=args.eval_seed,
                       instances=resolve_instances(args.eval_instances),
-                      env_kwargs=tuple(sorted(kw.items())))
+                      env_kwargs=tuple(sorted(kw.items())), algo=args.algo)
     out = path.with_name(f"{path.stem}{tag}.eval.jsonl")
     tmp = out.with_name(f".{out.name}.part")
     ok = []

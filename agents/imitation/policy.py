@@ -115,6 +115,8 @@ class LearnedEval:
         seed: Base seed.
         instances: Instance file or None.
         env_kwargs: Extra ``gym.make`` kwargs.
+        algo: What trained it (``bc`` or ``dagger``): the records name the policy
+            ``<algo>:<path>``, the spec ``relopush eval --policy`` takes.
     """
 
     policy_path: str
@@ -123,6 +125,7 @@ class LearnedEval:
     seed: int = 0
     instances: str | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
+    algo: str = "bc"
 
 
 @functools.lru_cache(maxsize=2)
@@ -143,11 +146,6 @@ def _cached_policy(path: str) -> ActorCriticPolicy:
     return _loaded(path, (st.st_ino, st.st_mtime_ns, st.st_size))
 
 
-def _algo(path: str) -> str:
-    """``dagger`` for a ``dagger_<env>.zip``, else ``bc`` (the ``relopush eval`` spec)."""
-    return "dagger" if Path(path).name.startswith("dagger_") else "bc"
-
-
 def run_learned(job: LearnedEval, k: int) -> EpisodeMetrics:
     """Episode ``k`` of ``job`` through :func:`agents.evaluation.run_episode`."""
     env = gym.make(job.env_id, **dict(job.env_kwargs))
@@ -155,7 +153,7 @@ def run_learned(job: LearnedEval, k: int) -> EpisodeMetrics:
         policy: Any = LearnedPolicy(_cached_policy(job.policy_path))
         options, _ = instance_options(job.instances, k)
         return run_episode(env, policy, job.seed + k, options, episode=k,
-                           policy_name=f"{_algo(job.policy_path)}:{job.policy_path}",
+                           policy_name=f"{job.algo}:{job.policy_path}",
                            env_id=job.env_id).metrics
     finally:
         env.close()

@@ -180,7 +180,7 @@ def test_evaluation_reloads_a_policy_file_that_was_overwritten(tmp_path: Path) -
         weights.append(loaded.action_net.weight.detach().numpy().copy())
         (m,) = evaluate_learned(LearnedEval(str(path), "ReloPush-Random-v0", 1,
                                             env_kwargs=(("max_episode_steps", 3),
-                                                        ("n_boxes", 1))))
+                                                        ("n_boxes", 1)), algo="dagger"))
         assert m.policy == f"dagger:{path}" and m.n_steps == 3
     assert not np.allclose(weights[0], weights[1])
 
