@@ -64,6 +64,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "from its plan [m]")
     parser.add_argument("--label-off-heading", type=float, default=0.6,
                         help="DAgger: ... or its heading is off by more [rad]")
+    parser.add_argument("--mixing", choices=["step", "takeover"], default="step",
+                        help="DAgger rollouts: per-step beta mixing with labeller labels, or "
+                             "the expert taking over from the learner at a random step")
+    parser.add_argument("--success-switches", type=int, default=1,
+                        help="takeover: take-overs per seed the learner solved alone")
+    parser.add_argument("--failure-switches", type=int, default=4,
+                        help="takeover: take-overs per seed the learner failed")
+    parser.add_argument("--takeover-noise", type=float, default=0.1,
+                        help="takeover: DART sigma on the expert's executed actions")
+    parser.add_argument("--takeover-burst-rate", type=float, default=0.02,
+                        help="takeover: DART burst rate (bursts of 3-10 steps, scale 0.5)")
+    parser.add_argument("--retrain", action="store_true",
+                        help="DAgger: train a fresh policy on the aggregate every round "
+                             "(--round-epochs, --round-lr) instead of training further")
     parser.add_argument("--eval-episodes", type=int, default=0, help="evaluation episodes")
     parser.add_argument("--eval-seed", type=int, default=0,
                         help="evaluation episode k resets with seed+k (Push1 docs: 100000)")
@@ -77,9 +91,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _spec(args: argparse.Namespace) -> Any:
+    from agents.datasets.noise import NoiseConfig
     from agents.imitation.bc import BCConfig
     from agents.imitation.dagger import DAggerConfig
     from agents.imitation.pipeline import ImitateSpec
+    from agents.imitation.takeover import TakeoverConfig
 
     hidden = tuple(int(h) for h in args.hidden.split(","))
     bc = BCConfig(epochs=args.epochs, batch_size=args.batch_size, learning_rate=args.lr,
@@ -90,7 +106,11 @@ def _spec(args: argparse.Namespace) -> Any:
     dagger = DAggerConfig(rounds=args.rounds, episodes_per_round=args.round_episodes,
                           beta0=args.beta0, beta_decay=args.beta_decay,
                           max_steps=args.max_steps, seed=args.dagger_seed, bc=round_bc,
-                          off_path=args.label_off_path, off_heading=args.label_off_heading)
+                          off_path=args.label_off_path, off_heading=args.label_off_heading,
+                          mixing=args.mixing, retrain=args.retrain,
+                          takeover=TakeoverConfig(args.success_switches, args.failure_switches,
+                                                  NoiseConfig(args.takeover_noise,
+                                                              args.takeover_burst_rate)))
     return ImitateSpec(root=str(args.root), dataset_ids=tuple(args.dataset), out=str(args.out),
                        bc=bc, dagger=dagger, successful_only=not args.all_episodes,
                        max_episodes=args.max_episodes, init=args.init,
@@ -147,7 +167,7 @@ def main(args: argparse.Namespace) -> int:
     def on_round(result: Any, path: Path) -> None:
         c = result.cost
         print(f"round {result.round}: beta {result.beta:.3f}, {result.n_pairs} pairs, rollout "
-              f"success {np.mean([r.success for r in result.rollouts]):.2f}, "
+              f"success {result.rollout_success:.2f}, {len(result.rollouts)} stored, "
               f"{c.plans} plans ({c.plans_per_second:.1f} plans/s, "
               f"{c.labels_per_plan:.1f} labels/plan)")
         if args.eval_every_round and args.eval_episodes:

@@ -72,6 +72,8 @@ class ActionNoise(gym.Wrapper):
     def __init__(self, env: gym.Env, config: NoiseConfig, seed: int = 0) -> None:
         super().__init__(env)
         self.config, self.seed = config, seed
+        #: While true, actions run unperturbed (someone other than the expert drives).
+        self.paused = False
         self._rng = np.random.default_rng(seed)
         self._burst_left, self._offset = 0, np.zeros(2)
         self._zero = np.zeros(2, dtype=np.float32)  # the (speed, steer) action
@@ -86,7 +88,8 @@ class ActionNoise(gym.Wrapper):
 
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
         """Step with the perturbed action; ``info["executed_action"]`` is what ran."""
-        executed = self.perturb(np.asarray(action, dtype=np.float32))
+        action = np.asarray(action, dtype=np.float32)
+        executed = action if self.paused else self.perturb(action)
         obs, reward, terminated, truncated, info = self.env.step(executed)
         return obs, reward, terminated, truncated, {**info, "executed_action": executed}
 

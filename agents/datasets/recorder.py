@@ -51,10 +51,14 @@ class RecordEpisode(gym.Wrapper):
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         """Reset the env and start a new record."""
         obs, info = self.env.reset(**kwargs)
+        self.restart(obs, info)
+        return obs, info
+
+    def restart(self, obs: Any, info: dict[str, Any]) -> None:
+        """Start a new record mid-episode from ``obs`` (e.g. where an expert takes over)."""
         self._clear()
         self.observations.append(obs)
         self.infos.append(info)
-        return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Step the env and append the transition."""

@@ -57,6 +57,7 @@ class ExpertController:
         self.stats = ExecutionStats()
         self.plan: Plan | None = None
         self._scenario: Scenario | None = None
+        self._episode_of: Scenario | None = None  # the source's problem this episode is of
         self._runs: list[Run] = []
         self._tracker: PathTracker | None = None
         self._watch = BoxWatch(config)
@@ -113,6 +114,20 @@ class ExpertController:
         self.stats.failure = None
         self._trigger(self.source.world_state, reason)
 
+    def start_here(self) -> None:
+        """Take over mid-episode: plan from the world as it is now (someone else drove so far).
+
+        The plan starts where the car and the boxes are, not at the episode's start, and the
+        command rate limits start from the car's measured motion. It plans straight away,
+        without a back-off: with a box at the bumper the planner fails and :attr:`failed` is
+        set (DAgger's take-over rollouts then store nothing).
+        """
+        source = self.source
+        world = source.world_state
+        self._episode_of, self._episode_start, self._last_t = source.scenario, False, world.t
+        self._start_episode(source.scenario.with_state(world.robot, world.boxes))
+        self.sync_to_car()
+
     def sync_to_car(self) -> None:
         """Rate-limit the next command from the car's measured speed and steering.
 
@@ -127,9 +142,9 @@ class ExpertController:
         """The normalised action ``(2,)`` for the source's current world state."""
         source = self.source
         world: WorldState = source.world_state
-        if self._episode_start or world.t < self._last_t:
-            self._start_episode(source.scenario)
-        elif source.scenario is not self._scenario:
+        if self._episode_start or world.t < self._last_t or source.scenario is not \
+                self._episode_of:
+            self._episode_of = source.scenario
             self._start_episode(source.scenario)
         self._episode_start = False
         self._last_t = world.t

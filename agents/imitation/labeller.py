@@ -34,7 +34,7 @@ from relopush_gym.geometry import wrap_to_pi
 from relopush_gym.scenario import Scenario
 from relopush_gym.state_source import EnvStateSource
 
-__all__ = ["ExpertLabeller", "LabelCost"]
+__all__ = ["CountingPlanner", "ExpertLabeller", "LabelCost"]
 
 
 @dataclass(slots=True)
@@ -66,41 +66,20 @@ class LabelCost:
         return self.labels / self.plans if self.plans else float("nan")
 
 
-class _CountingPlanner:
+class CountingPlanner:
     """A planner that counts its calls and their time into a :class:`LabelCost`."""
 
     def __init__(self, planner: Planner, cost: LabelCost) -> None:
         self.planner, self.cost = planner, cost
 
     def plan(self, scenario: Scenario, time_budget_s: float = 10.0) -> Plan | PlanFailure:
+        """The wrapped planner's answer, counted."""
         start = time.perf_counter()
         result = self.planner.plan(scenario, time_budget_s=time_budget_s)
         self.cost.plan_time_s += time.perf_counter() - start
         self.cost.plans += 1
         self.cost.failed_plans += isinstance(result, PlanFailure)
         return result
-
-
-class _AnchoredSource(EnvStateSource):
-    """The env as a state source whose scenario can be re-anchored at the current state."""
-
-    def __init__(self, env: Any) -> None:
-        super().__init__(env)
-        self._anchor: Scenario | None = None
-        self._of: Scenario | None = None
-
-    @property
-    def scenario(self) -> Scenario:
-        base = self._base.scenario
-        if self._anchor is None or self._of is not base:
-            return base
-        return self._anchor
-
-    def reanchor(self) -> None:
-        """From now on the scenario is the episode's problem from the current world state."""
-        world = self._base.world_state
-        self._of = self._base.scenario
-        self._anchor = self._of.with_state(world.robot, world.boxes)
 
 
 class ExpertLabeller:
@@ -122,10 +101,10 @@ class ExpertLabeller:
         # A learner causes many re-plans; the labeller never gives up on an episode.
         self.config = replace(config or ExpertConfig(), max_replans=1_000_000)
         self.cost = LabelCost()
-        self.source = _AnchoredSource(env)
+        self.source = EnvStateSource(env)
         planner = planner or execution_planner("relopush", self.config,
                                                self.source.goal_tolerance)
-        self.controller = ExpertController(self.source, _CountingPlanner(planner, self.cost),
+        self.controller = ExpertController(self.source, CountingPlanner(planner, self.cost),
                                            self.config)
         self.off_path, self.off_heading = off_path, off_heading
         self._plan_id, self._poses = -1, np.zeros((0, 3))

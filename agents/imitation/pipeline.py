@@ -160,17 +160,20 @@ class _RoundStore:
         self.layout = DatasetLayout(Path(spec.root), dagger_dataset_id(spec.dataset_ids[0]))
         self.layout.clean()
         env = gym.make(env_id, **kwargs)
-        self.meta = dataset_metadata("dagger", f"DAgger rounds on {env_id}: states the "
-                                     "learner visited, actions the expert's labels")
+        what = ("episodes from the step where the expert took over from the learner "
+                "(switch_step), actions the expert's" if spec.dagger.mixing == "takeover"
+                else "states the learner visited, actions the expert's labels")
+        self.meta = dataset_metadata("dagger", f"DAgger rounds on {env_id}: {what}")
         assert env.spec is not None
         self.writer = ShardWriter(self.layout, env.spec, env.observation_space,
                                   env.action_space, self.meta)
         env.close()
-        self.round, self.k, self.beta = 0, 0, 1.0
+        self.round, self.k, self.beta, self.mixing = 0, 0, 1.0, spec.dagger.mixing
         self.offset = 1 + max(self.layout.finished(), default=-1)
 
     def __call__(self, ro: Rollout) -> None:
         md = {"source": "dagger", "policy": "dagger", "seed": ro.seed, "round": self.round,
+              "mixing": self.mixing, "switch_step": ro.switch,
               "beta": self.beta, "success": ro.success, "failed": not ro.success,
               "expert_steps": ro.expert_steps, "valid_label_fraction": float(ro.valid.mean()),
               "episode_index": self.offset + self.k, "versions": package_versions()}
@@ -216,7 +219,7 @@ def run_dagger(spec: ImitateSpec, on_round: Callable[[RoundResult, Path], None] 
 def _round_record(result: RoundResult) -> dict[str, Any]:
     c = result.cost
     return {"round": result.round, "beta": result.beta, "n_pairs": result.n_pairs,
-            "rollout_success": float(np.mean([ro.success for ro in result.rollouts])),
+            "rollout_success": result.rollout_success, "stored_rollouts": len(result.rollouts),
             "labels": c.labels, "plans": c.plans, "plan_time_s": c.plan_time_s,
             "plans_per_second": c.plans_per_second, "labels_per_plan": c.labels_per_plan,
             "reanchors": c.reanchors, "failed_plans": c.failed_plans,

@@ -43,6 +43,17 @@ def test_perturbation_is_clipped_and_depends_only_on_the_reset_seed() -> None:
     assert 0.05 < float(np.std(a[:, 1] + 0.2)) < 0.5
 
 
+def test_a_paused_noise_executes_the_action_unchanged() -> None:
+    env = ActionNoise(gym.make("ReloPush-Push1-v0"), NOISE, seed=7)
+    env.reset(seed=3)
+    env.paused = True
+    action = np.array([0.5, -0.2], dtype=np.float32)
+    assert all(np.array_equal(env.step(action)[4]["executed_action"], action) for _ in range(20))
+    env.paused = False
+    assert not np.array_equal(env.step(action)[4]["executed_action"], action)
+    env.close()
+
+
 @pytest.fixture(scope="module")
 def noisy(tmp_path_factory: pytest.TempPathFactory) -> minari.MinariDataset:
     root = tmp_path_factory.mktemp("minari")

@@ -276,6 +276,29 @@ def test_a_requested_replan_plans_again_from_the_current_world() -> None:
     assert controller.plan is not first and info["is_success"]
 
 
+def test_start_here_plans_from_where_another_driver_left_the_car() -> None:
+    """A take-over mid-episode plans from the current pose, goes on from the car's motion."""
+    env = gym.make("ReloPush-Push1-v0")
+    env.reset(seed=7)
+    for _ in range(25):  # someone else drives: forward, turning
+        env.step(np.array([0.8, 0.5], dtype=np.float32))
+    world = env.unwrapped.world_state  # type: ignore[attr-defined]
+    controller = ReloPushExpert(env).controllers[0]
+    controller.start_here()
+    assert controller.plan is not None and controller.stats.n_replans == 0
+    start = controller.plan.segments[0].path[0]
+    assert np.hypot(*(start[:2] - world.robot[:2])) < 1e-6
+    car, dt = controller.source.car, float(env.unwrapped.config.control_dt)  # type: ignore[attr-defined]
+    speed, step = world.speed / car.max_speed, car.max_accel * dt / car.max_speed
+    first = controller.act()  # rate-limited from the car's measured speed, not from a stop
+    assert speed > 0.05 and abs(first[0] - speed) <= step + 1e-6
+    for _ in range(600):
+        *_, terminated, truncated, info = env.step(controller.act())
+        if terminated or truncated:
+            break
+    assert info["is_success"] and controller.stats.n_replans == 0
+
+
 def test_expert_parks_the_car_in_reach_through_the_policy_spec() -> None:
     from agents.evaluation import EvalSpec, episode_record
 

@@ -19,6 +19,7 @@ from agents.imitation.data import load_datasets
 from agents.imitation.labeller import ExpertLabeller
 from agents.imitation.pipeline import ImitateSpec, dagger_dataset_id, run_dagger
 from agents.imitation.policy import LearnedPolicy, load_policy, save_policy
+from agents.imitation.takeover import TakeoverConfig
 
 ID = "relopush/random1/expert-v0"
 KW = {"n_boxes": 1}
@@ -65,9 +66,9 @@ def test_labeller_counts_plans_and_reuses_them(root: Path) -> None:
         first = False
     cost = labeller.cost
     assert cost.labels == 30 and cost.plans == 1 and cost.plans_per_second > 0
-    labeller.source.reanchor()  # a new anchor is a new problem: one more plan
+    labeller.controller.start_here()  # a plan from where the car is now: one more plan
     labeller.label()
-    assert labeller.cost.plans == 2
+    assert labeller.cost.plans == 2 and labeller.controller.plan is not None
 
 
 def test_labels_of_a_replan_in_progress_are_not_for_learning() -> None:
@@ -199,3 +200,24 @@ def test_imitate_cli_trains_saves_and_evaluates(root: Path, tmp_path: Path,
     assert "/2 successful" in captured.out and "bc: 2/2 epochs done" in captured.err
     records = (out / "bc_ReloPush-Random-v0.eval.jsonl").read_text().splitlines()
     assert len(records) == 2 and load_policy(zip_path) is not None
+
+
+def test_a_takeover_round_stores_the_experts_part_from_the_switch_on(root: Path) -> None:
+    """The learner drives to a switch, the expert plans from there and its part is kept."""
+    demos = load_datasets(root, [ID])
+    cfg = DAggerConfig(rounds=1, episodes_per_round=1, mixing="takeover", retrain=True,
+                       takeover=TakeoverConfig(success_switches=1, failure_switches=4),
+                       bc=BCConfig(epochs=1, batch_size=64, hidden=(32,), val_fraction=0.0))
+    env = _env()
+    policy = make_policy(env.observation_space, env.action_space, cfg.bc)
+    grown, result = dagger_round(0, policy, demos, lambda: _env(max_episode_steps=1500), cfg)
+    assert result.rollout_success == 0.0 and result.rollouts  # an untrained learner
+    for ro in result.rollouts:
+        rec = ro.recorder
+        assert ro.success and rec.n_steps == ro.expert_steps and ro.valid.all()
+        # the record starts where the learner left the car, not at the reset
+        start, _ = env.reset(seed=ro.seed)
+        assert np.allclose(rec.observations[0], start) == (ro.switch == 0)
+        assert rec.terminations[-1]
+    assert len(grown) == len(demos) + sum(ro.expert_steps for ro in result.rollouts)
+    assert result.cost.plans >= len(result.rollouts) and result.cost.labels > 0
