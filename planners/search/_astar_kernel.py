@@ -26,6 +26,7 @@ from planners.geometry._dubins_kernels import (
     _ccc,
     _csc,
     _swept_free,
+    deep_hit,
     dubins_point,
     dubins_solve,
     mod2pi,
@@ -141,9 +142,38 @@ def _rs_path_free(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, ste
     return True
 
 
+#: spacing [m] of the deep-collision pre-pass along an analytic shot
+SHOT_DEEP_STEP = 0.4
+
+
+@njit(cache=True)
+def _rs_deep(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tuple) -> bool:
+    """Whether a sample every <= ``SHOT_DEEP_STEP`` along an RS path is a ``deep_hit``."""
+    rects, radii, obs, skip, bounds = coll
+    x, y, phi = 0.0, 0.0, pose[2]
+    for i in range(5):
+        letter = RS_TYPES[ptype, i]
+        if seg[i] == 0.0 or letter == 3:
+            continue
+        n = max(1, int(math.ceil(abs(seg[i]) * rho / SHOT_DEEP_STEP - 1e-9)))
+        for j in range(n):
+            xs, ys, ps = _advance(x, y, phi, letter, seg[i] * (j + 1) / n)
+            if deep_hit(xs * rho + pose[0], ys * rho + pose[1], ps, rects, radii, obs, skip,
+                        bounds):
+                return True
+        x, y, phi = _advance(x, y, phi, letter, seg[i])
+    return False
+
+
 @njit(cache=True)
 def _rs_swept(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tuple) -> bool:
-    """Conservative advancement along an RS path, segment by segment (cusps included)."""
+    """Conservative advancement along an RS path, segment by segment (cusps included).
+
+    A coarse deep-collision pre-pass first (``_dubins_kernels.deep_hit``: the same result,
+    most shots collide).
+    """
+    if _rs_deep(pose, ptype, seg, rho, coll):
+        return False
     rects, radii, obs, skip, bounds = coll
     rate, eps = 1.0 + radii[0, 3] / rho, bounds[4]
     g = pose_gap(pose[0], pose[1], pose[2], rects, radii, obs, skip, bounds, 0.3)
