@@ -104,6 +104,22 @@ def _prim_swept(px: float, py: float, th: float, g: float, arc: tuple, rects: np
 
 
 @njit(cache=True)
+def _wall_blocked(cx: float, cy: float, bounds: np.ndarray, slack: float) -> bool:
+    """The wall part of :func:`blocked_cells` for the cell centred at ``(cx, cy)``."""
+    return (cx < bounds[0] + slack or cx > bounds[1] - slack
+            or cy < bounds[2] + slack or cy > bounds[3] - slack)
+
+
+@njit(cache=True)
+def _near_square(cx: float, cy: float, ob: np.ndarray, slack: float) -> bool:
+    """Whether the cell centre ``(cx, cy)`` lies within ``slack`` of obstacle square ``ob``."""
+    dx, dy = cx - ob[0], cy - ob[1]
+    lx = abs(ob[2] * dx + ob[3] * dy) - ob[4]
+    ly = abs(-ob[3] * dx + ob[2] * dy) - ob[4]
+    return math.hypot(max(lx, 0.0), max(ly, 0.0)) < slack
+
+
+@njit(cache=True)
 def blocked_cells(
     nx: int, ny: int, res: float, obs: np.ndarray, bounds: np.ndarray, r_free: float
 ) -> np.ndarray:
@@ -120,9 +136,7 @@ def blocked_cells(
     for i in range(nx):
         cx = (i + 0.5) * res
         for j in range(ny):
-            cy = (j + 0.5) * res
-            out[i, j] = (cx < bounds[0] + slack or cx > bounds[1] - slack
-                         or cy < bounds[2] + slack or cy > bounds[3] - slack)
+            out[i, j] = _wall_blocked(cx, (j + 0.5) * res, bounds, slack)
     if slack <= 0.0:
         return out
     for m in range(obs.shape[0]):
@@ -130,14 +144,42 @@ def blocked_cells(
         i0, i1 = max(0, int((obs[m, 0] - reach) / res)), min(nx - 1, int((obs[m, 0] + reach) / res))
         j0, j1 = max(0, int((obs[m, 1] - reach) / res)), min(ny - 1, int((obs[m, 1] + reach) / res))
         for i in range(i0, i1 + 1):
-            dx = (i + 0.5) * res - obs[m, 0]
             for j in range(j0, j1 + 1):
-                dy = (j + 0.5) * res - obs[m, 1]
-                lx = abs(obs[m, 2] * dx + obs[m, 3] * dy) - obs[m, 4]
-                ly = abs(-obs[m, 3] * dx + obs[m, 2] * dy) - obs[m, 4]
-                if math.hypot(max(lx, 0.0), max(ly, 0.0)) < slack:
+                if _near_square((i + 0.5) * res, (j + 0.5) * res, obs[m], slack):
                     out[i, j] = True
     return out
+
+
+@njit(cache=True)
+def path_cells_open(poses: np.ndarray, res: float, nx: int, ny: int, gi: int, gj: int,
+                    obs: np.ndarray, bounds: np.ndarray, r_free: float) -> bool:
+    """Whether ``poses`` (rear axle, ending in goal cell ``(gi, gj)``) run through open cells.
+
+    True when every pose's cell (clamped as :func:`cheap_heuristic` indexes) is unblocked in
+    :func:`blocked_cells` (the goal cell always counts as open) and consecutive cells are
+    8-neighbours: then the grid Dijkstra from the goal reaches the first pose's cell, so its
+    heuristic is finite. The same tests as :func:`blocked_cells`, one cell at a time (an
+    obstacle's window holds every cell within ``slack`` of it).
+    """
+    slack = r_free - 0.5 * math.sqrt(2.0) * res
+    pi, pj = -1, -1
+    for k in range(poses.shape[0]):
+        i = min(max(int(poses[k, 0] / res), 0), nx - 1)
+        j = min(max(int(poses[k, 1] / res), 0), ny - 1)
+        if pi >= 0 and (abs(i - pi) > 1 or abs(j - pj) > 1):
+            return False
+        pi, pj = i, j
+        if i == gi and j == gj:
+            continue
+        cx, cy = (i + 0.5) * res, (j + 0.5) * res
+        if _wall_blocked(cx, cy, bounds, slack):
+            return False
+        if slack <= 0.0:
+            continue
+        for m in range(obs.shape[0]):
+            if _near_square(cx, cy, obs[m], slack):
+                return False
+    return pi == gi and pj == gj
 
 
 @njit(cache=True)

@@ -29,6 +29,7 @@ from planners.search.support import (
     KernelArgs,
     Lattice,
     SearchState,
+    Shot,
     StraightRun,
     approach_targets,
     kernel_args,
@@ -144,7 +145,18 @@ class HybridAStar:
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
         stop: float, t0: float,
     ) -> HybridAStarResult:
-        targets, ends = approach_targets(g, self.config, world, footprint)
+        coll = kernel_args(world, footprint)
+        # the goal first: its shot from the start ends a third of the queries, and the
+        # approach targets (4 checked straight runs) are only built when it does not
+        targets, ends = np.ascontiguousarray(g[None, :]), [None]
+        kind, hit = self._start_shot(s, g, world, footprint, coll, targets, ends, 0)
+        if kind == 0:
+            targets, ends = approach_targets(g, self.config, world, footprint)
+            kind, hit = self._start_shot(s, g, world, footprint, coll, targets, ends, 1)
+        if kind == 1 and hit is not None:
+            return self._finish(hit[0], targets[hit[1]], ends[hit[1]], coll, t0, hit[2])
+        if kind == 2:
+            targets, ends = approach_targets(g, self.config, world, footprint)
         code, state = self._run(s, g, world, footprint, stop, targets)
         n_exp = 0 if state is None else int(state.cnt[2])
         if code == 2:
@@ -152,7 +164,38 @@ class HybridAStar:
         if code != 1 or state is None:
             return self._fail(SearchStatus.BUDGET_EXCEEDED, n_exp, t0)
         t = int(state.cnt[4])
-        return self._finish(state, targets[t], ends[t], kernel_args(world, footprint), t0)
+        return self._finish(state, targets[t], ends[t], coll, t0)
+
+    def _start_shot(
+        self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
+        coll: KernelArgs, targets: FloatArray, ends: list[StraightRun | None], first: int,
+    ) -> tuple[int, tuple[SearchState, int, Shot] | None]:
+        """The search's first step, the shots from the start, before any heuristic grid.
+
+        The search tries them first too (targets in order), once the grid heuristic of the
+        start is finite; :meth:`HeuristicCache.reaches` proves that from the shot's own cells,
+        so the grid (~0.3 ms) is skipped with the same result. Tries ``targets[first:]``.
+        Returns ``(0, None)``: no shot; ``(1, (state, target, shot))``: found, as
+        :meth:`_run` would; ``(2, None)``: a shot not proven so: run the search.
+        """
+        cfg, seg = self.config, np.zeros(5)
+        for t in range(first, targets.shape[0]):
+            if AK.shot_choice(s, targets[t], cfg.turning_radius, cfg.allow_reverse,
+                              cfg.check_step, cfg.shot_candidates, cfg.shot_length_ratio, coll,
+                              seg) >= 0:
+                break
+        else:
+            return 0, None
+        inv_res, ny, bins = self.lattice.key_args(world.workspace.height)
+        n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
+        key0 = int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins))
+        shot, end = shot_path(s, targets[t], cfg, coll), ends[t]
+        poses = shot[0] if end is None else np.vstack([shot[0], end[0][1:]])
+        if not 0 <= key0 < n_keys or not self.heuristics.reaches(poses, g, world, footprint):
+            return 2, None
+        state = SearchState.start(s, 0.0, key0, 1, 1)
+        state.cnt[3], state.cnt[4] = 0, t
+        return 1, (state, t, shot)
 
     def _run(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
@@ -195,8 +238,12 @@ class HybridAStar:
 
     def _finish(
         self, state: SearchState, target: FloatArray,
-        end: StraightRun | None, coll: KernelArgs, t0: float,
+        end: StraightRun | None, coll: KernelArgs, t0: float, shot: Shot | None = None,
     ) -> HybridAStarResult:
+        """The result of a search that ended with node ``cnt[3]``'s shot to ``target``.
+
+        ``shot``: that shot's :func:`shot_path`, where the caller has it already.
+        """
         poses = state.nodes[0]
         prims = state.nodes[3]
         chain = state.chain(int(state.cnt[3]))
@@ -207,8 +254,8 @@ class HybridAStar:
             d = self.lattice.directions[int(prims[i])]
             dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
         length = self.lattice.step * len(chain)
-        shot_poses, shot_dirs, shot_len = shot_path(poses[int(state.cnt[3])], target, self.config,
-                                                    coll)
+        shot_poses, shot_dirs, shot_len = shot or shot_path(poses[int(state.cnt[3])], target,
+                                                            self.config, coll)
         expansions = int(state.cnt[2])
         parts.append(shot_poses[1:])
         dirs.append(shot_dirs[:-1])

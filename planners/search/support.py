@@ -105,13 +105,33 @@ class HeuristicCache:
         self.max_entries = max_entries
         self._grids: dict[tuple[object, ...], FloatArray] = {}
 
-    def grid(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> FloatArray:
-        """Holonomic 8-connected distances [m] to the goal cell; inf where unreachable."""
+    def _cells(self, goal: FloatArray, world: CollisionWorld) -> tuple[int, int, int, int]:
+        """``(nx, ny, gi, gj)``: the grid's size and the goal's cell."""
         res = self.config.heuristic_resolution
         ws = world.workspace
         nx, ny = max(1, math.ceil(ws.width / res)), max(1, math.ceil(ws.height / res))
         gi = min(max(int(goal[0] / res), 0), nx - 1)
         gj = min(max(int(goal[1] / res), 0), ny - 1)
+        return nx, ny, gi, gj
+
+    def reaches(self, poses: FloatArray, goal: FloatArray, world: CollisionWorld,
+                footprint: Footprint) -> bool:
+        """Whether :meth:`grid` is surely finite at ``poses[0]``.
+
+        True when the poses (rear axle, at most one cell apart, ending at ``goal``) run
+        through open cells only (``_search_kernels.path_cells_open``). Costs microseconds
+        where the grid costs ~0.3 ms.
+        """
+        nx, ny, gi, gj = self._cells(goal, world)
+        _, _, obs, bounds = world.kernel_args(footprint)
+        res = self.config.heuristic_resolution
+        return bool(SK.path_cells_open(np.ascontiguousarray(poses), res, nx, ny, gi, gj, obs,
+                                       bounds, free_radius(footprint)))
+
+    def grid(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> FloatArray:
+        """Holonomic 8-connected distances [m] to the goal cell; inf where unreachable."""
+        res = self.config.heuristic_resolution
+        nx, ny, gi, gj = self._cells(goal, world)
         _, _, obs, bounds = world.kernel_args(footprint)
         r_free = free_radius(footprint)
         key = (gi, gj, obs.tobytes(), bounds.tobytes(), r_free, nx, ny)
