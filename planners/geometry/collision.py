@@ -128,6 +128,8 @@ class CollisionWorld:
     _none_skipped: NDArray[np.bool_] = field(init=False, repr=False)
     _args: dict[Footprint, tuple[FloatArray, FloatArray]] = field(
         init=False, repr=False, default_factory=dict)
+    _masks: dict[tuple[int, ...], NDArray[np.bool_]] = field(
+        init=False, repr=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
@@ -191,14 +193,25 @@ class CollisionWorld:
         return self._skip(ignore)
 
     def _skip(self, ignore: ArrayLike | None) -> NDArray[np.bool_]:
+        """The skip mask of ``ignore``, cached per world for the usual short lists of ints.
+
+        Planning asks for the same few masks (the pushed box, the released box) thousands
+        of times per plan; the kernels only read them.
+        """
         if ignore is None:
             return self._none_skipped
+        key = tuple(ignore) if isinstance(ignore, list) and len(ignore) <= 4 else None
+        hit = self._masks.get(key) if key is not None else None
+        if hit is not None:
+            return hit
         skip = np.zeros(self.n_obstacles, dtype=np.bool_)
         idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
         idx = idx[idx >= 0]
         if idx.size and idx.max() >= self.n_obstacles:
             raise ValueError(f"ignore index out of range 0..{self.n_obstacles - 1}: {idx}")
         skip[idx] = True
+        if key is not None and all(isinstance(k, int) for k in key):
+            self._masks[key] = skip
         return skip
 
     def poses_free(

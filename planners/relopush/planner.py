@@ -16,6 +16,7 @@ from functools import partial
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.config import PlannerConfig
 from planners.geometry import dubins
 from planners.plan import FailureReason, SegmentKind
 from planners.relopush.blockers import blocker_targets, path_blockers
@@ -25,6 +26,7 @@ from planners.relopush.last_resort import parkings, searched_pushes
 from planners.relopush.prerelocation import PreRelocator
 from planners.relopush.push_graph import EdgeMotion, PushGraph, Repair, build_graph
 from planners.relopush.push_poses import axle_behind, box_ahead, straight_poses
+from relopush_gym.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 
@@ -33,6 +35,10 @@ class ReloPushPlanner(GraphPlanner):
     """ReloPush (Ahn & Mavrogiannis, ICRA 2025) with the corrections of docs/planner.md."""
 
     name = "relopush"
+
+    def __init__(self, config: PlannerConfig | None = None) -> None:
+        super().__init__(config)
+        self._paths: dict[tuple[bytes, bytes], FloatArray] = {}  # edge_path's, per plan
 
     def repair(self, mover: Mover, state: EpisodeState, extended: bool) -> Repair | None:
         """The invalid-edge repair of this planner (prerelocation)."""
@@ -129,10 +135,25 @@ class ReloPushPlanner(GraphPlanner):
         state.order.append(mover.scenario.boxes[box].name)
 
     def edge_path(self, mo: EdgeMotion) -> FloatArray:
-        """Rear-axle path of an edge's main push."""
+        """Rear-axle path of an edge's main push (read-only).
+
+        Memoised per plan: the corridor and the push of a delivery, and every retry of it,
+        sample the same curve.
+        """
         if mo.path is not None:
             return mo.path
-        return dubins.path(mo.q0, mo.q1, self.config.r_push, self.config.sample_step)
+        key = (mo.q0.tobytes(), mo.q1.tobytes())
+        hit = self._paths.get(key)
+        if hit is None:
+            hit = dubins.path(mo.q0, mo.q1, self.config.r_push, self.config.sample_step)
+            hit.setflags(write=False)
+            self._paths[key] = hit
+        return hit
+
+    def _setup(self, scenario: Scenario) -> EpisodeState:
+        """The driver's per-plan setup, and a fresh edge-path memo."""
+        self._paths = {}
+        return super()._setup(scenario)
 
     def drive_edge(self, mover: Mover, state: EpisodeState, box: int, mo: EdgeMotion) -> None:
         """Optional prerelocation, approach to ``mo.q0``, then the push to ``mo.q1``."""
