@@ -243,14 +243,17 @@ def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: 
     weight adds ``penalty`` [m] for that extra work. One batched kernel call per box.
     """
     out: dict[int, EdgeMotion] = {}
+    edges = np.asarray(edges, dtype=np.int64)
+    done = np.zeros(len(edges), dtype=bool)  # edges already in ``out``
     for k in boxes:
-        todo = np.array([e for e in edges if e not in out and k not in batch.ignore[e]],
-                        dtype=np.int64)
+        sel = np.flatnonzero(~done & (batch.ignore[edges] != k).all(axis=1))
+        todo = edges[sel]
         if len(todo) == 0:
             continue
         ign = np.column_stack([batch.ignore[todo], np.full(len(todo), k)])
         free, length = edges_free(batch.q0[todo], batch.q1[todo], r_push, step, world,
                                   footprint, ign)
+        done[sel[free]] = True
         for e, ln in zip(todo[free], length[free], strict=True):
             out[int(e)] = EdgeMotion(batch.q0[e], batch.q1[e], float(ln) + penalty,
                                      blockers=(int(k),))
@@ -293,9 +296,8 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
         for k, motion in repair(graph, batch, np.flatnonzero(~free)).items():
             graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
     if through is not None:
-        left = np.array([e for e in np.flatnonzero(~free)
-                         if (int(batch.src[e]), int(batch.dst[e])) not in graph.motions],
-                        dtype=np.int64)
+        invalid = np.flatnonzero(~free)  # those not repaired have no weight yet
+        left = invalid[~np.isfinite(graph.weight[batch.src[invalid], batch.dst[invalid]])]
         for k, motion in through_blockers(batch, left, remaining, world, footprint, r_push,
                                           step, through).items():
             graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
