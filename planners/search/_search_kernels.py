@@ -7,7 +7,14 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import arc_pose, pair_arc, pose_free, pose_gap
+from planners.geometry._collision_kernels import (
+    all_free_kernel,
+    arc_pose,
+    pair_arc,
+    pose_free,
+    pose_gap,
+    swept_path_free,
+)
 from planners.geometry._dubins_kernels import wrap_pi
 
 
@@ -272,3 +279,40 @@ def cheap_heuristic(
         return math.inf
     turn = rho * abs(wrap_pi(goal[2] - yaw))
     return max(math.hypot(x - goal[0], y - goal[1]), d / _OCTILE - slack, turn)
+
+
+@njit(cache=True)
+def approach_runs(
+    g: np.ndarray, u: np.ndarray, dists: np.ndarray, step: float, rects: np.ndarray,
+    radii: np.ndarray, obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The straight runs into goal ``g`` from ``d`` behind and ahead of it, and whether free.
+
+    ``u`` = (cos, sin, 0) of the goal's yaw. Run ``2 k + (0 behind, 1 ahead)`` for
+    ``dists[k]`` starts at ``g - d u`` / ``g + d u`` and is sampled ``n = ceil(d / step)``
+    times, with the arithmetic of ``support.approach_targets``'s former numpy code; it is
+    checked as ``CollisionWorld.path_free`` does. Returns ``(runs (R, n_max + 1, 3), count
+    (R,) poses, free (R,))``.
+    """
+    r = 2 * dists.shape[0]
+    n_max = 1
+    for k in range(dists.shape[0]):
+        n_max = max(n_max, int(math.ceil(dists[k] / step - 1e-9)))
+    runs, count = np.zeros((r, n_max + 1, 3)), np.zeros(r, dtype=np.int64)
+    free = np.zeros(r, dtype=np.bool_)
+    for k in range(dists.shape[0]):
+        n = max(1, int(math.ceil(dists[k] / step - 1e-9)))
+        for half in range(2):
+            sd = (2 * half - 1) * dists[k]
+            run = runs[2 * k + half, : n + 1]
+            for i in range(n + 1):
+                for c in range(3):
+                    q = g[c] + sd * u[c]
+                    run[i, c] = q + (g[c] - q) * (i / n)
+            run[n] = g
+            count[2 * k + half] = n + 1
+            if bounds[4] > 0.0:
+                free[2 * k + half] = swept_path_free(run, rects, radii, obs, skip, bounds)
+            else:
+                free[2 * k + half] = all_free_kernel(run, rects, radii, obs, skip, bounds)
+    return runs, count, free

@@ -234,14 +234,16 @@ def approach_targets(
     """
     targets = [g]
     ends: list[StraightRun | None] = [None]
+    if not cfg.allow_reverse or not cfg.goal_approach:
+        return np.ascontiguousarray(np.array(targets)), ends
     u = np.array([math.cos(g[2]), math.sin(g[2]), 0.0])
-    for d in sorted(cfg.goal_approach) if cfg.allow_reverse else ():
-        for side in (-1, 1):
-            q = g + side * d * u
-            n = max(1, math.ceil(d / cfg.check_step - 1e-9))
-            run = q + (g - q) * (np.arange(n + 1) / n)[:, None]
-            run[-1] = g
-            if world.path_free(run, footprint):
-                targets.append(q)
-                ends.append((run, np.full(n + 1, -side, dtype=np.int8)))
+    dists = sorted(cfg.goal_approach)
+    rects, radii, obs, bounds = world.kernel_args(footprint)
+    runs, count, free = SK.approach_runs(np.ascontiguousarray(g), u, np.array(dists),
+                                         cfg.check_step, rects, radii, obs,
+                                         world.skip_mask(None), bounds)
+    for k in np.flatnonzero(free):  # run 2 j: from behind (driven forward), 2 j + 1: ahead
+        side = 1 if k % 2 else -1
+        targets.append(g + side * dists[k // 2] * u)
+        ends.append((runs[k, : count[k]], np.full(count[k], -side, dtype=np.int8)))
     return np.ascontiguousarray(np.array(targets)), ends
