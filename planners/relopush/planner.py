@@ -10,6 +10,7 @@ Dubins push. With ``retry_orders`` a dead end backtracks to an earlier round's n
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from functools import partial
 
@@ -104,10 +105,9 @@ class ReloPushPlanner(GraphPlanner):
         mover.check_time()
         graph = self._graph(mover, state, extended)
         entries = []
-        for r in range(graph.m):
-            cost = graph.cost_matrix(r)
-            entries += [(float(cost[i, j]), r, i, j) for j in range(4) for i in range(4)
-                        if np.isfinite(cost[i, j])]
+        for r, cost in enumerate(graph.cost_matrices().tolist()):
+            entries += [(cost[i][j], r, i, j) for j in range(4) for i in range(4)
+                        if math.isfinite(cost[i][j])]
         rank = {b: k for k, b in enumerate(self._priority)}
         order = sorted(entries, key=lambda e: (rank.get(int(graph.remaining[e[1]]), len(rank)),
                                                e[0]))

@@ -119,9 +119,10 @@ class PreRelocator:
         window = np.searchsorted(_WINDOW_STARTS, best[hit] - start[v][hit], side="right")
         hit = hit[np.lexsort((edges[hit], window))]
         out: dict[int, EdgeMotion] = {}
-        for e, i, d in zip(edges[hit], best[hit], length[hit], strict=True):
-            pre = PreRelocation(float(table.heading[i]), float(table.distance[i]),
-                                table.centre[i])
-            out[int(e)] = EdgeMotion(table.q0[i], batch.q1[e], float(d + table.distance[i]),
-                                     pre)
+        idx = best[hit]
+        for e, i, d, h, dist in zip(edges[hit].tolist(), idx.tolist(), length[hit].tolist(),
+                                    table.heading[idx].tolist(), table.distance[idx].tolist(),
+                                    strict=True):
+            pre = PreRelocation(h, dist, table.centre[i])
+            out[e] = EdgeMotion(table.q0[i], batch.q1[e], d + dist, pre)
         return out

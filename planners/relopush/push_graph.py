@@ -89,6 +89,7 @@ class PushGraph:
     approachable: NDArray[np.bool_] = field(init=False)
 
     _prereloc: NDArray[np.bool_] = field(init=False, repr=False)
+    _costs: FloatArray | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         v = len(self.vertices)
@@ -119,6 +120,7 @@ class PushGraph:
     def solve(self) -> None:
         """All-pairs shortest paths (Floyd-Warshall, :func:`_floyd_warshall`)."""
         self.dist, self.nxt = _floyd_warshall(self.weight)
+        self._costs = None
 
     def _first_hop_weights(self, u: int) -> FloatArray:
         """Weights ``(V,)`` of the edges that can START a delivery from vertex ``u``, else inf.
@@ -133,10 +135,20 @@ class PushGraph:
 
     def cost_matrix(self, r: int) -> FloatArray:
         """``(4, 4)`` delivery costs from the sides of ``remaining[r]`` to its goal's sides."""
-        cols = 4 * self.m + 4 * r + np.arange(4)
-        w = np.stack([self._first_hop_weights(self.box_vertex(r, i)) for i in range(4)])
-        out: FloatArray = (w[:, :, None] + self.dist[None, :, cols]).min(axis=1)
-        return out
+        return self.cost_matrices()[r]
+
+    def cost_matrices(self) -> FloatArray:
+        """``(m, 4, 4)``: :meth:`cost_matrix` of every box, computed once (rounds revisit).
+
+        The same sums and minima as one box at a time, for all boxes in one numpy call.
+        """
+        if self._costs is None:
+            m, box = self.m, np.arange(4 * self.m)
+            w = np.where(self.approachable[box, None] | self._prereloc[box],
+                         self.weight[box], np.inf).reshape(m, 4, -1)
+            d = self.dist[:, 4 * m:].reshape(-1, m, 4).transpose(1, 0, 2)  # (m, V, 4)
+            self._costs = (w[:, :, :, None] + d[:, None, :, :]).min(axis=2)
+        return self._costs
 
     def delivery_path(self, r: int, i: int, j: int) -> list[int]:
         """Vertices of the cheapest delivery from side ``i`` of ``remaining[r]`` to side ``j``."""
@@ -289,9 +301,10 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
             axle_behind(verts, offset + approach[1]), approach[0])
     batch = edge_batch(graph)
     free, length = edges_free(batch.q0, batch.q1, r_push, step, world, footprint, batch.ignore)
-    for e in np.flatnonzero(free):
-        graph.add(int(batch.src[e]), int(batch.dst[e]),
-                  EdgeMotion(batch.q0[e], batch.q1[e], float(length[e])))
+    ok = np.flatnonzero(free)
+    for e, u, v, ln in zip(ok.tolist(), batch.src[ok].tolist(), batch.dst[ok].tolist(),
+                           length[ok].tolist(), strict=True):
+        graph.add(u, v, EdgeMotion(batch.q0[e], batch.q1[e], ln))
     if repair is not None:
         for k, motion in repair(graph, batch, np.flatnonzero(~free)).items():
             graph.add(int(batch.src[k]), int(batch.dst[k]), motion)
