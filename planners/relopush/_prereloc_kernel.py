@@ -115,3 +115,36 @@ def box_candidates_kernel(
             at += 1
             count[k] += 1
     return out_h[:at], out_d[:at], out_c[:at], out_q[:at], count
+
+
+@njit(cache=True)
+def boxes_candidates_kernel(
+    boxes: np.ndarray, idx: np.ndarray, heads: np.ndarray, geo: np.ndarray, car: tuple,
+    push: tuple, obs: np.ndarray, bounds: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`box_candidates_kernel` of boxes ``idx`` in one call, concatenated box by box.
+
+    ``heads`` ``(m, 4)``: each box's 4 push headings; box ``idx[r]`` is ignored as an obstacle
+    while its own candidates are computed (as ``CollisionWorld.skip_mask([n])``). Returns the
+    same arrays, ``count`` ``(4 m,)`` per box and side.
+    """
+    m = idx.shape[0]
+    skip = np.zeros(obs.shape[0], dtype=np.bool_)
+    parts = []
+    count = np.zeros(4 * m, dtype=np.int64)
+    for r in range(m):
+        skip[idx[r]] = True
+        part = box_candidates_kernel(boxes[idx[r]], heads[r], geo, car, push, obs, skip, bounds)
+        skip[idx[r]] = False
+        count[4 * r: 4 * r + 4] = part[4]
+        parts.append(part)
+    total = int(count.sum())
+    out_h, out_d = np.empty(total), np.empty(total)
+    out_c, out_q = np.empty((total, 2)), np.empty((total, 3))
+    at = 0
+    for part in parts:
+        n = part[0].shape[0]
+        out_h[at: at + n], out_d[at: at + n] = part[0], part[1]
+        out_c[at: at + n], out_q[at: at + n] = part[2], part[3]
+        at += n
+    return out_h, out_d, out_c, out_q, count

@@ -68,9 +68,7 @@ class PreRelocator:
         those it can re-approach (the car stands behind the new centre) or that lie straight
         ahead. One kernel call (``_prereloc_kernel``) for all 4 sides.
         """
-        n, cfg, ws = int(graph.remaining[r]), self.config, self.world.workspace
-        geo = np.array([self.offset, cfg.standoff, cfg.sample_step, cfg.prereloc_step,
-                        self.box_size, cfg.wall_margin, ws.width, ws.height])
+        n, geo = int(graph.remaining[r]), self._geometry()
         car = self.world.kernel_args(self.car_fp)
         push = self.world.kernel_args(self.push_fp)
         heads = np.ascontiguousarray(graph.vertices[4 * r: 4 * r + 4, 2])
@@ -81,17 +79,27 @@ class PreRelocator:
         return [Candidates(h[at[k]:at[k + 1]], d[at[k]:at[k + 1]], centre[at[k]:at[k + 1]],
                            q0[at[k]:at[k + 1]]) for k in range(4)]
 
+    def _geometry(self) -> FloatArray:
+        """The kernels' ``geo`` array (offset, standoff, steps, box size, walls)."""
+        cfg, ws = self.config, self.world.workspace
+        return np.array([self.offset, cfg.standoff, cfg.sample_step, cfg.prereloc_step,
+                         self.box_size, cfg.wall_margin, ws.width, ws.height])
+
     def _table(self, graph: PushGraph) -> tuple[Candidates, IntArray, IntArray]:
-        """Every box vertex's candidates concatenated, with per-vertex start and count."""
+        """Every box vertex's candidates concatenated, with per-vertex start and count.
+
+        One kernel call for all boxes (``boxes_candidates_kernel``): the rows of
+        :meth:`box_candidates` for every box and side, in that order.
+        """
         if self._all is None:
-            parts = [c for r in range(graph.m) for c in self.box_candidates(graph, r)]
-            count = np.array([len(c.distance) for c in parts], dtype=np.int64)
+            car = self.world.kernel_args(self.car_fp)
+            push = self.world.kernel_args(self.push_fp)
+            heads = np.ascontiguousarray(graph.vertices[: 4 * graph.m, 2].reshape(-1, 4))
+            h, d, centre, q0, count = PK.boxes_candidates_kernel(
+                np.ascontiguousarray(self.boxes), np.ascontiguousarray(graph.remaining), heads,
+                self._geometry(), car[:2], push[:2], car[2], car[3])
             start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
-            table = Candidates(np.concatenate([c.heading for c in parts]),
-                               np.concatenate([c.distance for c in parts]),
-                               np.vstack([c.centre.reshape(-1, 2) for c in parts]),
-                               np.vstack([c.q0.reshape(-1, 3) for c in parts]))
-            self._all = (table, start, count)
+            self._all = (Candidates(h, d, centre, q0), start, count)
         return self._all
 
     def __call__(self, graph: PushGraph, batch: EdgeBatch, invalid: IntArray

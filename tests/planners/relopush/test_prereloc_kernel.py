@@ -119,3 +119,20 @@ def test_kernel_candidates_equal_the_numpy_reference(rng: np.random.Generator) -
                         assert np.array_equal(a, b)
                     checked += len(w[0])
     assert checked > 5000, checked  # the comparison saw many candidates, not empty lists
+
+
+def test_table_is_every_box_candidates_in_order(rng: np.random.Generator) -> None:
+    """The one-call table (all boxes) holds exactly the per-box candidates, box by box."""
+    cfg = PlannerConfig()
+    for index in range(4):
+        sc = load_scenarios("m8", (4.0, 5.2))[index]
+        boxes = sc.box_poses().astype(np.float64)
+        boxes[:, :2] += rng.normal(0.0, 0.1, (len(boxes), 2))
+        pre, graph = _relocator(boxes, collision_world(sc, cfg, boxes), index)
+        table, start, count = pre._table(graph)
+        parts = [c for r in range(graph.m) for c in pre.box_candidates(graph, r)]
+        assert count.tolist() == [len(c.distance) for c in parts]
+        assert start.tolist() == np.concatenate([[0], np.cumsum(count)[:-1]]).tolist()
+        for name in ("heading", "distance", "centre", "q0"):
+            want = np.concatenate([getattr(c, name) for c in parts])
+            assert np.array_equal(getattr(table, name), want), name
