@@ -148,7 +148,8 @@ class HybridAStar:
         coll = kernel_args(world, footprint)
         # the goal first: its shot from the start ends a third of the queries, and the
         # approach targets (4 checked straight runs) are only built when it does not
-        targets, ends = np.ascontiguousarray(g[None, :]), [None]
+        ends: list[StraightRun | None] = [None]
+        targets = np.ascontiguousarray(g[None, :])
         kind, hit = self._start_shot(s, g, world, footprint, coll, targets, ends, 0)
         if kind == 0:
             targets, ends = approach_targets(g, self.config, world, footprint)
