@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planners.geometry import _dubins_kernels as K
+from planners.geometry import _edge_kernels as EK
 from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 
 FloatArray = NDArray[np.float64]
@@ -170,7 +171,7 @@ def edges_free(
     if ign.size and ign.max() >= world.n_obstacles:
         raise ValueError(f"ignore index {ign.max()} out of range ({world.n_obstacles} obstacles)")
     rects, radii, obs, bounds = world.kernel_args(footprint)
-    free, length = K.edges_free_kernel(a, b, r, st, rects, radii, obs, bounds,
+    free, length = EK.edges_free_kernel(a, b, r, st, rects, radii, obs, bounds,
                                        np.ascontiguousarray(ign))
     return free, length
 
@@ -191,7 +192,7 @@ def first_free(
     q1 = check_poses(q1s, "q1s")
     ign = np.asarray(ignore, dtype=np.int64).reshape(len(q1), -1)
     rects, radii, obs, bounds = world.kernel_args(footprint)
-    best, length = K.first_free_kernel(
+    best, length = EK.first_free_kernel(
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(counts, dtype=np.int64),
         q0, q1, _check_rho(rho), _check_step(step), need_long, rects, radii, obs, bounds,
         np.ascontiguousarray(ign))

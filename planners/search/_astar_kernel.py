@@ -25,13 +25,12 @@ from planners.geometry._collision_kernels import pose_free, pose_gap
 from planners.geometry._dubins_kernels import (
     _ccc,
     _csc,
-    _swept_free,
-    deep_hit,
     dubins_point,
     dubins_solve,
     mod2pi,
     wrap_pi,
 )
+from planners.geometry._edge_kernels import _swept_free, deep_hit
 from planners.geometry._reeds_shepp import RS_TYPES, _advance, rs_all, rs_between
 from planners.search._search_kernels import (
     cheap_heuristic,
@@ -169,7 +168,7 @@ def _rs_deep(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tu
 def _rs_swept(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tuple) -> bool:
     """Conservative advancement along an RS path, segment by segment (cusps included).
 
-    A coarse deep-collision pre-pass first (``_dubins_kernels.deep_hit``: the same result,
+    A coarse deep-collision pre-pass first (``_edge_kernels.deep_hit``: the same result,
     most shots collide).
     """
     if _rs_deep(pose, ptype, seg, rho, coll):

@@ -12,6 +12,7 @@ from planners.geometry import _dubins_kernels as K
 from planners.geometry import _reeds_shepp as RS
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.search import _astar_kernel as AK
+from planners.search import _grid_kernels as GK
 from planners.search import _search_kernels as SK
 from planners.search.config import HybridAStarConfig
 
@@ -119,13 +120,13 @@ class HeuristicCache:
         """Whether :meth:`grid` is surely finite at ``poses[0]``.
 
         True when the poses (rear axle, at most one cell apart, ending at ``goal``) run
-        through open cells only (``_search_kernels.path_cells_open``). Costs microseconds
+        through open cells only (``_grid_kernels.path_cells_open``). Costs microseconds
         where the grid costs ~0.3 ms.
         """
         nx, ny, gi, gj = self._cells(goal, world)
         _, _, obs, bounds = world.kernel_args(footprint)
         res = self.config.heuristic_resolution
-        return bool(SK.path_cells_open(np.ascontiguousarray(poses), res, nx, ny, gi, gj, obs,
+        return bool(GK.path_cells_open(np.ascontiguousarray(poses), res, nx, ny, gi, gj, obs,
                                        bounds, free_radius(footprint)))
 
     def grid(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> FloatArray:
@@ -137,9 +138,9 @@ class HeuristicCache:
         key = (gi, gj, obs.tobytes(), bounds.tobytes(), r_free, nx, ny)
         hit = self._grids.get(key)
         if hit is None:
-            blocked = SK.blocked_cells(nx, ny, res, obs, bounds, r_free)
+            blocked = GK.blocked_cells(nx, ny, res, obs, bounds, r_free)
             blocked[gi, gj] = False
-            hit = SK.grid_dijkstra(blocked, gi, gj, res)
+            hit = GK.grid_dijkstra(blocked, gi, gj, res)
             if len(self._grids) >= self.max_entries:
                 self._grids.pop(next(iter(self._grids)))
             self._grids[key] = hit
