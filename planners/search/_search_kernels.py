@@ -7,7 +7,14 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import arc_pose, pair_arc, pose_free, pose_gap
+from planners.geometry._collision_kernels import (
+    all_free_kernel,
+    arc_pose,
+    pair_arc,
+    pose_free,
+    pose_gap,
+    swept_path_free,
+)
 from planners.geometry._dubins_kernels import wrap_pi
 
 
@@ -103,102 +110,6 @@ def _prim_swept(px: float, py: float, th: float, g: float, arc: tuple, rects: np
     return g >= 0.0
 
 
-@njit(cache=True)
-def blocked_cells(
-    nx: int, ny: int, res: float, obs: np.ndarray, bounds: np.ndarray, r_free: float
-) -> np.ndarray:
-    """Cells ``(nx, ny)`` where no point can hold the rear axle (True = blocked).
-
-    A cell is blocked only when even its most favourable point lies within ``r_free`` (the
-    radius of the largest disk about the rear axle inside the footprint) of an obstacle
-    square or outside ``bounds`` shrunk by ``r_free``, so blocking never removes a feasible
-    rear-axle position: the grid distance stays a (near-)admissible heuristic. Each obstacle
-    only visits the cells of its own bounding window.
-    """
-    out = np.zeros((nx, ny), dtype=np.bool_)
-    slack = r_free - 0.5 * math.sqrt(2.0) * res
-    for i in range(nx):
-        cx = (i + 0.5) * res
-        for j in range(ny):
-            cy = (j + 0.5) * res
-            out[i, j] = (cx < bounds[0] + slack or cx > bounds[1] - slack
-                         or cy < bounds[2] + slack or cy > bounds[3] - slack)
-    if slack <= 0.0:
-        return out
-    for m in range(obs.shape[0]):
-        reach = obs[m, 4] * math.sqrt(2.0) + slack
-        i0, i1 = max(0, int((obs[m, 0] - reach) / res)), min(nx - 1, int((obs[m, 0] + reach) / res))
-        j0, j1 = max(0, int((obs[m, 1] - reach) / res)), min(ny - 1, int((obs[m, 1] + reach) / res))
-        for i in range(i0, i1 + 1):
-            dx = (i + 0.5) * res - obs[m, 0]
-            for j in range(j0, j1 + 1):
-                dy = (j + 0.5) * res - obs[m, 1]
-                lx = abs(obs[m, 2] * dx + obs[m, 3] * dy) - obs[m, 4]
-                ly = abs(-obs[m, 3] * dx + obs[m, 2] * dy) - obs[m, 4]
-                if math.hypot(max(lx, 0.0), max(ly, 0.0)) < slack:
-                    out[i, j] = True
-    return out
-
-
-@njit(cache=True)
-def _push(hd: np.ndarray, hi: np.ndarray, n: int, d: float, idx: int) -> int:
-    k = n
-    hd[k], hi[k] = d, idx
-    while k > 0:
-        p = (k - 1) // 2
-        if hd[p] < hd[k] or (hd[p] == hd[k] and hi[p] <= hi[k]):
-            break
-        hd[p], hd[k], hi[p], hi[k] = hd[k], hd[p], hi[k], hi[p]
-        k = p
-    return n + 1
-
-
-@njit(cache=True)
-def _pop(hd: np.ndarray, hi: np.ndarray, n: int) -> int:
-    n -= 1
-    hd[0], hi[0] = hd[n], hi[n]
-    k = 0
-    while True:
-        a, b, m = 2 * k + 1, 2 * k + 2, k
-        if a < n and (hd[a] < hd[m] or (hd[a] == hd[m] and hi[a] < hi[m])):
-            m = a
-        if b < n and (hd[b] < hd[m] or (hd[b] == hd[m] and hi[b] < hi[m])):
-            m = b
-        if m == k:
-            return n
-        hd[m], hd[k], hi[m], hi[k] = hd[k], hd[m], hi[k], hi[m]
-        k = m
-
-
-@njit(cache=True)
-def grid_dijkstra(blocked: np.ndarray, gi: int, gj: int, res: float) -> np.ndarray:
-    """8-connected Dijkstra distances [m] from cell ``(gi, gj)``; unreachable cells are inf."""
-    nx, ny = blocked.shape
-    dist = np.full((nx, ny), np.inf)
-    dist[gi, gj] = 0.0
-    cap = 8 * nx * ny + 1
-    hd, hi = np.empty(cap), np.empty(cap, dtype=np.int64)
-    n = _push(hd, hi, 0, 0.0, gi * ny + gj)
-    diag = res * math.sqrt(2.0)
-    while n > 0:
-        d, idx = hd[0], hi[0]
-        n = _pop(hd, hi, n)
-        i, j = idx // ny, idx % ny
-        if d > dist[i, j]:
-            continue
-        for di in range(-1, 2):
-            for dj in range(-1, 2):
-                a, b = i + di, j + dj
-                if (di == 0 and dj == 0) or a < 0 or b < 0 or a >= nx or b >= ny \
-                        or blocked[a, b]:
-                    continue
-                nd = d + (diag if di != 0 and dj != 0 else res)
-                if nd < dist[a, b]:
-                    dist[a, b] = nd
-                    n = _push(hd, hi, n, nd, a * ny + b)
-    return dist
-
-
 _OCTILE = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))  # worst octile / Euclidean distance ratio
 
 
@@ -230,3 +141,40 @@ def cheap_heuristic(
         return math.inf
     turn = rho * abs(wrap_pi(goal[2] - yaw))
     return max(math.hypot(x - goal[0], y - goal[1]), d / _OCTILE - slack, turn)
+
+
+@njit(cache=True)
+def approach_runs(
+    g: np.ndarray, u: np.ndarray, dists: np.ndarray, step: float, rects: np.ndarray,
+    radii: np.ndarray, obs: np.ndarray, skip: np.ndarray, bounds: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The straight runs into goal ``g`` from ``d`` behind and ahead of it, and whether free.
+
+    ``u`` = (cos, sin, 0) of the goal's yaw. Run ``2 k + (0 behind, 1 ahead)`` for
+    ``dists[k]`` starts at ``g - d u`` / ``g + d u`` and is sampled ``n = ceil(d / step)``
+    times, with the arithmetic of ``support.approach_targets``'s former numpy code; it is
+    checked as ``CollisionWorld.path_free`` does. Returns ``(runs (R, n_max + 1, 3), count
+    (R,) poses, free (R,))``.
+    """
+    r = 2 * dists.shape[0]
+    n_max = 1
+    for k in range(dists.shape[0]):
+        n_max = max(n_max, int(math.ceil(dists[k] / step - 1e-9)))
+    runs, count = np.zeros((r, n_max + 1, 3)), np.zeros(r, dtype=np.int64)
+    free = np.zeros(r, dtype=np.bool_)
+    for k in range(dists.shape[0]):
+        n = max(1, int(math.ceil(dists[k] / step - 1e-9)))
+        for half in range(2):
+            sd = (2 * half - 1) * dists[k]
+            run = runs[2 * k + half, : n + 1]
+            for i in range(n + 1):
+                for c in range(3):
+                    q = g[c] + sd * u[c]
+                    run[i, c] = q + (g[c] - q) * (i / n)
+            run[n] = g
+            count[2 * k + half] = n + 1
+            if bounds[4] > 0.0:
+                free[2 * k + half] = swept_path_free(run, rects, radii, obs, skip, bounds)
+            else:
+                free[2 * k + half] = all_free_kernel(run, rects, radii, obs, skip, bounds)
+    return runs, count, free

@@ -12,6 +12,7 @@ from planners.geometry import _dubins_kernels as K
 from planners.geometry import _reeds_shepp as RS
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.search import _astar_kernel as AK
+from planners.search import _grid_kernels as GK
 from planners.search import _search_kernels as SK
 from planners.search.config import HybridAStarConfig
 
@@ -105,21 +106,41 @@ class HeuristicCache:
         self.max_entries = max_entries
         self._grids: dict[tuple[object, ...], FloatArray] = {}
 
-    def grid(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> FloatArray:
-        """Holonomic 8-connected distances [m] to the goal cell; inf where unreachable."""
+    def _cells(self, goal: FloatArray, world: CollisionWorld) -> tuple[int, int, int, int]:
+        """``(nx, ny, gi, gj)``: the grid's size and the goal's cell."""
         res = self.config.heuristic_resolution
         ws = world.workspace
         nx, ny = max(1, math.ceil(ws.width / res)), max(1, math.ceil(ws.height / res))
         gi = min(max(int(goal[0] / res), 0), nx - 1)
         gj = min(max(int(goal[1] / res), 0), ny - 1)
+        return nx, ny, gi, gj
+
+    def reaches(self, poses: FloatArray, goal: FloatArray, world: CollisionWorld,
+                footprint: Footprint) -> bool:
+        """Whether :meth:`grid` is surely finite at ``poses[0]``.
+
+        True when the poses (rear axle, at most one cell apart, ending at ``goal``) run
+        through open cells only (``_grid_kernels.path_cells_open``). Costs microseconds
+        where the grid costs ~0.3 ms.
+        """
+        nx, ny, gi, gj = self._cells(goal, world)
+        _, _, obs, bounds = world.kernel_args(footprint)
+        res = self.config.heuristic_resolution
+        return bool(GK.path_cells_open(np.ascontiguousarray(poses), res, nx, ny, gi, gj, obs,
+                                       bounds, free_radius(footprint)))
+
+    def grid(self, goal: FloatArray, world: CollisionWorld, footprint: Footprint) -> FloatArray:
+        """Holonomic 8-connected distances [m] to the goal cell; inf where unreachable."""
+        res = self.config.heuristic_resolution
+        nx, ny, gi, gj = self._cells(goal, world)
         _, _, obs, bounds = world.kernel_args(footprint)
         r_free = free_radius(footprint)
         key = (gi, gj, obs.tobytes(), bounds.tobytes(), r_free, nx, ny)
         hit = self._grids.get(key)
         if hit is None:
-            blocked = SK.blocked_cells(nx, ny, res, obs, bounds, r_free)
+            blocked = GK.blocked_cells(nx, ny, res, obs, bounds, r_free)
             blocked[gi, gj] = False
-            hit = SK.grid_dijkstra(blocked, gi, gj, res)
+            hit = GK.grid_dijkstra(blocked, gi, gj, res)
             if len(self._grids) >= self.max_entries:
                 self._grids.pop(next(iter(self._grids)))
             self._grids[key] = hit
@@ -214,14 +235,16 @@ def approach_targets(
     """
     targets = [g]
     ends: list[StraightRun | None] = [None]
+    if not cfg.allow_reverse or not cfg.goal_approach:
+        return np.ascontiguousarray(np.array(targets)), ends
     u = np.array([math.cos(g[2]), math.sin(g[2]), 0.0])
-    for d in sorted(cfg.goal_approach) if cfg.allow_reverse else ():
-        for side in (-1, 1):
-            q = g + side * d * u
-            n = max(1, math.ceil(d / cfg.check_step - 1e-9))
-            run = q + (g - q) * (np.arange(n + 1) / n)[:, None]
-            run[-1] = g
-            if world.path_free(run, footprint):
-                targets.append(q)
-                ends.append((run, np.full(n + 1, -side, dtype=np.int8)))
+    dists = sorted(cfg.goal_approach)
+    rects, radii, obs, bounds = world.kernel_args(footprint)
+    runs, count, free = SK.approach_runs(np.ascontiguousarray(g), u, np.array(dists),
+                                         cfg.check_step, rects, radii, obs,
+                                         world.skip_mask(None), bounds)
+    for k in np.flatnonzero(free):  # run 2 j: from behind (driven forward), 2 j + 1: ahead
+        side = 1 if k % 2 else -1
+        targets.append(g + side * dists[k // 2] * u)
+        ends.append((runs[k, : count[k]], np.full(count[k], -side, dtype=np.int8)))
     return np.ascontiguousarray(np.array(targets)), ends
