@@ -123,6 +123,7 @@ def test_run_dagger_stores_rounds_as_a_minari_dataset(root: Path, tmp_path: Path
     assert ds.total_episodes == 2 and ds.total_steps == 30
     md = episode_metadata(ds, 1)
     assert md["source"] == "dagger" and md["round"] == 0 and md["beta"] == 0.5
+    assert md["mixing"] == "step" and md["switch_step"] == 0
 
 
 def test_shipped_m3_policy_solves_a_paper_instance_in_physics() -> None:
