@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import pytest
@@ -43,3 +44,23 @@ def test_imitate_names_a_missing_dataset(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="not found"):
         main(["imitate", "--algo", "bc", "--root", str(tmp_path), "--dataset",
               "relopush/none/expert-v0", "--out", str(tmp_path / "out")])
+
+
+def _imitate_args(tmp_path: Path, *extra: str) -> argparse.Namespace:
+    from scripts import imitate_cmd
+
+    parser = argparse.ArgumentParser()
+    imitate_cmd.add_arguments(parser)
+    return parser.parse_args(["--algo", "dagger", "--root", str(tmp_path), "--dataset",
+                              "a/b-v0", "--out", str(tmp_path), *extra])
+
+
+def test_imitate_builds_the_takeover_settings_and_names_a_bad_one(tmp_path: Path) -> None:
+    from scripts.imitate_cmd import _spec
+
+    dagger = _spec(_imitate_args(tmp_path, "--mixing", "takeover", "--failure-switches", "2",
+                                 "--retrain")).dagger
+    assert dagger.mixing == "takeover" and dagger.retrain
+    assert dagger.takeover.failure_switches == 2 and dagger.takeover.noise.sigma == 0.1
+    with pytest.raises(ValueError, match="switches"):
+        _spec(_imitate_args(tmp_path, "--failure-switches", "-1"))
