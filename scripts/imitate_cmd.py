@@ -166,10 +166,11 @@ def main(args: argparse.Namespace) -> int:
 
     def on_round(result: Any, path: Path) -> None:
         c = result.cost
-        print(f"round {result.round}: beta {result.beta:.3f}, {result.n_pairs} pairs, rollout "
-              f"success {result.rollout_success:.2f}, {len(result.rollouts)} stored, "
-              f"{c.plans} plans ({c.plans_per_second:.1f} plans/s, "
-              f"{c.labels_per_plan:.1f} labels/plan)")
+        how = (f"learner success {result.rollout_success:.2f}, {len(result.rollouts)} "
+               "take-overs stored" if args.mixing == "takeover" else
+               f"beta {result.beta:.3f}, rollout success {result.rollout_success:.2f}")
+        print(f"round {result.round}: {how}, {result.n_pairs} pairs, {c.plans} plans "
+              f"({c.plans_per_second:.1f} plans/s, {c.labels_per_plan:.1f} labels/plan)")
         if args.eval_every_round and args.eval_episodes:
             rate = evaluate(path, args, env_id, kwargs, f".round{result.round}")
             curve.append({"round": result.round, "n_pairs": result.n_pairs, "success": rate})
