@@ -60,7 +60,19 @@ def _jsonl(path: Path) -> list[dict[str, Any]]:
 
 
 def _label_of_policy(spec: str) -> str:
-    return spec.split(":", 1)[0]
+    """The method of a records file's policy spec: ``ppo`` for ``ppo:PATH``.
+
+    ``bc+ppo`` when the model's metadata (the JSON beside a shipped zip) names the BC or
+    DAgger policy it started from (``init``): a fine-tuned model must not be counted as a
+    seed of the from-scratch method.
+    """
+    algo, _, path = spec.partition(":")
+    meta = Path(path).with_suffix(".json") if path else None
+    if meta is not None and meta.is_file():
+        init = json.loads(meta.read_text(encoding="utf-8")).get("init")
+        if isinstance(init, dict) and init.get("algo"):
+            return f"{init['algo']}+{algo}"
+    return algo
 
 
 def _curve(rows: list[dict[str, Any]]) -> Curve | None:

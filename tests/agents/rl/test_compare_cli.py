@@ -56,3 +56,15 @@ def test_train_rejects_bad_arguments_up_front(tmp_path, capsys, argv, needle) ->
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1 and err.startswith("relopush train:")
     assert not (tmp_path / "x").exists()
+
+
+def test_records_of_a_fine_tuned_model_are_labelled_by_what_it_started_from(tmp_path) -> None:
+    from agents.rl.results import load_source
+
+    model = tmp_path / "ppo_x.zip"
+    model.write_bytes(b"")
+    records = tmp_path / "r.jsonl"
+    records.write_text(json.dumps({"policy": f"ppo:{model}", "env_id": "E"}) + "\n")
+    assert load_source(records)[0].label == "ppo"  # no metadata: the algo alone
+    model.with_suffix(".json").write_text(json.dumps({"init": {"algo": "bc"}}))
+    assert load_source(records)[0].label == "bc+ppo"
