@@ -66,12 +66,12 @@ def _label_of_policy(spec: str) -> str:
     DAgger policy it started from (``init``): a fine-tuned model must not be counted as a
     seed of the from-scratch method.
     """
+    from agents.rl.artifacts import PolicyFiles  # SB3 only where a model path is given
+
     algo, _, path = spec.partition(":")
-    meta = Path(path).with_suffix(".json") if path else None
-    if meta is not None and meta.is_file():
-        init = json.loads(meta.read_text(encoding="utf-8")).get("init")
-        if isinstance(init, dict) and init.get("algo"):
-            return f"{init['algo']}+{algo}"
+    init = PolicyFiles(Path(path)).read_meta().get("init") if path else None
+    if isinstance(init, dict) and init.get("algo"):
+        return f"{init['algo']}+{algo}"
     return algo
 
 
@@ -122,7 +122,8 @@ def load_source(path: str | Path) -> list[Source]:
     if not records:
         raise ValueError(f"{p}: no run directory and no evaluation records")
     envs = {r.get("env_id", "") for r in records}
-    policies = {_label_of_policy(r.get("policy", "expert")) for r in records}
+    policies = {_label_of_policy(spec)  # each distinct spec once: it may read a file
+                for spec in {r.get("policy", "expert") for r in records}}
     if len(envs) != 1 or len(policies) != 1:
         raise ValueError(f"{p}: mixes env ids {sorted(envs)} or policies {sorted(policies)}")
     return [Source(policies.pop(), envs.pop(), tuple(records), None, 0, 0.0, str(p))]
