@@ -69,13 +69,11 @@ class Takeover:
         recorder: From the switch state on; its actions are the expert's labels.
         seed: Reset seed.
         switch: Steps the learner drove before the expert took over.
-        learner_success: Whether the learner alone solved this seed.
     """
 
     recorder: RecordEpisode
     seed: int
     switch: int
-    learner_success: bool
 
 
 def _learner_drives(env: RecordEpisode, policy: ActorCriticPolicy, seed: int,
@@ -144,7 +142,7 @@ class _Rollouts:
             ok = _expert_drives(self.env, self.controller, self.settle_steps)
             self.cost.labels += self.env.n_steps
             if ok and self.env.n_steps:
-                out.append(Takeover(self.env, seed, switch, solved))
+                out.append(Takeover(self.env, seed, switch))
                 self.env = RecordEpisode(self.env.env, self.env.record_infos)
         return solved, out
 
