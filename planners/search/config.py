@@ -38,6 +38,13 @@ class HybridAStarConfig:
             with a checked straight run (forward or backing in) into the goal. Helps tight
             goals (a box ahead, a wall behind); forward-only searches do not use them (it
             only cost time there).
+        escape_targets: Open poses a few short moves from the goal that are added as shot
+            targets when the goal sits in a pocket (:mod:`planners.search.escape`); 0 turns
+            them off. Reversing only.
+        escape_after: Expansions before the escape targets are added: a query that ends
+            sooner plans as without them, one stuck in a pocket is spared its cap.
+        escape_step: Arc length [m] of the escape search's primitives (shorter than
+            ``step``, to fit pockets that a full primitive overshoots).
         max_expansions: Expansion budget; exceeding it gives BUDGET_EXCEEDED.
         time_budget_s: Wall-clock budget of one query.
         check_step: Maximum spacing of footprint checks along primitives and shots.
@@ -58,6 +65,9 @@ class HybridAStarConfig:
     shot_candidates: int = 4
     shot_length_ratio: float = 1.2
     goal_approach: tuple[float, ...] = (0.1, 0.2)
+    escape_targets: int = 6
+    escape_after: int = 256
+    escape_step: float = 0.1
     max_expansions: int = 20000
     time_budget_s: float = 1.0
     check_step: float = 0.05
@@ -65,16 +75,18 @@ class HybridAStarConfig:
 
     def __post_init__(self) -> None:
         for name in ("turning_radius", "step", "xy_resolution", "time_budget_s", "check_step",
-                     "heuristic_resolution"):
+                     "heuristic_resolution", "escape_step"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"HybridAStarConfig.{name} must be finite and > 0, got {v!r}")
         if self.n_steer < 1 or self.n_steer % 2 == 0:
             raise ValueError(f"HybridAStarConfig.n_steer must be odd and >= 1, got {self.n_steer}")
         if (self.yaw_bins < 4 or self.max_expansions < 1 or self.analytic_every < 1
-                or self.shot_candidates < 1):
+                or self.shot_candidates < 1 or self.escape_targets < 0
+                or self.escape_after < 0):
             raise ValueError("HybridAStarConfig: yaw_bins >= 4, max_expansions >= 1, "
-                             "analytic_every >= 1 and shot_candidates >= 1 are required")
+                             "analytic_every >= 1, shot_candidates >= 1, escape_targets >= 0 "
+                             "and escape_after >= 0 are required")
         if not all(math.isfinite(d) and d > 0.0 for d in self.goal_approach):
             raise ValueError("HybridAStarConfig.goal_approach distances must be finite and > 0")
         if not self.shot_length_ratio >= 1.0:

@@ -24,13 +24,14 @@ from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 from planners.search import _astar_kernel as AK
 from planners.search import _search_kernels as SK
 from planners.search.config import HybridAStarConfig, SearchStatus
+from planners.search.escape import escape_targets
 from planners.search.support import (
     HeuristicCache,
     KernelArgs,
     Lattice,
+    Run,
     SearchState,
     Shot,
-    StraightRun,
     approach_targets,
     kernel_args,
     shot_path,
@@ -148,7 +149,7 @@ class HybridAStar:
         coll = kernel_args(world, footprint)
         # the goal first: its shot from the start ends a third of the queries, and the
         # approach targets (4 checked straight runs) are only built when it does not
-        ends: list[StraightRun | None] = [None]
+        ends: list[Run | None] = [None]
         targets = np.ascontiguousarray(g[None, :])
         kind, hit = self._start_shot(s, g, world, footprint, coll, targets, ends, 0)
         if kind == 0:
@@ -158,7 +159,7 @@ class HybridAStar:
             return self._finish(hit[0], targets[hit[1]], ends[hit[1]], coll, t0, hit[2])
         if kind == 2:
             targets, ends = approach_targets(g, self.config, world, footprint)
-        code, state = self._run(s, g, world, footprint, stop, targets)
+        code, state, targets, ends = self._run(s, g, world, footprint, stop, targets, ends)
         n_exp = 0 if state is None else int(state.cnt[2])
         if code == 2:
             return self._fail(SearchStatus.NO_PATH, n_exp, t0)
@@ -169,7 +170,7 @@ class HybridAStar:
 
     def _start_shot(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
-        coll: KernelArgs, targets: FloatArray, ends: list[StraightRun | None], first: int,
+        coll: KernelArgs, targets: FloatArray, ends: list[Run | None], first: int,
     ) -> tuple[int, tuple[SearchState, int, Shot] | None]:
         """The search's first step, the shots from the start, before any heuristic grid.
 
@@ -200,11 +201,12 @@ class HybridAStar:
 
     def _run(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
-        stop: float, targets: FloatArray,
-    ) -> tuple[int, SearchState | None]:
-        """The lattice search from ``s`` to ``g``: ``(kernel code, final state)``.
+        stop: float, targets: FloatArray, ends: list[Run | None],
+    ) -> tuple[int, SearchState | None, FloatArray, list[Run | None]]:
+        """The lattice search from ``s`` to ``g``: ``(code, final state, targets, runs)``.
 
-        Codes as in :mod:`planners.search._astar_kernel`, plus 4 = deadline passed.
+        The escape targets and their runs join after ``escape_after`` expansions. Codes as
+        in :mod:`planners.search._astar_kernel`, plus 4 = deadline passed.
         """
         cfg, lat, costs, cap = self.config, self.lattice, self._costs, self.config.max_expansions
         grid = self.heuristics.grid(g, world, footprint)
@@ -214,18 +216,23 @@ class HybridAStar:
         h0 = float(SK.cheap_heuristic(s[0], s[1], s[2], grid, res, heur[2], g,
                                       cfg.turning_radius))
         if math.isinf(h0):  # the grid heuristic proves the goal unreachable
-            return 2, None
+            return 2, None, targets, ends
         n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
         key0 = int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins))
         if not 0 <= key0 < n_keys:  # rear axle off the lattice (footprint without the axle)
-            return 2, None
+            return 2, None, targets, ends
         state = SearchState.start(s, h0, key0, n_keys,
                                   min(cap * lat.prims.shape[0] + 1, self._initial_nodes))
         params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
                            cfg.analytic_near, cap, cfg.check_step, cfg.shot_candidates,
                            cfg.shot_length_ratio])
         coll = kernel_args(world, footprint)
+        escaped = cfg.escape_targets < 1 or not cfg.allow_reverse
         while True:
+            if not escaped and state.cnt[2] >= cfg.escape_after:
+                escaped = True
+                more, runs = escape_targets(g, cfg, world, lat, coll)
+                targets, ends = np.ascontiguousarray(np.vstack([targets, more])), ends + runs
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
                                    costs, coll, heur, (inv_res, ny, bins), params, targets,
                                    self._chunk)
@@ -233,13 +240,13 @@ class HybridAStar:
                 state.grow()
                 continue
             if code != 0:
-                return code, state
+                return code, state, targets, ends
             if time.perf_counter() > stop:
-                return 4, state
+                return 4, state, targets, ends
 
     def _finish(
         self, state: SearchState, target: FloatArray,
-        end: StraightRun | None, coll: KernelArgs, t0: float, shot: Shot | None = None,
+        end: Run | None, coll: KernelArgs, t0: float, shot: Shot | None = None,
     ) -> HybridAStarResult:
         """The result of a search that ended with node ``cnt[3]``'s shot to ``target``.
 
@@ -260,10 +267,10 @@ class HybridAStar:
         expansions = int(state.cnt[2])
         parts.append(shot_poses[1:])
         dirs.append(shot_dirs[:-1])
-        if end is not None:  # the straight run from the approach pose into the goal
+        if end is not None:  # the run from the approach or escape pose into the goal
             parts.append(end[0][1:])
             dirs.append(end[1][:-1])
-            shot_len += float(np.hypot(*(end[0][-1, :2] - end[0][0, :2])))
+            shot_len += end[2]
         arrive = np.concatenate(dirs)  # arrive[k]: motion from pose k to k+1
         last = arrive[-1] if arrive.size else 1  # start == goal: a single pose
         directions = np.append(arrive, last).astype(np.int8)

@@ -18,7 +18,8 @@ from planners.search.config import HybridAStarConfig
 
 FloatArray = NDArray[np.float64]
 Shot = tuple[FloatArray, NDArray[np.int8], float]
-StraightRun = tuple[FloatArray, NDArray[np.int8]]  # (poses (n+1, 3), directions (n+1,))
+Run = tuple[FloatArray, NDArray[np.int8], float]  # a target's run into the goal: poses
+#: (n+1, 3) from the target to the goal, directions (n+1,), length [m]
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,14 +228,14 @@ def shot_path(
 
 def approach_targets(
     g: FloatArray, cfg: HybridAStarConfig, world: CollisionWorld, footprint: Footprint
-) -> tuple[FloatArray, list[StraightRun | None]]:
+) -> tuple[FloatArray, list[Run | None]]:
     """Shot targets (the goal, then approach poses) and each one's final straight run.
 
     With reversing allowed, an approach pose lies ``d`` behind the goal (driven in
     forward) or ``d`` ahead (backed in); it is kept only if the straight run is free.
     """
     targets = [g]
-    ends: list[StraightRun | None] = [None]
+    ends: list[Run | None] = [None]
     if not cfg.allow_reverse or not cfg.goal_approach:
         return np.ascontiguousarray(np.array(targets)), ends
     u = np.array([math.cos(g[2]), math.sin(g[2]), 0.0])
@@ -246,5 +247,7 @@ def approach_targets(
     for k in np.flatnonzero(free):  # run 2 j: from behind (driven forward), 2 j + 1: ahead
         side = 1 if k % 2 else -1
         targets.append(g + side * dists[k // 2] * u)
-        ends.append((runs[k, : count[k]], np.full(count[k], -side, dtype=np.int8)))
+        run = runs[k, : count[k]]
+        ends.append((run, np.full(count[k], -side, dtype=np.int8),
+                     float(np.hypot(*(run[-1, :2] - run[0, :2])))))
     return np.ascontiguousarray(np.array(targets)), ends

@@ -1,0 +1,79 @@
+"""Escape targets: open poses a few short moves from a goal in a tight pocket.
+
+Some goals sit in pockets the main lattice cannot leave: a pushing pose with the rear
+bumper at a wall and a box 1 cm beyond a full primitive ahead. Every primitive from such a
+goal collides, so the search can only end there by an analytic shot from a pose that
+happens to line up, which took 6 000 to over 40 000 expansions on the paper's m8 instances.
+A breadth-first search from the goal over shorter primitives (``escape_step``), both
+directions, finds poses from which most main primitives are free; the car drives from such a
+pose back along the short moves into the goal, so each is a shot target with that run as its
+end. They are offered only after ``escape_after`` expansions, so a query that ends sooner
+plans exactly as without them.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from planners.geometry.collision import CollisionWorld
+from planners.search import _escape_kernel as EK
+from planners.search.config import HybridAStarConfig
+from planners.search.support import FloatArray, KernelArgs, Lattice, Run
+
+#: closed-set cell of the escape search [m] and its heading bins: finer than the main
+#: lattice, whose 0.1 m cells are as large as the pockets it has to leave
+ESCAPE_XY_RESOLUTION = 0.03
+ESCAPE_YAW_BINS = 144
+#: nodes the escape search may create (each costs up to one swept check per primitive)
+ESCAPE_MAX_NODES = 600
+#: main primitives that must be free from a pose for it to count as open (of 2 n_steer)
+ESCAPE_MIN_FREE = 8
+
+
+@lru_cache(maxsize=8)
+def _short_lattice(cfg: HybridAStarConfig) -> Lattice:
+    return Lattice.build(cfg, step=cfg.escape_step)
+
+
+def escape_targets(
+    g: FloatArray, cfg: HybridAStarConfig, world: CollisionWorld, full: Lattice,
+    coll: KernelArgs,
+) -> tuple[FloatArray, list[Run]]:
+    """Up to ``cfg.escape_targets`` open poses near goal ``g`` and each one's run into it.
+
+    Returns ``(targets (K, 3), runs)``; empty when reversing is not allowed (a run drives
+    both ways) or no open pose is within reach.
+    """
+    if not cfg.allow_reverse or cfg.escape_targets < 1:
+        return np.zeros((0, 3)), []
+    short = _short_lattice(cfg)
+    keyp = (1.0 / ESCAPE_XY_RESOLUTION,
+            math.ceil(world.workspace.height / ESCAPE_XY_RESOLUTION) + 3, ESCAPE_YAW_BINS)
+    pose, parent, prim, found = EK.escape_search(
+        np.ascontiguousarray(g), short.prims, full.prims, coll, keyp, ESCAPE_MAX_NODES,
+        cfg.escape_targets, min(ESCAPE_MIN_FREE, full.prims.shape[0]))
+    runs = [_run_into_goal(int(i), pose, parent, prim, short) for i in found]
+    return np.ascontiguousarray(pose[found]), runs
+
+
+def _run_into_goal(i: int, pose: FloatArray, parent: np.ndarray, prim: np.ndarray,
+                   short: Lattice) -> Run:
+    """The car's motion from node ``i`` back along the search's moves into the goal.
+
+    The search moved from a parent to node ``i`` by short primitive ``p`` in direction
+    ``d``; the car drives that arc the other way (``-d``), from ``i`` to the parent.
+    """
+    parts, dirs = [pose[i][None, :]], []
+    while parent[i] >= 0:
+        p, up = int(prim[i]), int(parent[i])
+        arc = np.vstack([pose[up][None, :], short.world_samples(pose[up], p)])[::-1]
+        parts.append(arc[1:])
+        dirs.append(np.full(arc.shape[0] - 1, -short.directions[p], dtype=np.int8))
+        i = up
+    poses = np.vstack(parts)
+    d = np.concatenate(dirs) if dirs else np.ones(0, dtype=np.int8)
+    directions = np.append(d, d[-1] if d.size else 1).astype(np.int8)
+    return poses, directions, short.step * (len(parts) - 1)
