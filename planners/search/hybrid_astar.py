@@ -87,6 +87,8 @@ def warm_up() -> None:
             cfg = HybridAStarConfig(turning_radius=0.3, allow_reverse=reverse,
                                     max_expansions=20, analytic_near=near, analytic_every=7)
             HybridAStar(cfg, warm=False).plan(start, goal, world, fp)
+    search = HybridAStar(HybridAStarConfig(turning_radius=0.3), warm=False)
+    escape_targets(goal, search.config, world, search.lattice, kernel_args(world, fp))
     dubins.edges_free(start[None, :], goal[None, :], 0.3, 0.05, world, fp, np.array([[0]]))
     world.first_collision(start, fp)
     world.path_free(start, fp)
