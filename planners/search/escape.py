@@ -14,7 +14,8 @@ plans exactly as without them.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from collections.abc import Callable
+from functools import lru_cache, partial
 
 import numpy as np
 
@@ -32,6 +33,9 @@ ESCAPE_MAX_NODES = 600
 #: main primitives that must be free from a pose for it to count as open (of 2 n_steer)
 ESCAPE_MIN_FREE = 8
 
+#: a target's run into the goal, built only for the target a search ends at
+LazyRun = Callable[[], Run]
+
 
 @lru_cache(maxsize=8)
 def _short_lattice(cfg: HybridAStarConfig) -> Lattice:
@@ -41,11 +45,11 @@ def _short_lattice(cfg: HybridAStarConfig) -> Lattice:
 def escape_targets(
     g: FloatArray, cfg: HybridAStarConfig, world: CollisionWorld, full: Lattice,
     coll: KernelArgs,
-) -> tuple[FloatArray, list[Run]]:
+) -> tuple[FloatArray, list[LazyRun]]:
     """Up to ``cfg.escape_targets`` open poses near goal ``g`` and each one's run into it.
 
     Returns ``(targets (K, 3), runs)``; empty when reversing is not allowed (a run drives
-    both ways) or no open pose is within reach.
+    both ways) or no open pose is within reach. Each run is built when called.
     """
     if not cfg.allow_reverse or cfg.escape_targets < 1:
         return np.zeros((0, 3)), []
@@ -55,7 +59,8 @@ def escape_targets(
     pose, parent, prim, found = EK.escape_search(
         np.ascontiguousarray(g), short.prims, full.prims, coll, keyp, ESCAPE_MAX_NODES,
         cfg.escape_targets, min(ESCAPE_MIN_FREE, full.prims.shape[0]))
-    runs = [_run_into_goal(int(i), pose, parent, prim, short) for i in found]
+    runs: list[LazyRun] = [partial(_run_into_goal, int(i), pose, parent, prim, short)
+                           for i in found]
     return np.ascontiguousarray(pose[found]), runs
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 
@@ -24,7 +25,7 @@ from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 from planners.search import _astar_kernel as AK
 from planners.search import _search_kernels as SK
 from planners.search.config import HybridAStarConfig, SearchStatus
-from planners.search.escape import escape_targets
+from planners.search.escape import LazyRun, escape_targets
 from planners.search.support import (
     HeuristicCache,
     KernelArgs,
@@ -161,14 +162,14 @@ class HybridAStar:
             return self._finish(hit[0], targets[hit[1]], ends[hit[1]], coll, t0, hit[2])
         if kind == 2:
             targets, ends = approach_targets(g, self.config, world, footprint)
-        code, state, targets, ends = self._run(s, g, world, footprint, stop, targets, ends)
+        code, state, targets, runs = self._run(s, g, world, footprint, stop, targets, ends)
         n_exp = 0 if state is None else int(state.cnt[2])
         if code == 2:
             return self._fail(SearchStatus.NO_PATH, n_exp, t0)
         if code != 1 or state is None:
             return self._fail(SearchStatus.BUDGET_EXCEEDED, n_exp, t0)
         t = int(state.cnt[4])
-        return self._finish(state, targets[t], ends[t], coll, t0)
+        return self._finish(state, targets[t], runs[t], coll, t0)
 
     def _start_shot(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
@@ -203,8 +204,8 @@ class HybridAStar:
 
     def _run(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
-        stop: float, targets: FloatArray, ends: list[Run | None],
-    ) -> tuple[int, SearchState | None, FloatArray, list[Run | None]]:
+        stop: float, targets: FloatArray, runs: Sequence[Run | None],
+    ) -> tuple[int, SearchState | None, FloatArray, list[Run | LazyRun | None]]:
         """The lattice search from ``s`` to ``g``: ``(code, final state, targets, runs)``.
 
         The escape targets and their runs join after ``escape_after`` expansions. Codes as
@@ -218,23 +219,25 @@ class HybridAStar:
         h0 = float(SK.cheap_heuristic(s[0], s[1], s[2], grid, res, heur[2], g,
                                       cfg.turning_radius))
         if math.isinf(h0):  # the grid heuristic proves the goal unreachable
-            return 2, None, targets, ends
+            return 2, None, targets, list(runs)
         n_keys = (math.ceil(world.workspace.width * inv_res) + 3) * ny * bins
         key0 = int(SK.lattice_key(s[0], s[1], s[2], inv_res, ny, bins))
         if not 0 <= key0 < n_keys:  # rear axle off the lattice (footprint without the axle)
-            return 2, None, targets, ends
+            return 2, None, targets, list(runs)
         state = SearchState.start(s, h0, key0, n_keys,
                                   min(cap * lat.prims.shape[0] + 1, self._initial_nodes))
         params = np.array([cfg.turning_radius, float(cfg.allow_reverse), cfg.analytic_every,
                            cfg.analytic_near, cap, cfg.check_step, cfg.shot_candidates,
                            cfg.shot_length_ratio])
         coll = kernel_args(world, footprint)
+        ends: list[Run | LazyRun | None] = list(runs)
         escaped = cfg.escape_targets < 1 or not cfg.allow_reverse
         while True:
             if not escaped and state.cnt[2] >= cfg.escape_after:
                 escaped = True
-                more, runs = escape_targets(g, cfg, world, lat, coll)
-                targets, ends = np.ascontiguousarray(np.vstack([targets, more])), ends + runs
+                more, lazy = escape_targets(g, cfg, world, lat, coll)
+                targets = np.ascontiguousarray(np.vstack([targets, more]))
+                ends.extend(lazy)
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
                                    costs, coll, heur, (inv_res, ny, bins), params, targets,
                                    self._chunk)
@@ -248,7 +251,7 @@ class HybridAStar:
 
     def _finish(
         self, state: SearchState, target: FloatArray,
-        end: Run | None, coll: KernelArgs, t0: float, shot: Shot | None = None,
+        end: Run | LazyRun | None, coll: KernelArgs, t0: float, shot: Shot | None = None,
     ) -> HybridAStarResult:
         """The result of a search that ended with node ``cnt[3]``'s shot to ``target``.
 
@@ -269,6 +272,8 @@ class HybridAStar:
         expansions = int(state.cnt[2])
         parts.append(shot_poses[1:])
         dirs.append(shot_dirs[:-1])
+        if callable(end):
+            end = end()
         if end is not None:  # the run from the approach or escape pose into the goal
             parts.append(end[0][1:])
             dirs.append(end[1][:-1])

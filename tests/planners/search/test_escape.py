@@ -32,7 +32,8 @@ def test_the_goal_is_a_pocket_and_every_escape_target_is_open() -> None:
     targets, runs = escape_targets(GOAL, search.config, WORLD, search.lattice,
                                    kernel_args(WORLD, FP))
     assert len(runs) == targets.shape[0] == search.config.escape_targets
-    for target, (poses, directions, length) in zip(targets, runs, strict=True):
+    for target, run in zip(targets, runs, strict=True):
+        poses, directions, length = run()
         assert _free_prims(search, target) >= ESCAPE_MIN_FREE
         np.testing.assert_allclose(poses[0], target)
         np.testing.assert_allclose(poses[-1], GOAL)
