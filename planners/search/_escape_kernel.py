@@ -21,7 +21,7 @@ def _end(pose: np.ndarray, prim: np.ndarray) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _n_free(x: float, y: float, th: float, prims: np.ndarray, enough: int,
+def n_free(x: float, y: float, th: float, prims: np.ndarray, enough: int,
             coll: tuple) -> int:
     """How many of ``prims`` are free from ``(x, y, th)``, counting up to ``enough``."""
     rects, radii, obs, skip, bounds = coll
@@ -71,7 +71,7 @@ def escape_search(goal: np.ndarray, short: np.ndarray, full: np.ndarray, coll: t
                     continue
                 pose[n, 0], pose[n, 1], pose[n, 2] = ex, ey, eth
                 parent[n], prim[n], keys[n] = head, p, k
-                if _n_free(ex, ey, eth, full, min_free, coll) >= min_free:
+                if n_free(ex, ey, eth, full, min_free, coll) >= min_free:
                     is_open[n], found[nf] = True, n
                     nf += 1
                 n += 1

@@ -42,7 +42,8 @@ class HybridAStarConfig:
             targets when the goal sits in a pocket (:mod:`planners.search.escape`); 0 turns
             them off. Reversing only.
         escape_after: Expansions before the escape targets are added: a query that ends
-            sooner plans as without them, one stuck in a pocket is spared its cap.
+            sooner plans as without them, one stuck in a pocket is spared its cap. A goal
+            that no primitive leaves (``escape.in_pocket``) gets them at once.
         escape_step: Arc length [m] of the escape search's primitives (shorter than
             ``step``, to fit pockets that a full primitive overshoots).
         max_expansions: Expansion budget; exceeding it gives BUDGET_EXCEEDED.

@@ -7,8 +7,9 @@ happens to line up, which took 6 000 to over 40 000 expansions on the paper's m8
 A breadth-first search from the goal over shorter primitives (``escape_step``), both
 directions, finds poses from which most main primitives are free; the car drives from such a
 pose back along the short moves into the goal, so each is a shot target with that run as its
-end. They are offered only after ``escape_after`` expansions, so a query that ends sooner
-plans exactly as without them.
+end. They are offered at once for a goal that no main primitive leaves, else only after
+``escape_after`` expansions, so a query from an open goal that ends sooner plans exactly as
+without them.
 """
 
 from __future__ import annotations
@@ -62,6 +63,15 @@ def escape_targets(
     runs: list[LazyRun] = [partial(_run_into_goal, int(i), pose, parent, prim, short)
                            for i in found]
     return np.ascontiguousarray(pose[found]), runs
+
+
+def in_pocket(g: FloatArray, full: Lattice, coll: KernelArgs) -> bool:
+    """Whether no main primitive is free from goal ``g``.
+
+    Such a goal gets its escape targets from the start: the search cannot leave it by
+    expanding, and ``escape_after`` expansions would be spent in vain.
+    """
+    return bool(EK.n_free(g[0], g[1], g[2], full.prims, 1, coll) == 0)
 
 
 def _run_into_goal(i: int, pose: FloatArray, parent: np.ndarray, prim: np.ndarray,

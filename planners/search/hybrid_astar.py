@@ -25,7 +25,7 @@ from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 from planners.search import _astar_kernel as AK
 from planners.search import _search_kernels as SK
 from planners.search.config import HybridAStarConfig, SearchStatus
-from planners.search.escape import LazyRun, escape_targets
+from planners.search.escape import LazyRun, escape_targets, in_pocket
 from planners.search.support import (
     HeuristicCache,
     KernelArgs,
@@ -232,8 +232,9 @@ class HybridAStar:
         coll = kernel_args(world, footprint)
         ends: list[Run | LazyRun | None] = list(runs)
         escaped = cfg.escape_targets < 1 or not cfg.allow_reverse
+        after = 0 if not escaped and in_pocket(g, lat, coll) else cfg.escape_after
         while True:
-            if not escaped and state.cnt[2] >= cfg.escape_after:
+            if not escaped and state.cnt[2] >= after:
                 escaped = True
                 more, lazy = escape_targets(g, cfg, world, lat, coll)
                 targets = np.ascontiguousarray(np.vstack([targets, more]))

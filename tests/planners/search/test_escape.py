@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.search.escape import ESCAPE_MIN_FREE, escape_targets
+from planners.search.escape import ESCAPE_MIN_FREE, escape_targets, in_pocket
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 from planners.search.support import kernel_args
 from relopush_gym.specs import Workspace
@@ -42,6 +42,14 @@ def test_the_goal_is_a_pocket_and_every_escape_target_is_open() -> None:
         chord = np.hypot(*np.diff(poses[:, :2], axis=0).T)
         assert chord.max() <= search.config.check_step + 1e-9
         assert length == np.float64(length) and abs(length - chord.sum()) < 1e-3
+
+
+def test_only_a_goal_that_no_primitive_leaves_is_a_pocket() -> None:
+    search = HybridAStar(HybridAStarConfig())
+    coll = kernel_args(WORLD, FP)
+    assert in_pocket(GOAL, search.lattice, coll)
+    assert not in_pocket(START, search.lattice, coll)
+    assert not in_pocket(GOAL + np.array([0.0, 0.25, 0.0]), search.lattice, coll)
 
 
 def test_escape_targets_end_the_search_that_the_pocket_caps() -> None:
