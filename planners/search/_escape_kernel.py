@@ -23,17 +23,28 @@ def _end(pose: np.ndarray, prim: np.ndarray) -> tuple[float, float, float]:
 @njit(cache=True)
 def n_free(x: float, y: float, th: float, prims: np.ndarray, enough: int,
             coll: tuple) -> int:
-    """How many of ``prims`` are free from ``(x, y, th)``, counting up to ``enough``."""
+    """How many of ``prims`` are free from ``(x, y, th)``, counting up to ``enough``.
+
+    Stops as soon as the count is decided: ``enough`` free, or too few left to get there.
+    """
     rects, radii, obs, skip, bounds = coll
     c, s = math.cos(th), math.sin(th)
     g0 = prim_start_gap(x, y, th, rects, radii, obs, skip, bounds)
     origin, n = np.zeros(3), 0
     for p in range(prims.shape[0]):
+        if n >= enough or n + prims.shape[0] - p < enough:
+            break
         if prim_free(x, y, th, c, s, g0, origin, prims[p], rects, radii, obs, skip, bounds):
             n += 1
-            if n >= enough:
-                break
     return n
+
+
+@njit(cache=True)
+def _seen(keys: np.ndarray, n: int, k: int) -> bool:
+    for i in range(n):
+        if keys[i] == k:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -65,7 +76,7 @@ def escape_search(goal: np.ndarray, short: np.ndarray, full: np.ndarray, coll: t
                     break
                 ex, ey, eth = _end(pose[head], short[p])
                 k = lattice_key(ex, ey, eth, inv_res, ny, bins)
-                if np.any(keys[:n] == k) or not prim_free(px, py, th, c, s, g0, origin,
+                if _seen(keys, n, k) or not prim_free(px, py, th, c, s, g0, origin,
                                                           short[p], rects, radii, obs, skip,
                                                           bounds):
                     continue
