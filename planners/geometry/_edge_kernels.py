@@ -22,21 +22,22 @@ def is_long_cs(x0: float, y0: float, c0: float, s0: float, th0: float, x1: float
                c1: float, s1: float, th1: float, rho: float) -> bool:
     """:func:`is_long` with the headings' cosines and sines given (``c0 = cos th0`` etc.).
 
-    The angles to the chord come from dot products instead of atan2, mod and four trig
-    calls (about 5x cheaper; the prerelocation search tests millions of candidates). The two
-    computations differ by < 1e-6 (the square root near 0 amplifies round-off), so within
-    1e-5 of the threshold the exact :func:`is_long` decides: the answer is always its answer.
+    Shkel/Lim: Long iff ``|sin a| + |sin b| + sqrt(4 - (cos a + cos b)^2) < d / rho``, with
+    ``a``, ``b`` the headings' angles to the chord of length ``d``. Multiplied through by
+    ``d``, the angles' sines and cosines are dot products with the unnormalised chord, so
+    the test needs one square root and no atan2, mod, trig or division (the prerelocation
+    search tests millions of candidates, 97 % of them Short). Within ``1e-5 (d^2 + 1)`` of
+    the threshold (rounding moves the scaled margin by far less) the exact :func:`is_long`
+    decides: the answer is always its answer.
     """
     dx, dy = x1 - x0, y1 - y0
-    dist = math.sqrt(dx * dx + dy * dy)
-    if dist == 0.0:
+    d2 = dx * dx + dy * dy
+    if d2 == 0.0:
         return is_long(x0, y0, th0, x1, y1, th1, rho)
-    ux, uy = dx / dist, dy / dist
-    ca, sa = c0 * ux + s0 * uy, s0 * ux - c0 * uy
-    cb, sb = c1 * ux + s1 * uy, s1 * ux - c1 * uy
-    c = ca + cb
-    margin = abs(sa) + abs(sb) + math.sqrt(max(4.0 - c * c, 0.0)) - dist / rho
-    if abs(margin) < 1e-5:
+    sa, sb = s0 * dx - c0 * dy, s1 * dx - c1 * dy
+    c = c0 * dx + s0 * dy + c1 * dx + s1 * dy
+    margin = abs(sa) + abs(sb) + math.sqrt(max(4.0 * d2 - c * c, 0.0)) - d2 / rho
+    if abs(margin) < 1e-5 * (d2 + 1.0):
         return is_long(x0, y0, th0, x1, y1, th1, rho)
     return margin < 0.0
 
