@@ -250,6 +250,26 @@ class HybridAStar:
             if time.perf_counter() > stop:
                 return 4, state, targets, ends
 
+    def _chain_samples(self, state: SearchState, chain: list[int]) -> tuple[FloatArray,
+                                                                            np.ndarray]:
+        """World samples ``(K, 3)`` of the chain's primitives and each one's direction.
+
+        :meth:`Lattice.world_samples` for all of them at once, with the same arithmetic
+        (``math`` trig per parent), so the poses are the same to the bit.
+        """
+        idx = np.array(chain)
+        prim = state.nodes[3][idx]
+        start = state.nodes[0][state.nodes[2][idx]]
+        c = np.array([math.cos(t) for t in start[:, 2]])[:, None]
+        s = np.array([math.sin(t) for t in start[:, 2]])[:, None]
+        local = self.lattice.prims[prim]
+        out = np.empty(local.shape)
+        out[..., 0] = start[:, 0, None] + c * local[..., 0] - s * local[..., 1]
+        out[..., 1] = start[:, 1, None] + s * local[..., 0] + c * local[..., 1]
+        out[..., 2] = start[:, 2, None] + local[..., 2]
+        d = np.repeat(self.lattice.directions[prim], local.shape[1]).astype(np.int8)
+        return out.reshape(-1, 3), d
+
     def _finish(
         self, state: SearchState, target: FloatArray,
         end: Run | LazyRun | None, coll: KernelArgs, t0: float, shot: Shot | None = None,
@@ -259,14 +279,12 @@ class HybridAStar:
         ``shot``: that shot's :func:`shot_path`, where the caller has it already.
         """
         poses = state.nodes[0]
-        prims = state.nodes[3]
         chain = state.chain(int(state.cnt[3]))
         parts, dirs = [poses[0][None, :]], []
-        for i in chain:
-            parent = int(state.nodes[2][i])
-            parts.append(self.lattice.world_samples(poses[parent], int(prims[i])))
-            d = self.lattice.directions[int(prims[i])]
-            dirs.append(np.full(parts[-1].shape[0], d, dtype=np.int8))
+        if chain:
+            samples, prim_dirs = self._chain_samples(state, chain)
+            parts.append(samples)
+            dirs.append(prim_dirs)
         length = self.lattice.step * len(chain)
         shot_poses, shot_dirs, shot_len = shot or shot_path(poses[int(state.cnt[3])], target,
                                                             self.config, coll)
