@@ -82,7 +82,9 @@ class Segment:
     @property
     def length(self) -> float:
         """Driven length [m]: the sum of the chord lengths between consecutive poses."""
-        return float(np.linalg.norm(np.diff(self.path[:, :2], axis=0), axis=1).sum())
+        d = self.path[1:, :2] - self.path[:-1, :2]
+        # np.linalg.norm(d, axis=1) is this sum of squares and root, without its overhead
+        return float(np.sqrt(np.add.reduce(d * d, axis=1)).sum())
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,8 +147,9 @@ def compute_metrics(
     segments: tuple[Segment, ...], planning_time_s: float
 ) -> PlanMetrics:
     """Metrics of a segment list: every driven metre counts, including approaches."""
-    total = sum(s.length for s in segments)
-    push = sum(s.length for s in segments if s.pushing)
+    lengths = [s.length for s in segments]  # each once (the push sum reuses them)
+    total = sum(lengths)
+    push = sum(ln for ln, s in zip(lengths, segments, strict=True) if s.pushing)
     n_pre = sum(1 for s in segments if s.kind is SegmentKind.PRERELOCATE)
     n_blk = sum(1 for s in segments if s.kind is SegmentKind.CLEAR_BLOCKER)
     return PlanMetrics(True, planning_time_s, float(total), float(push), n_pre, n_blk)

@@ -45,6 +45,7 @@ class Footprint:
     """A union of rectangles ``(x_min, x_max, y_min, y_max)`` [m] in the rear-axle frame."""
 
     rects: tuple[Rect, ...]
+    _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not self.rects:
@@ -54,6 +55,11 @@ class Footprint:
                 raise ValueError(f"Footprint rectangle must be 4 finite numbers, got {r!r}")
             if r[1] <= r[0] or r[3] <= r[2]:
                 raise ValueError(f"Footprint rectangle has no area: {r!r}")
+        object.__setattr__(self, "_hash", hash(self.rects))
+
+    def __hash__(self) -> int:
+        """The rectangles' hash, computed once (worlds look kernel arrays up by footprint)."""
+        return self._hash
 
     @classmethod
     def car(cls, car: CarSpec, margin: float = 0.0) -> Footprint:
@@ -102,6 +108,16 @@ def _footprint_args(footprint: Footprint, half: float) -> tuple[FloatArray, Floa
     return hit
 
 
+def _packed_obstacles(obs: FloatArray, half: float) -> FloatArray:
+    """The kernels' ``(M, 5)`` obstacle rows ``(x, y, cos yaw, sin yaw, half side)``."""
+    packed = np.empty((len(obs), 5))
+    packed[:, :2] = obs[:, :2]
+    packed[:, 2] = np.cos(obs[:, 2])
+    packed[:, 3] = np.sin(obs[:, 2])
+    packed[:, 4] = half
+    return packed
+
+
 @dataclass(frozen=True, eq=False)
 class CollisionWorld:
     """Walls plus box obstacles, queried with a :class:`Footprint`.
@@ -133,7 +149,8 @@ class CollisionWorld:
 
     def __post_init__(self) -> None:
         obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
-        if not np.all(np.isfinite(obs)):
+        # a finite sum proves every entry finite (the elementwise test only when it is not)
+        if not math.isfinite(np.add.reduce(obs, None)) and not np.isfinite(obs).all():
             raise ValueError("CollisionWorld.obstacles contains NaN or inf")
         for name in ("box_size", "wall_margin", "obstacle_margin", "sweep_tolerance"):
             v = getattr(self, name)
@@ -143,10 +160,8 @@ class CollisionWorld:
             raise ValueError("CollisionWorld.box_size must be > 0")
         obs.setflags(write=False)
         object.__setattr__(self, "obstacles", obs)
-        half = self.box_size / 2.0 + self.obstacle_margin
-        packed = np.column_stack([obs[:, :2], np.cos(obs[:, 2]), np.sin(obs[:, 2]),
-                                  np.full(len(obs), half)])
-        object.__setattr__(self, "_obs", np.ascontiguousarray(packed))
+        object.__setattr__(self, "_obs", _packed_obstacles(
+            obs, self.box_size / 2.0 + self.obstacle_margin))
         m, ws = self.wall_margin, self.workspace
         object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m,
                                                       self.sweep_tolerance]))
@@ -200,10 +215,11 @@ class CollisionWorld:
         """
         if ignore is None:
             return self._none_skipped
-        key = tuple(ignore) if isinstance(ignore, list) and len(ignore) <= 4 else None
-        hit = self._masks.get(key) if key is not None else None
-        if hit is not None:
-            return hit
+        key = tuple(ignore) if type(ignore) is list and len(ignore) <= 4 else None
+        if key is not None:
+            hit = self._masks.get(key)
+            if hit is not None:
+                return hit
         skip = np.zeros(self.n_obstacles, dtype=np.bool_)
         idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
         idx = idx[idx >= 0]
@@ -253,6 +269,21 @@ class CollisionWorld:
         by :meth:`first_collision`), and nothing between samples.
         """
         p = check_poses(poses)
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        if self.sweep_tolerance > 0.0:
+            return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))
+        return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))
+
+    def trusted_path_free(
+        self, poses: FloatArray, footprint: Footprint, ignore: list[int] | None = None
+    ) -> bool:
+        """:meth:`path_free` without the input checks, for the planner's own paths.
+
+        ``poses`` must be a finite float64 ``(N, 3)`` array the planner built (samples of
+        its own curves and searches), so :func:`check_poses` (a reduction and two copies
+        per call, thousands of calls per plan) proves nothing there; the answer is the same.
+        """
+        p = np.ascontiguousarray(poses)
         rects, radii, obs, bounds = self.kernel_args(footprint)
         if self.sweep_tolerance > 0.0:
             return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))

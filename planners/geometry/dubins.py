@@ -176,6 +176,23 @@ def edges_free(
     return free, length
 
 
+def edges_free_trusted(
+    q0s: FloatArray, q1s: FloatArray, rho: float, step: float, world: CollisionWorld,
+    footprint: Footprint, ignore: NDArray[np.int64],
+) -> tuple[NDArray[np.bool_], FloatArray]:
+    """:func:`edges_free` without the input checks, for the planner's own batches.
+
+    The planner builds ``q0s``, ``q1s`` (finite float64 ``(E, 3)``) and ``ignore`` (int64
+    ``(E, k)``, indices of ``world``) itself and passes its config's validated ``rho`` and
+    ``step``; the checks (three reductions a call) prove nothing there. Same answer.
+    """
+    rects, radii, obs, bounds = world.kernel_args(footprint)
+    free, length = EK.edges_free_kernel(
+        np.ascontiguousarray(q0s), np.ascontiguousarray(q1s), float(rho), float(step), rects,
+        radii, obs, bounds, np.ascontiguousarray(ignore))
+    return free, length
+
+
 def first_free(
     starts: ArrayLike, counts: ArrayLike, cand_q0: ArrayLike, q1s: ArrayLike, rho: float,
     step: float, world: CollisionWorld, footprint: Footprint, ignore: ArrayLike,
@@ -197,6 +214,27 @@ def first_free(
         q0, q1, _check_rho(rho), _check_step(step), need_long, rects, radii, obs, bounds,
         np.ascontiguousarray(ign))
     return best, length
+
+
+def first_free_trusted(
+    starts: NDArray[np.int64], counts: NDArray[np.int64], cand_q0: FloatArray,
+    q1s: FloatArray, rho: float, step: float, world: CollisionWorld, footprint: Footprint,
+    ignore: NDArray[np.int64], need_long: bool = False,
+) -> tuple[NDArray[np.int64], FloatArray]:
+    """:func:`first_free` without the input checks (as :func:`edges_free_trusted`)."""
+    rects, radii, obs, bounds = world.kernel_args(footprint)
+    best, length = EK.first_free_kernel(
+        np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(counts, dtype=np.int64),
+        np.ascontiguousarray(cand_q0), np.ascontiguousarray(q1s), float(rho), float(step),
+        need_long, rects, radii, obs, bounds, np.ascontiguousarray(ignore))
+    return best, length
+
+
+def is_long_path_trusted(q0: FloatArray, q1: FloatArray, rho: float) -> NDArray[np.bool_]:
+    """:func:`is_long_path` without the input checks (as :func:`edges_free_trusted`)."""
+    out: NDArray[np.bool_] = K.long_path_batch(np.ascontiguousarray(q0),
+                                               np.ascontiguousarray(q1), float(rho))
+    return out
 
 
 def is_long_path(q0: ArrayLike, q1: ArrayLike, rho: float) -> NDArray[np.bool_]:

@@ -9,6 +9,7 @@ out. Exceeding the deadline raises :class:`BudgetExceeded`.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -26,7 +27,7 @@ from planners.search.hybrid_astar import (
     HybridAStarResult,
     SearchStatus,
 )
-from relopush_gym.geometry import to_local, wrap_to_pi
+from relopush_gym.geometry import to_local
 from relopush_gym.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -69,19 +70,24 @@ Option = Callable[[EpisodeState], None]
 
 
 def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:
-    """Whether two poses agree in position [m] and yaw [rad] within ``tol``."""
-    return bool(np.hypot(a[0] - b[0], a[1] - b[1]) <= tol
-                and abs(float(wrap_to_pi(a[2] - b[2]))) <= tol)
+    """Whether two poses agree in position [m] and yaw [rad] within ``tol``.
+
+    The yaw wrap in scalar math (the values of ``wrap_to_pi``, without its arrays).
+    """
+    yaw = (float(a[2]) - float(b[2]) + math.pi) % (2.0 * math.pi) - math.pi
+    return bool(np.hypot(a[0] - b[0], a[1] - b[1]) <= tol) and abs(yaw) <= tol
 
 
 def motion_directions(path: FloatArray) -> NDArray[np.int8]:
     """Per-step driving direction (+1/-1) of ``path`` from its geometry; last entry repeated."""
+    out = np.ones(len(path), dtype=np.int8)
     if len(path) < 2:
-        return np.ones(len(path), dtype=np.int8)
-    d = np.diff(path[:, :2], axis=0)
+        return out
+    d = path[1:, :2] - path[:-1, :2]
     along = d[:, 0] * np.cos(path[:-1, 2]) + d[:, 1] * np.sin(path[:-1, 2])
-    step = np.where(along < 0.0, -1, 1).astype(np.int8)
-    return np.append(step, step[-1]).astype(np.int8)
+    out[:-1][along < 0.0] = -1
+    out[-1] = out[-2]
+    return out
 
 
 def collision_world(scenario: Scenario, config: PlannerConfig,
@@ -163,8 +169,9 @@ class Mover:
         """Reverse along the last forward motion by ``config.retreat`` (poses from the robot)."""
         assert state.tail is not None
         back = state.tail[::-1]
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(back[:, :2], axis=0).T))])
-        n = int(np.searchsorted(arc, self.config.retreat - 1e-12)) + 1
+        d = back[1:, :2] - back[:-1, :2]
+        arc = np.cumsum(np.hypot(d[:, 0], d[:, 1]))  # arc length at poses 1, 2, ...
+        n = int(np.searchsorted(arc, self.config.retreat - 1e-12)) + 2
         return back[: min(n, len(back))].copy()
 
     def plan_reach(self, start: FloatArray, goal: FloatArray, boxes: FloatArray,
@@ -194,7 +201,7 @@ class Mover:
         released = self._released(state, world)
         if state.tail is not None:
             back = self._retreat(state)
-            if len(back) > 1 and not world.path_free(back[1:], self.car_fp, ignore=released):
+            if len(back) > 1 and not world.trusted_path_free(back[1:], self.car_fp, released):
                 raise MotionFailed(FailureReason.APPROACH_FAILED, "retreat blocked")
             parts.append(back)
             start = back[-1]
@@ -202,7 +209,7 @@ class Mover:
         push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
         # checked first: it is cheap, and a blocked push-in makes the search pointless
         # driving straight at the target face cannot hit the target (it may be inflated)
-        if not world.path_free(push_in, self.car_fp, ignore=[box]):
+        if not world.trusted_path_free(push_in, self.car_fp, [box]):
             raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
         res = self.plan_reach(start, pre, state.boxes)
         if res.status is not SearchStatus.FOUND:
@@ -211,7 +218,7 @@ class Mover:
         reach = np.asarray(res.path, dtype=np.float64).copy()
         reach[0], reach[-1] = start, pre
         # the stored poses are what an executor follows: check their own motion as well
-        if not world.path_free(reach, self.car_fp):
+        if not world.trusted_path_free(reach, self.car_fp):
             raise MotionFailed(FailureReason.APPROACH_FAILED, "reaching path collides")
         parts += [reach, push_in]
         path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
@@ -226,7 +233,7 @@ class Mover:
             raise MotionFailed(FailureReason.NO_SOLUTION, "push does not start at the robot")
         path = path.copy()
         path[0] = state.robot
-        if not self.world(state.boxes).path_free(path, self.push_fp, ignore=[box]):
+        if not self.world(state.boxes).trusted_path_free(path, self.push_fp, [box]):
             raise MotionFailed(FailureReason.NO_PUSH_EDGE, f"push of box {box} collides")
         box_path = box_ahead(path, self.offset)
         self._append(state, Segment(kind, self.scenario.boxes[box].name, path,

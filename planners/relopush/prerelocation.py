@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.geometry.dubins import edges_free, first_free, is_long_path
+from planners.geometry.dubins import edges_free_trusted, first_free_trusted, is_long_path_trusted
 from planners.relopush import _prereloc_kernel as PK
 from planners.relopush.push_graph import EdgeBatch, EdgeMotion, PreRelocation, PushGraph
 
@@ -58,6 +58,7 @@ class PreRelocator:
     box_size: float
     extended: bool = False
     _all: tuple[Candidates, IntArray, IntArray] | None = None
+    _geo: FloatArray | None = None
 
     def box_candidates(self, graph: PushGraph, r: int) -> list[Candidates]:
         """Nearest-first candidates for pushes leaving each side of ``remaining[r]``.
@@ -80,10 +81,13 @@ class PreRelocator:
                            q0[at[k]:at[k + 1]]) for k in range(4)]
 
     def _geometry(self) -> FloatArray:
-        """The kernels' ``geo`` array (offset, standoff, steps, box size, walls)."""
-        cfg, ws = self.config, self.world.workspace
-        return np.array([self.offset, cfg.standoff, cfg.sample_step, cfg.prereloc_step,
-                         self.box_size, cfg.wall_margin, ws.width, ws.height])
+        """The kernels' ``geo`` array (offset, standoff, steps, box size, walls), made once."""
+        if self._geo is None:
+            cfg, ws = self.config, self.world.workspace
+            self._geo = np.array([self.offset, cfg.standoff, cfg.sample_step,
+                                  cfg.prereloc_step, self.box_size, cfg.wall_margin, ws.width,
+                                  ws.height])
+        return self._geo
 
     def _table(self, graph: PushGraph) -> tuple[Candidates, IntArray, IntArray]:
         """Every box vertex's candidates concatenated, with per-vertex start and count.
@@ -106,22 +110,23 @@ class PreRelocator:
                  ) -> dict[int, EdgeMotion]:
         """Repair the ``invalid`` edges of ``batch`` where a prerelocation makes them free."""
         edges = np.asarray(invalid, dtype=np.int64)
+        cfg = self.config
         if not self.extended and len(edges):
-            edges = edges[~is_long_path(batch.q0[edges], batch.q1[edges], self.config.r_push)]
+            edges = edges[~is_long_path_trusted(batch.q0[edges], batch.q1[edges], cfg.r_push)]
         if len(edges):  # no candidate can help when the arrival pose itself is blocked
             q1 = batch.q1[edges]
-            end_free, _ = edges_free(q1, q1, self.config.r_push, self.config.sample_step,
-                                     self.world, self.push_fp, batch.ignore[edges])
+            end_free, _ = edges_free_trusted(q1, q1, cfg.r_push, cfg.sample_step, self.world,
+                                             self.push_fp, batch.ignore[edges])
             edges = edges[end_free]
         if len(edges) == 0:
             return {}
         table, start, count = self._table(graph)
         v = batch.src[edges]
-        tries = self.config.max_prereloc_tries
+        tries = cfg.max_prereloc_tries
         n = count[v] if tries == 0 else np.minimum(count[v], tries)
-        best, length = first_free(start[v], n, table.q0, batch.q1[edges], self.config.r_push,
-                                  self.config.sample_step, self.world, self.push_fp,
-                                  batch.ignore[edges], need_long=not self.extended)
+        best, length = first_free_trusted(start[v], n, table.q0, batch.q1[edges], cfg.r_push,
+                                          cfg.sample_step, self.world, self.push_fp,
+                                          batch.ignore[edges], need_long=not self.extended)
         # insertion order as the former rank-window search: window of the rank, then edge
         hit = np.flatnonzero(best >= 0)
         window = np.searchsorted(_WINDOW_STARTS, best[hit] - start[v][hit], side="right")

@@ -21,7 +21,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.geometry.dubins import edges_free
+from planners.geometry.dubins import edges_free, edges_free_trusted
 from planners.relopush.push_poses import axle_behind, vertex_poses
 
 FloatArray = NDArray[np.float64]
@@ -221,13 +221,27 @@ def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArra
     """Vertices, owners and goal flags of a round (box sides first, then goal sides).
 
     ``goal_sides`` are the ``(4 N, 3)`` arrival vertices of every box's goal (already fitted
-    inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`).
+    inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`). The owners and
+    flags are shared read-only arrays (one per set of remaining boxes).
     """
-    rows = (4 * remaining[:, None] + np.arange(4)[None]).ravel()
-    verts = np.vstack([vertex_poses(boxes[remaining]), goal_sides[rows]])
-    owner = np.tile(np.repeat(remaining, 4), 2)
-    is_goal = np.repeat([False, True], 4 * len(remaining))
-    return verts, owner.astype(np.int64), is_goal
+    rows, owner, is_goal = _round_layout(tuple(int(b) for b in remaining))
+    verts = np.concatenate([vertex_poses(boxes[remaining]), goal_sides[rows]])
+    return verts, owner, is_goal
+
+
+@lru_cache(maxsize=256)
+def _round_layout(remaining: tuple[int, ...]) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
+    """``(goal side rows, owner, is_goal)`` of a round over ``remaining`` (read-only).
+
+    Rounds of a plan, and of other plans, revisit the same few sets of remaining boxes.
+    """
+    rem = np.array(remaining, dtype=np.int64)
+    rows = (4 * rem[:, None] + np.arange(4)[None]).ravel()
+    owner = np.tile(np.repeat(rem, 4), 2).astype(np.int64)
+    is_goal = np.repeat([False, True], 4 * len(rem))
+    for a in (rows, owner, is_goal):
+        a.setflags(write=False)
+    return rows, owner, is_goal
 
 
 def edge_batch(graph: PushGraph) -> EdgeBatch:
@@ -235,14 +249,15 @@ def edge_batch(graph: PushGraph) -> EdgeBatch:
 
     Box -> goal edges are needed for every remaining goal, not only the box's own: a path
     ``Y -> X -> goal(Y)`` ends with an edge from a vertex of X. Goals already filled get no
-    vertices (the original added them and checked edges into them: wasted work).
+    vertices (the original added them and checked edges into them: wasted work). Contact
+    poses are computed once per vertex, then gathered per edge (the same values).
     """
     src, dst = _edge_pairs(graph.m)
-    tgt = np.where(graph.is_goal[dst], -1, graph.owner[dst])
-    ignore = np.column_stack([graph.owner[src], tgt]).astype(np.int64)
-    q0 = axle_behind(graph.vertices[src], graph.offset)
-    q1 = axle_behind(graph.vertices[dst], graph.offset)
-    return EdgeBatch(src, dst, q0, q1, ignore)
+    ignore = np.empty((len(src), 2), dtype=np.int64)
+    ignore[:, 0] = graph.owner[src]
+    ignore[:, 1] = np.where(graph.is_goal[dst], -1, graph.owner[dst])
+    contact = axle_behind(graph.vertices, graph.offset)
+    return EdgeBatch(src, dst, contact[src], contact[dst], ignore)
 
 
 def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: CollisionWorld,
@@ -270,6 +285,22 @@ def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: 
             out[int(e)] = EdgeMotion(batch.q0[e], batch.q1[e], float(ln) + penalty,
                                      blockers=(int(k),))
     return out
+
+
+def _add_free(graph: PushGraph, batch: EdgeBatch, free: NDArray[np.bool_],
+              length: FloatArray) -> None:
+    """Add the free edges of ``batch`` to a graph that has no edges yet.
+
+    The batch's ``(src, dst)`` pairs are distinct, so this is :meth:`PushGraph.add` for
+    each free edge of finite length, without the per-edge weight lookups.
+    """
+    ok = np.flatnonzero(free & (length < np.inf))
+    src, dst = batch.src[ok], batch.dst[ok]
+    graph.weight[src, dst] = length[ok]
+    q0, q1 = batch.q0[ok], batch.q1[ok]
+    for k, (u, v, ln) in enumerate(zip(src.tolist(), dst.tolist(), length[ok].tolist(),
+                                       strict=True)):
+        graph.motions[(u, v)] = EdgeMotion(q0[k], q1[k], ln)
 
 
 def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
@@ -300,11 +331,9 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
         graph.approachable = ~is_goal & world.poses_free(
             axle_behind(verts, offset + approach[1]), approach[0])
     batch = edge_batch(graph)
-    free, length = edges_free(batch.q0, batch.q1, r_push, step, world, footprint, batch.ignore)
-    ok = np.flatnonzero(free)
-    for e, u, v, ln in zip(ok.tolist(), batch.src[ok].tolist(), batch.dst[ok].tolist(),
-                           length[ok].tolist(), strict=True):
-        graph.add(u, v, EdgeMotion(batch.q0[e], batch.q1[e], ln))
+    free, length = edges_free_trusted(batch.q0, batch.q1, r_push, step, world, footprint,
+                                      batch.ignore)
+    _add_free(graph, batch, free, length)
     if repair is not None:
         for k, motion in repair(graph, batch, np.flatnonzero(~free)).items():
             graph.add(int(batch.src[k]), int(batch.dst[k]), motion)

@@ -8,10 +8,12 @@ along ``psi``; the approach goal lies a further ``standoff`` behind.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from relopush_gym.geometry import as_poses, offset_poses, wrap_to_pi, yaw_error_mod
+from relopush_gym.geometry import as_poses, offset_poses, yaw_error_mod
 from relopush_gym.specs import BoxSpec, CarSpec
 
 FloatArray = NDArray[np.float64]
@@ -30,10 +32,18 @@ def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:
         n_sides: Pushing sides K per box.
     """
     c = as_poses(centres)
-    k = np.arange(n_sides) * (2.0 * np.pi / n_sides)
     out = np.repeat(c, n_sides, axis=0)
-    out[:, 2] = wrap_to_pi(out[:, 2] + np.tile(k, len(c)))
+    turns = (out[:, 2].reshape(-1, n_sides) + _side_turns(n_sides)).reshape(-1)
+    out[:, 2] = (turns + np.pi) % (2.0 * np.pi) - np.pi  # wrap_to_pi
     return out
+
+
+@lru_cache(maxsize=8)
+def _side_turns(n_sides: int) -> FloatArray:
+    """``(K,)`` heading offsets [rad] of the K pushing sides (read-only, shared)."""
+    k: FloatArray = np.arange(n_sides) * (2.0 * np.pi / n_sides)
+    k.setflags(write=False)
+    return k
 
 
 def axle_behind(vertices: ArrayLike, distance: float) -> FloatArray:
