@@ -41,7 +41,7 @@ def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:
 @lru_cache(maxsize=8)
 def _side_turns(n_sides: int) -> FloatArray:
     """``(K,)`` heading offsets [rad] of the K pushing sides (read-only, shared)."""
-    k: FloatArray = np.arange(n_sides) * (2.0 * np.pi / n_sides)
+    k = np.arange(n_sides, dtype=np.float64) * (2.0 * np.pi / n_sides)
     k.setflags(write=False)
     return k
 
