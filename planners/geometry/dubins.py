@@ -129,8 +129,13 @@ def interpolate(
 
 def path(q0: ArrayLike, q1: ArrayLike, rho: float, step: float) -> FloatArray:
     """Convenience: the shortest path from ``q0`` to ``q1`` sampled every <= ``step`` [m]."""
-    _, word, seg = shortest_one(q0, q1, rho)
-    return sample(q0, word, seg, rho, step)
+    a, b = _pairs(q0, q1)
+    r, st = _check_rho(rho), _check_step(step)
+    words, segs = K.shortest_batch(a, b, r)
+    # the unit segments as shortest_one and sample pass them on: scaled by rho, then back
+    unit = np.ascontiguousarray((segs[0] * r) / r)
+    out: FloatArray = K.dubins_sample(a[0], int(words[0]), unit, r, st)
+    return out
 
 
 def edges_free(

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.plan import FailureReason, Segment, SegmentKind
+from planners.relopush import _pose_kernels as PK
 from planners.relopush.push_poses import axle_behind, box_ahead, contact_offset, straight_poses
 from planners.search.hybrid_astar import (
     HybridAStar,
@@ -80,13 +81,9 @@ def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:
 
 def motion_directions(path: FloatArray) -> NDArray[np.int8]:
     """Per-step driving direction (+1/-1) of ``path`` from its geometry; last entry repeated."""
-    out = np.ones(len(path), dtype=np.int8)
     if len(path) < 2:
-        return out
-    d = path[1:, :2] - path[:-1, :2]
-    along = d[:, 0] * np.cos(path[:-1, 2]) + d[:, 1] * np.sin(path[:-1, 2])
-    out[:-1][along < 0.0] = -1
-    out[-1] = out[-2]
+        return np.ones(len(path), dtype=np.int8)
+    out: NDArray[np.int8] = PK.directions_kernel(np.ascontiguousarray(path, dtype=np.float64))
     return out
 
 

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.geometry.dubins import edges_free, edges_free_trusted
+from planners.relopush import _pose_kernels as PK
 from planners.relopush.push_poses import axle_behind, vertex_poses
 
 FloatArray = NDArray[np.float64]
@@ -140,14 +141,11 @@ class PushGraph:
     def cost_matrices(self) -> FloatArray:
         """``(m, 4, 4)``: :meth:`cost_matrix` of every box, computed once (rounds revisit).
 
-        The same sums and minima as one box at a time, for all boxes in one numpy call.
+        The same sums and minima as one box at a time, for all boxes in one kernel call.
         """
         if self._costs is None:
-            m, box = self.m, np.arange(4 * self.m)
-            w = np.where(self.approachable[box, None] | self._prereloc[box],
-                         self.weight[box], np.inf).reshape(m, 4, -1)
-            d = self.dist[:, 4 * m:].reshape(-1, m, 4).transpose(1, 0, 2)  # (m, V, 4)
-            self._costs = (w[:, :, :, None] + d[:, None, :, :]).min(axis=2)
+            self._costs = PK.cost_kernel(self.weight, self.dist, self.approachable,
+                                         self._prereloc, self.m)
         return self._costs
 
     def delivery_path(self, r: int, i: int, j: int) -> list[int]:

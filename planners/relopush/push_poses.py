@@ -8,12 +8,11 @@ along ``psi``; the approach goal lies a further ``standoff`` behind.
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from relopush_gym.geometry import as_poses, offset_poses, yaw_error_mod
+from planners.relopush import _pose_kernels as PK
+from relopush_gym.geometry import as_poses, yaw_error_mod
 from relopush_gym.specs import BoxSpec, CarSpec
 
 FloatArray = NDArray[np.float64]
@@ -31,29 +30,29 @@ def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:
         centres: ``(N, 3)`` box poses.
         n_sides: Pushing sides K per box.
     """
-    c = as_poses(centres)
-    out = np.repeat(c, n_sides, axis=0)
-    turns = (out[:, 2].reshape(-1, n_sides) + _side_turns(n_sides)).reshape(-1)
-    out[:, 2] = (turns + np.pi) % (2.0 * np.pi) - np.pi  # wrap_to_pi
+    out: FloatArray = PK.vertex_kernel(np.ascontiguousarray(as_poses(centres)), int(n_sides))
     return out
 
 
-@lru_cache(maxsize=8)
-def _side_turns(n_sides: int) -> FloatArray:
-    """``(K,)`` heading offsets [rad] of the K pushing sides (read-only, shared)."""
-    k = np.arange(n_sides, dtype=np.float64) * (2.0 * np.pi / n_sides)
-    k.setflags(write=False)
-    return k
+def _offset(poses: ArrayLike, forward: float) -> FloatArray:
+    """``relopush_gym.geometry.offset_poses`` in one kernel call (the same values)."""
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"poses must have shape (3,) or (N, 3), got {p.shape}")
+    out: FloatArray = PK.offset_kernel(np.ascontiguousarray(p), float(forward))
+    return out
 
 
 def axle_behind(vertices: ArrayLike, distance: float) -> FloatArray:
     """Rear-axle poses ``distance`` [m] behind each box-centre vertex along its heading."""
-    return offset_poses(vertices, -distance)
+    return _offset(vertices, -distance)
 
 
 def box_ahead(axle_poses: ArrayLike, distance: float) -> FloatArray:
     """Box-centre poses ``distance`` [m] ahead of each rear-axle pose (the box at the bumper)."""
-    return offset_poses(axle_poses, distance)
+    return _offset(axle_poses, distance)
 
 
 def straight_poses(start: ArrayLike, length: float, step: float) -> FloatArray:
@@ -63,11 +62,8 @@ def straight_poses(start: ArrayLike, length: float, step: float) -> FloatArray:
     """
     s0 = np.asarray(start, dtype=np.float64).reshape(3)
     n = max(1, int(np.ceil(abs(length) / step - 1e-9)))
-    t = np.arange(n + 1, dtype=np.float64) * (length / n)  # np.linspace(0, length, n + 1)
-    t[-1] = length
-    out = np.repeat(s0[None], n + 1, axis=0)
-    out[:, 0] += t * np.cos(s0[2])
-    out[:, 1] += t * np.sin(s0[2])
+    out: FloatArray = PK.straight_kernel(float(s0[0]), float(s0[1]), float(s0[2]),
+                                         float(length), n)
     return out
 
 

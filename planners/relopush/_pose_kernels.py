@@ -1,0 +1,94 @@
+"""Small numba kernels for the planner's per-round and per-motion pose arithmetic.
+
+Each replaces a few numpy calls on arrays of 1-100 poses, where numpy's per-call overhead
+(about 1 us a call on the 2-core VM) is most of the time. Every kernel does the same IEEE
+operations in the same order as the numpy code it replaces, so the values are bit for bit
+the same: elementwise ``+ - * /``, Python's float ``%`` (numpy's ``remainder``), exact
+minima, and ``cos``/``sin`` from the C library, which numpy also calls for float64 on this
+project's x86-64 baseline (no AVX-512; checked on 10^6 angles).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def offset_kernel(poses: np.ndarray, forward: float) -> np.ndarray:
+    """``(N, 3)`` poses moved ``forward`` [m] along their own heading (a new array)."""
+    out = poses.copy()
+    for i in range(poses.shape[0]):
+        yaw = poses[i, 2]
+        out[i, 0] = poses[i, 0] + forward * math.cos(yaw)
+        out[i, 1] = poses[i, 1] + forward * math.sin(yaw)
+    return out
+
+
+@njit(cache=True)
+def straight_kernel(x: float, y: float, yaw: float, length: float, n: int) -> np.ndarray:
+    """``(n + 1, 3)`` poses from ``(x, y, yaw)`` along the heading, ``length / n`` apart."""
+    out = np.empty((n + 1, 3))
+    c, s = math.cos(yaw), math.sin(yaw)
+    for i in range(n + 1):
+        t = length if i == n else i * (length / n)
+        out[i, 0] = x + t * c
+        out[i, 1] = y + t * s
+        out[i, 2] = yaw
+    return out
+
+
+@njit(cache=True)
+def vertex_kernel(centres: np.ndarray, n_sides: int) -> np.ndarray:
+    """``(N K, 3)`` pushing poses: each centre K times, headings ``th + 2 pi k / K`` wrapped."""
+    n = centres.shape[0]
+    out = np.empty((n * n_sides, 3))
+    step = 2.0 * np.pi / n_sides
+    for i in range(n):
+        for k in range(n_sides):
+            j = i * n_sides + k
+            out[j, 0] = centres[i, 0]
+            out[j, 1] = centres[i, 1]
+            out[j, 2] = (centres[i, 2] + k * step + np.pi) % (2.0 * np.pi) - np.pi
+    return out
+
+
+@njit(cache=True)
+def directions_kernel(path: np.ndarray) -> np.ndarray:
+    """Per-step driving direction (+1/-1, int8) of ``path`` (>= 2 poses); last repeated."""
+    n = path.shape[0]
+    out = np.ones(n, dtype=np.int8)
+    for i in range(n - 1):
+        yaw = path[i, 2]
+        along = (path[i + 1, 0] - path[i, 0]) * math.cos(yaw) \
+            + (path[i + 1, 1] - path[i, 1]) * math.sin(yaw)
+        if along < 0.0:
+            out[i] = -1
+    out[n - 1] = out[n - 2]
+    return out
+
+
+@njit(cache=True)
+def cost_kernel(weight: np.ndarray, dist: np.ndarray, approachable: np.ndarray,
+                prereloc: np.ndarray, m: int) -> np.ndarray:
+    """``(m, 4, 4)`` delivery costs: min over first hops ``w[u, k] + dist[k, goal side]``.
+
+    ``w[u, k]`` is the weight where ``u`` is approachable or the edge starts with a
+    prerelocation, else inf (``PushGraph.cost_matrices``).
+    """
+    v = weight.shape[0]
+    out = np.full((m, 4, 4), np.inf)
+    for r in range(m):
+        for i in range(4):
+            u = 4 * r + i
+            for k in range(v):
+                if not (approachable[u] or prereloc[u, k]):
+                    continue
+                w = weight[u, k]
+                for j in range(4):
+                    c = w + dist[k, 4 * m + 4 * r + j]
+                    if c < out[r, i, j]:
+                        out[r, i, j] = c
+    return out
