@@ -34,8 +34,10 @@ def check_poses(poses: ArrayLike, name: str = "poses") -> FloatArray:
         p = p[None, :]
     if p.ndim != 2 or p.shape[1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (N, 3), got {p.shape}")
-    # a finite sum proves every entry finite (the elementwise test only when it is not)
-    if not math.isfinite(np.add.reduce(p, None)) and not np.isfinite(p).all():
+    # a finite sum proves every entry finite (the elementwise test only when it is not);
+    # a few poses are summed as Python floats, cheaper than a numpy reduction
+    total = sum(p.ravel().tolist()) if p.shape[0] <= 8 else np.add.reduce(p, None)
+    if not math.isfinite(total) and not np.isfinite(p).all():
         raise ValueError(f"{name} contains NaN or inf")
     return np.ascontiguousarray(p)
 

@@ -92,3 +92,36 @@ def cost_kernel(weight: np.ndarray, dist: np.ndarray, approachable: np.ndarray,
                     if c < out[r, i, j]:
                         out[r, i, j] = c
     return out
+
+
+@njit(cache=True)
+def _at_least_zero(a: float) -> float:
+    """``np.maximum(a, 0.0)``: ``a`` when ``a >= 0`` or NaN, else 0."""
+    return a if (a >= 0.0 or a != a) else 0.0
+
+
+@njit(cache=True)
+def fit_kernel(vertices: np.ndarray, corners: np.ndarray, lo: float, hi_x: float,
+               hi_y: float, max_shift: float) -> np.ndarray:
+    """``push_poses.fit_arrivals``: each vertex shifted so its ``corners`` fit the walls.
+
+    ``corners`` ``(K, 2)`` are the footprint corners in the vertex frame; the walls are
+    ``[lo, hi_x] x [lo, hi_y]``; shifts longer than ``max_shift`` [m] are not applied.
+    """
+    out = vertices.copy()
+    for i in range(vertices.shape[0]):
+        x0, y0, c, s = vertices[i, 0], vertices[i, 1], math.cos(vertices[i, 2]), \
+            math.sin(vertices[i, 2])
+        x_min = y_min = np.inf
+        x_max = y_max = -np.inf
+        for k in range(corners.shape[0]):
+            x = x0 + c * corners[k, 0] - s * corners[k, 1]
+            y = y0 + s * corners[k, 0] + c * corners[k, 1]
+            x_min, x_max = min(x_min, x), max(x_max, x)
+            y_min, y_max = min(y_min, y), max(y_max, y)
+        dx = _at_least_zero(lo - x_min) - _at_least_zero(x_max - hi_x)
+        dy = _at_least_zero(lo - y_min) - _at_least_zero(y_max - hi_y)
+        if np.hypot(dx, dy) <= max_shift:
+            out[i, 0] += dx
+            out[i, 1] += dy
+    return out

@@ -57,10 +57,10 @@ class _DeadEnd(Exception):  # noqa: N818
 def scenario_problem(scenario: Scenario) -> str | None:
     """Why a scenario cannot be planned at all (a goal square crossing a wall), else None."""
     ws, size = scenario.workspace, scenario.box_spec.size
-    for g in scenario.goals:
-        c = square_corners(g.pose, size)[0]
-        if c[:, 0].min() < 0 or c[:, 1].min() < 0 or c[:, 0].max() > ws.width or \
-                c[:, 1].max() > ws.height:
+    poses = np.array([g.pose for g in scenario.goals]).reshape(-1, 3)
+    for g, c in zip(scenario.goals, square_corners(poses, size).tolist(), strict=True):
+        xs, ys = [p[0] for p in c], [p[1] for p in c]  # all goals' corners in one call
+        if min(xs) < 0 or min(ys) < 0 or max(xs) > ws.width or max(ys) > ws.height:
             return f"goal {g.name} at ({g.x:.3f}, {g.y:.3f}) crosses a wall (see fit_goals)"
     return None
 

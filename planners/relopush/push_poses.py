@@ -86,18 +86,11 @@ def fit_arrivals(vertices: ArrayLike, car: CarSpec, box: BoxSpec, width: float, 
     height - margin]``; shifts longer than ``max_shift`` [m] (use the goal tolerance less a
     safety margin) are not applied, so the edge checks reject that arrival instead.
     """
-    v = as_poses(vertices).copy()
     off = contact_offset(car, box)
     corners = np.array([[-car.back, car.half_width], [-car.back, -car.half_width],
                         [car.front, car.half_width], [car.front, -car.half_width],
                         [car.front + box.size, box.size / 2.0],
                         [car.front + box.size, -box.size / 2.0]]) - [off, 0.0]
-    c, s = np.cos(v[:, 2])[:, None], np.sin(v[:, 2])[:, None]
-    x = v[:, :1] + c * corners[None, :, 0] - s * corners[None, :, 1]
-    y = v[:, 1:2] + s * corners[None, :, 0] + c * corners[None, :, 1]
-    shift = np.column_stack([
-        np.maximum(margin - x.min(1), 0.0) - np.maximum(x.max(1) - (width - margin), 0.0),
-        np.maximum(margin - y.min(1), 0.0) - np.maximum(y.max(1) - (height - margin), 0.0)])
-    ok = np.hypot(shift[:, 0], shift[:, 1]) <= max_shift
-    v[ok, :2] += shift[ok]
-    return v
+    out: FloatArray = PK.fit_kernel(np.ascontiguousarray(as_poses(vertices)), corners, margin,
+                                    width - margin, height - margin, max_shift)
+    return out
