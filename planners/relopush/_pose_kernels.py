@@ -5,7 +5,9 @@ Each replaces a few numpy calls on arrays of 1-100 poses, where numpy's per-call
 operations in the same order as the numpy code it replaces, so the values are bit for bit
 the same: elementwise ``+ - * /``, Python's float ``%`` (numpy's ``remainder``), exact
 minima, and ``cos``/``sin`` from the C library, which numpy also calls for float64 on this
-project's x86-64 baseline (no AVX-512; checked on 10^6 angles).
+project's x86-64 baseline (no AVX-512; checked on 10^6 angles). ``np.hypot`` in numba is
+the same C function as numpy's. The round's Floyd-Warshall pass lives here too (moved
+unchanged from ``push_graph``).
 """
 
 from __future__ import annotations
@@ -125,3 +127,46 @@ def fit_kernel(vertices: np.ndarray, corners: np.ndarray, lo: float, hi_x: float
             out[i, 0] += dx
             out[i, 1] += dy
     return out
+
+
+@njit(cache=True)
+def retreat_count(back: np.ndarray, retreat: float) -> int:
+    """Poses of ``back`` (from the robot) needed to reverse ``retreat`` [m] along it.
+
+    The first ``i`` with arc length ``>= retreat - 1e-12`` at pose ``i`` (chord lengths by
+    ``np.hypot``, summed in order as ``np.cumsum``), plus one; ``len(back)`` when none is.
+    """
+    arc = 0.0
+    target = retreat - 1e-12
+    for i in range(1, back.shape[0]):
+        arc += np.hypot(back[i, 0] - back[i - 1, 0], back[i, 1] - back[i - 1, 1])
+        if arc >= target:
+            return i + 1
+    return back.shape[0]
+
+
+@njit(cache=True)
+def floyd_warshall(weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(dist, next hop)`` of all pairs; ``next`` is -1 where unreachable.
+
+    Pivot by pivot, in place (row and column ``k`` do not change while ``k`` is the pivot,
+    the weights being >= 0), so the values are those of the vectorised pivot update.
+    """
+    n = weight.shape[0]
+    d = weight.copy()
+    nxt = np.full((n, n), -1, dtype=np.int64)
+    for i in range(n):
+        for j in range(n):
+            if np.isfinite(weight[i, j]):
+                nxt[i, j] = j
+        d[i, i] = 0.0
+        nxt[i, i] = i
+    for k in range(n):
+        for i in range(n):
+            dik = d[i, k]
+            for j in range(n):
+                via = dik + d[k, j]
+                if via < d[i, j]:
+                    d[i, j] = via
+                    nxt[i, j] = nxt[i, k]
+    return d, nxt

@@ -75,8 +75,9 @@ def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:
 
     The yaw wrap in scalar math (the values of ``wrap_to_pi``, without its arrays).
     """
-    yaw = (float(a[2]) - float(b[2]) + math.pi) % (2.0 * math.pi) - math.pi
-    return bool(np.hypot(a[0] - b[0], a[1] - b[1]) <= tol) and abs(yaw) <= tol
+    (ax, ay, ath), (bx, by, bth) = a.tolist(), b.tolist()
+    yaw = (ath - bth + math.pi) % (2.0 * math.pi) - math.pi
+    return bool(np.hypot(ax - bx, ay - by) <= tol) and abs(yaw) <= tol
 
 
 def motion_directions(path: FloatArray) -> NDArray[np.int8]:
@@ -165,11 +166,8 @@ class Mover:
     def _retreat(self, state: EpisodeState) -> FloatArray:
         """Reverse along the last forward motion by ``config.retreat`` (poses from the robot)."""
         assert state.tail is not None
-        back = state.tail[::-1]
-        d = back[1:, :2] - back[:-1, :2]
-        arc = np.cumsum(np.hypot(d[:, 0], d[:, 1]))  # arc length at poses 1, 2, ...
-        n = int(np.searchsorted(arc, self.config.retreat - 1e-12)) + 2
-        return back[: min(n, len(back))].copy()
+        back = np.ascontiguousarray(state.tail[::-1])
+        return back[: PK.retreat_count(back, self.config.retreat)].copy()
 
     def plan_reach(self, start: FloatArray, goal: FloatArray, boxes: FloatArray,
                    fp: Footprint | None = None, planner: HybridAStar | None = None

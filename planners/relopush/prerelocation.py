@@ -102,7 +102,7 @@ class PreRelocator:
             h, d, centre, q0, count = PK.boxes_candidates_kernel(
                 np.ascontiguousarray(self.boxes), np.ascontiguousarray(graph.remaining), heads,
                 self._geometry(), car[:2], push[:2], car[2], car[3])
-            start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
+            start = (np.cumsum(count) - count).astype(np.int64)  # exclusive prefix sums
             self._all = (Candidates(h, d, centre, q0), start, count)
         return self._all
 
@@ -128,8 +128,8 @@ class PreRelocator:
                                           cfg.sample_step, self.world, self.push_fp,
                                           batch.ignore[edges], need_long=not self.extended)
         # insertion order as the former rank-window search: window of the rank, then edge
-        hit = np.flatnonzero(best >= 0)
-        window = np.searchsorted(_WINDOW_STARTS, best[hit] - start[v][hit], side="right")
+        hit = np.nonzero(best >= 0)[0]
+        window = _WINDOW_STARTS.searchsorted(best[hit] - start[v][hit], side="right")
         hit = hit[np.lexsort((edges[hit], window))]
         out: dict[int, EdgeMotion] = {}
         idx = best[hit]

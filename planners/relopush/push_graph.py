@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from planners.geometry.collision import CollisionWorld, Footprint
@@ -119,8 +118,8 @@ class PushGraph:
             self._prereloc[u, v] = motion.prereloc is not None
 
     def solve(self) -> None:
-        """All-pairs shortest paths (Floyd-Warshall, :func:`_floyd_warshall`)."""
-        self.dist, self.nxt = _floyd_warshall(self.weight)
+        """All-pairs shortest paths (Floyd-Warshall, ``_pose_kernels.floyd_warshall``)."""
+        self.dist, self.nxt = PK.floyd_warshall(self.weight)
         self._costs = None
 
     def _first_hop_weights(self, u: int) -> FloatArray:
@@ -166,33 +165,6 @@ class PushGraph:
         return out
 
 
-@njit(cache=True)
-def _floyd_warshall(weight: FloatArray) -> tuple[FloatArray, IntArray]:
-    """``(dist, next hop)`` of all pairs; ``next`` is -1 where unreachable.
-
-    Pivot by pivot, in place (row and column ``k`` do not change while ``k`` is the pivot,
-    the weights being >= 0), so the values are those of the vectorised pivot update.
-    """
-    n = weight.shape[0]
-    d = weight.copy()
-    nxt = np.full((n, n), -1, dtype=np.int64)
-    for i in range(n):
-        for j in range(n):
-            if np.isfinite(weight[i, j]):
-                nxt[i, j] = j
-        d[i, i] = 0.0
-        nxt[i, i] = i
-    for k in range(n):
-        for i in range(n):
-            dik = d[i, k]
-            for j in range(n):
-                via = dik + d[k, j]
-                if via < d[i, j]:
-                    d[i, j] = via
-                    nxt[i, j] = nxt[i, k]
-    return d, nxt
-
-
 @lru_cache(maxsize=16)
 def _edge_pairs(m: int) -> tuple[IntArray, IntArray]:
     """``(src, dst)`` vertex indices of the candidate edges of a round with ``m`` boxes."""
@@ -222,7 +194,7 @@ def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArra
     inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`). The owners and
     flags are shared read-only arrays (one per set of remaining boxes).
     """
-    rows, owner, is_goal = _round_layout(tuple(int(b) for b in remaining))
+    rows, owner, is_goal = _round_layout(tuple(np.asarray(remaining).tolist()))
     verts = np.concatenate([vertex_poses(boxes[remaining]), goal_sides[rows]])
     return verts, owner, is_goal
 
@@ -292,7 +264,7 @@ def _add_free(graph: PushGraph, batch: EdgeBatch, free: NDArray[np.bool_],
     The batch's ``(src, dst)`` pairs are distinct, so this is :meth:`PushGraph.add` for
     each free edge of finite length, without the per-edge weight lookups.
     """
-    ok = np.flatnonzero(free & (length < np.inf))
+    ok = np.nonzero(free & (length < np.inf))[0]
     src, dst = batch.src[ok], batch.dst[ok]
     graph.weight[src, dst] = length[ok]
     q0, q1 = batch.q0[ok], batch.q1[ok]
