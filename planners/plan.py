@@ -79,6 +79,26 @@ class Segment:
         if self.pushing and (self.box_path is None or self.box is None):
             raise ValueError("a pushing segment needs box and box_path")
 
+    @classmethod
+    def trusted(cls, kind: SegmentKind, box: str | None, path: FloatArray,
+                direction: NDArray[np.int8], pushing: bool,
+                box_path: FloatArray | None = None) -> Segment:
+        """A segment from fresh arrays a planner built and hands over: no checks, no copies.
+
+        For the planners' motion building (two segments per motion, where the checks and
+        copies of the constructor were a tenth of a motion's Python time): ``path``
+        ``(K, 3)`` float64, ``direction`` ``(K,)`` int8 and ``box_path`` must be valid as
+        the constructor requires and held by nobody else; they are made read-only here.
+        """
+        seg = object.__new__(cls)
+        for name, value in (("kind", kind), ("box", box), ("path", path),
+                            ("direction", direction), ("pushing", pushing),
+                            ("box_path", box_path)):
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(seg, name, value)
+        return seg
+
     @property
     def length(self) -> float:
         """Driven length [m]: the sum of the chord lengths between consecutive poses."""

@@ -36,7 +36,7 @@ def check_poses(poses: ArrayLike, name: str = "poses") -> FloatArray:
         raise ValueError(f"{name} must have shape (3,) or (N, 3), got {p.shape}")
     # a finite sum proves every entry finite (the elementwise test only when it is not);
     # a few poses are summed as Python floats, cheaper than a numpy reduction
-    total = sum(p.ravel().tolist()) if p.shape[0] <= 8 else np.add.reduce(p, None)
+    total = sum(p.ravel().tolist()) if p.shape[0] <= 16 else np.add.reduce(p, None)
     if not math.isfinite(total) and not np.isfinite(p).all():
         raise ValueError(f"{name} contains NaN or inf")
     return np.ascontiguousarray(p)
@@ -152,7 +152,8 @@ class CollisionWorld:
     def __post_init__(self) -> None:
         obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
         # a finite sum proves every entry finite (the elementwise test only when it is not)
-        if not math.isfinite(np.add.reduce(obs, None)) and not np.isfinite(obs).all():
+        total = sum(obs.ravel().tolist()) if obs.shape[0] <= 16 else np.add.reduce(obs, None)
+        if not math.isfinite(total) and not np.isfinite(obs).all():
             raise ValueError("CollisionWorld.obstacles contains NaN or inf")
         for name in ("box_size", "wall_margin", "obstacle_margin", "sweep_tolerance"):
             v = getattr(self, name)

@@ -170,3 +170,16 @@ def floyd_warshall(weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                     d[i, j] = via
                     nxt[i, j] = nxt[i, k]
     return d, nxt
+
+
+@njit(cache=True)
+def delivered_kernel(boxes: np.ndarray, goals: np.ndarray, tolerance: float,
+                     yaw_tolerance: float) -> np.ndarray:
+    """``push_poses.delivered_mask``: within ``tolerance`` [m] and, mod 90 deg, the yaw one."""
+    period = np.pi / 2
+    out = np.empty(boxes.shape[0], dtype=np.bool_)
+    for i in range(boxes.shape[0]):
+        dist = np.hypot(boxes[i, 0] - goals[i, 0], boxes[i, 1] - goals[i, 1])
+        d = (boxes[i, 2] - goals[i, 2]) % period
+        out[i] = dist <= tolerance and min(d, period - d) <= yaw_tolerance
+    return out

@@ -13,6 +13,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +31,7 @@ from planners.search.hybrid_astar import (
 )
 from relopush_gym.geometry import to_local
 from relopush_gym.scenario import Scenario
+from relopush_gym.specs import BoxSpec, CarSpec
 
 FloatArray = NDArray[np.float64]
 
@@ -103,6 +105,12 @@ def reach_search(config: PlannerConfig) -> HybridAStar:
     return HybridAStar(hcfg)
 
 
+@lru_cache(maxsize=16)
+def _footprints(car: CarSpec, box: BoxSpec) -> tuple[Footprint, Footprint]:
+    """The car's and the pushing footprint, built and checked once per pair of specs."""
+    return Footprint.car(car), Footprint.pushing(car, box)
+
+
 class Mover:
     """Builds verified motions in one scenario under one deadline."""
 
@@ -110,8 +118,7 @@ class Mover:
                  reach: HybridAStar | None = None) -> None:
         self.scenario, self.config, self.deadline = scenario, config, deadline
         self.offset = contact_offset(scenario.car, scenario.box_spec)
-        self.car_fp = Footprint.car(scenario.car)
-        self.push_fp = Footprint.pushing(scenario.car, scenario.box_spec)
+        self.car_fp, self.push_fp = _footprints(scenario.car, scenario.box_spec)
         self.reach = reach or reach_search(config)
         self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
         self._worlds: dict[bytes, CollisionWorld] = {}
@@ -217,8 +224,8 @@ class Mover:
             raise MotionFailed(FailureReason.APPROACH_FAILED, "reaching path collides")
         parts += [reach, push_in]
         path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
-        self._append(state, Segment(SegmentKind.APPROACH, self.scenario.boxes[box].name, path,
-                                    motion_directions(path), False))
+        self._append(state, Segment.trusted(SegmentKind.APPROACH, self.scenario.boxes[box].name,
+                                            path, motion_directions(path), False))
         state.tail = push_in
 
     def push(self, state: EpisodeState, box: int, kind: SegmentKind, path: FloatArray) -> None:
@@ -231,8 +238,8 @@ class Mover:
         if not self.world(state.boxes).trusted_path_free(path, self.push_fp, [box]):
             raise MotionFailed(FailureReason.NO_PUSH_EDGE, f"push of box {box} collides")
         box_path = box_ahead(path, self.offset)
-        self._append(state, Segment(kind, self.scenario.boxes[box].name, path,
-                                    np.ones(len(path), dtype=np.int8), True, box_path))
+        self._append(state, Segment.trusted(kind, self.scenario.boxes[box].name, path,
+                                            np.ones(len(path), dtype=np.int8), True, box_path))
         state.boxes[box] = box_path[-1]
         tail = path if state.tail is None else np.concatenate([state.tail, path[1:]])
         state.tail = tail[-64:]

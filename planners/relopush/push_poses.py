@@ -72,8 +72,14 @@ def delivered_mask(
 ) -> NDArray[np.bool_]:
     """Which boxes are within ``tolerance`` [m] and ``yaw_tolerance`` [rad] (mod 90 deg) of goal."""
     b, g = as_poses(box_poses), as_poses(goal_poses)
-    dist = np.hypot(b[:, 0] - g[:, 0], b[:, 1] - g[:, 1])
-    return np.asarray((dist <= tolerance) & (yaw_error_mod(b[:, 2], g[:, 2]) <= yaw_tolerance))
+    if b.shape != g.shape:  # broadcast (one goal for many boxes): the array formula
+        dist = np.hypot(b[:, 0] - g[:, 0], b[:, 1] - g[:, 1])
+        return np.asarray((dist <= tolerance)
+                          & (yaw_error_mod(b[:, 2], g[:, 2]) <= yaw_tolerance))
+    out: NDArray[np.bool_] = PK.delivered_kernel(np.ascontiguousarray(b),
+                                                 np.ascontiguousarray(g), float(tolerance),
+                                                 float(yaw_tolerance))
+    return out
 
 
 def fit_arrivals(vertices: ArrayLike, car: CarSpec, box: BoxSpec, width: float, height: float,
