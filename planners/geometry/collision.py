@@ -291,3 +291,10 @@ class CollisionWorld:
         if self.sweep_tolerance > 0.0:
             return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))
         return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))
+
+    def trusted_poses_free(self, poses: FloatArray, footprint: Footprint) -> NDArray[np.bool_]:
+        """:meth:`poses_free` without the input checks (as :meth:`trusted_path_free`)."""
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        out: NDArray[np.bool_] = K.poses_free_kernel(np.ascontiguousarray(poses), rects, radii,
+                                                     obs, self._none_skipped, bounds)
+        return out

@@ -183,3 +183,32 @@ def delivered_kernel(boxes: np.ndarray, goals: np.ndarray, tolerance: float,
         d = (boxes[i, 2] - goals[i, 2]) % period
         out[i] = dist <= tolerance and min(d, period - d) <= yaw_tolerance
     return out
+
+
+@njit(cache=True)
+def round_setup(boxes: np.ndarray, goal_sides: np.ndarray, remaining: np.ndarray,
+                src: np.ndarray, dst: np.ndarray, owner: np.ndarray, is_goal: np.ndarray,
+                to_contact: float, to_approach: float) -> tuple:
+    """A round's vertices and candidate edges in one call (``push_graph.build_graph``).
+
+    Returns ``(verts (V, 3), q0 (E, 3), q1 (E, 3), ignore (E, 2), behind (4 m, 3))``: the
+    box sides (as :func:`vertex_kernel`) then the goal sides, each edge's contact poses
+    (:func:`offset_kernel` by ``to_contact``), its ignore pair (owner of ``src``, owner of
+    ``dst`` or -1 for a goal) and the box sides' approach poses (by ``to_approach``).
+    """
+    m = remaining.shape[0]
+    verts = np.empty((8 * m, 3))
+    verts[: 4 * m] = vertex_kernel(boxes[remaining], 4)
+    for r in range(m):
+        for k in range(4):
+            verts[4 * m + 4 * r + k] = goal_sides[4 * remaining[r] + k]
+    contact = offset_kernel(verts, to_contact)
+    e = src.shape[0]
+    q0, q1 = np.empty((e, 3)), np.empty((e, 3))
+    ignore = np.empty((e, 2), dtype=np.int64)
+    for i in range(e):
+        q0[i] = contact[src[i]]
+        q1[i] = contact[dst[i]]
+        ignore[i, 0] = owner[src[i]]
+        ignore[i, 1] = -1 if is_goal[dst[i]] else owner[dst[i]]
+    return verts, q0, q1, ignore, offset_kernel(verts[: 4 * m], to_approach)

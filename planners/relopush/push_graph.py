@@ -257,6 +257,22 @@ def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: 
     return out
 
 
+def _round(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
+           behind: float) -> tuple[PushGraph, EdgeBatch, FloatArray]:
+    """The empty graph, the edge batch and the box sides' poses ``behind`` [m] behind them.
+
+    :func:`round_vertices` and :func:`edge_batch` in one kernel call (the same values).
+    """
+    rem = np.ascontiguousarray(remaining, dtype=np.int64)
+    _, owner, is_goal = _round_layout(tuple(rem.tolist()))
+    src, dst = _edge_pairs(len(rem))
+    verts, q0, q1, ignore, poses = PK.round_setup(
+        np.ascontiguousarray(boxes, dtype=np.float64), np.ascontiguousarray(goal_sides), rem,
+        src, dst, owner, is_goal, -offset, -behind)
+    return PushGraph(remaining, verts, owner, is_goal, offset), EdgeBatch(
+        src, dst, q0, q1, ignore), poses
+
+
 def _add_free(graph: PushGraph, batch: EdgeBatch, free: NDArray[np.bool_],
               length: FloatArray) -> None:
     """Add the free edges of ``batch`` to a graph that has no edges yet.
@@ -295,12 +311,11 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
         through: If given, the penalty [m] of edges that are free once one more remaining
             box is moved away (:func:`through_blockers`).
     """
-    verts, owner, is_goal = round_vertices(boxes, goal_sides, remaining)
-    graph = PushGraph(remaining, verts, owner, is_goal, offset)
-    if approach is not None:
-        graph.approachable = ~is_goal & world.poses_free(
-            axle_behind(verts, offset + approach[1]), approach[0])
-    batch = edge_batch(graph)
+    graph, batch, behind = _round(boxes, goal_sides, remaining, offset,
+                                  offset + (0.0 if approach is None else approach[1]))
+    if approach is not None:  # goal vertices start no delivery
+        graph.approachable = np.zeros(len(graph.vertices), dtype=bool)
+        graph.approachable[: len(behind)] = world.trusted_poses_free(behind, approach[0])
     free, length = edges_free_trusted(batch.q0, batch.q1, r_push, step, world, footprint,
                                       batch.ignore)
     _add_free(graph, batch, free, length)
