@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +22,7 @@ from planners.geometry.collision import CollisionWorld, Footprint
 from planners.geometry.dubins import edges_free, edges_free_trusted
 from planners.relopush import _pose_kernels as PK
 from planners.relopush.push_poses import axle_behind, vertex_poses
+from planners.relopush.round_layout import edge_pairs, round_layout
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -165,27 +165,6 @@ class PushGraph:
         return out
 
 
-@lru_cache(maxsize=16)
-def _edge_pairs(m: int) -> tuple[IntArray, IntArray]:
-    """``(src, dst)`` vertex indices of the candidate edges of a round with ``m`` boxes."""
-    r = np.arange(m)
-    ra, rb = np.meshgrid(r, r, indexing="ij")
-    pairs = np.column_stack([ra.ravel(), rb.ravel()])
-    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    k = np.arange(4)
-    ki, kj = [a.ravel() for a in np.meshgrid(k, k, indexing="ij")]
-    src_bb = (4 * pairs[:, :1] + ki[None]).ravel()
-    dst_bb = (4 * pairs[:, 1:] + kj[None]).ravel()
-    ga, gb = [a.ravel() for a in np.meshgrid(r, r, indexing="ij")]
-    src_bg = (4 * ga[:, None] + ki[None]).ravel()
-    dst_bg = (4 * m + 4 * gb[:, None] + kj[None]).ravel()
-    src = np.concatenate([src_bb, src_bg]).astype(np.int64)
-    dst = np.concatenate([dst_bb, dst_bg]).astype(np.int64)
-    src.setflags(write=False)
-    dst.setflags(write=False)
-    return src, dst
-
-
 def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray
                    ) -> tuple[FloatArray, IntArray, NDArray[np.bool_]]:
     """Vertices, owners and goal flags of a round (box sides first, then goal sides).
@@ -194,24 +173,9 @@ def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArra
     inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`). The owners and
     flags are shared read-only arrays (one per set of remaining boxes).
     """
-    rows, owner, is_goal = _round_layout(tuple(np.asarray(remaining).tolist()))
+    rows, owner, is_goal = round_layout(tuple(np.asarray(remaining).tolist()))
     verts = np.concatenate([vertex_poses(boxes[remaining]), goal_sides[rows]])
     return verts, owner, is_goal
-
-
-@lru_cache(maxsize=256)
-def _round_layout(remaining: tuple[int, ...]) -> tuple[IntArray, IntArray, NDArray[np.bool_]]:
-    """``(goal side rows, owner, is_goal)`` of a round over ``remaining`` (read-only).
-
-    Rounds of a plan, and of other plans, revisit the same few sets of remaining boxes.
-    """
-    rem = np.array(remaining, dtype=np.int64)
-    rows = (4 * rem[:, None] + np.arange(4)[None]).ravel()
-    owner = np.tile(np.repeat(rem, 4), 2).astype(np.int64)
-    is_goal = np.repeat([False, True], 4 * len(rem))
-    for a in (rows, owner, is_goal):
-        a.setflags(write=False)
-    return rows, owner, is_goal
 
 
 def edge_batch(graph: PushGraph) -> EdgeBatch:
@@ -222,7 +186,7 @@ def edge_batch(graph: PushGraph) -> EdgeBatch:
     vertices (the original added them and checked edges into them: wasted work). Contact
     poses are computed once per vertex, then gathered per edge (the same values).
     """
-    src, dst = _edge_pairs(graph.m)
+    src, dst = edge_pairs(graph.m)
     ignore = np.empty((len(src), 2), dtype=np.int64)
     ignore[:, 0] = graph.owner[src]
     ignore[:, 1] = np.where(graph.is_goal[dst], -1, graph.owner[dst])
@@ -264,8 +228,8 @@ def _round(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offse
     :func:`round_vertices` and :func:`edge_batch` in one kernel call (the same values).
     """
     rem = np.ascontiguousarray(remaining, dtype=np.int64)
-    _, owner, is_goal = _round_layout(tuple(rem.tolist()))
-    src, dst = _edge_pairs(len(rem))
+    _, owner, is_goal = round_layout(tuple(rem.tolist()))
+    src, dst = edge_pairs(len(rem))
     verts, q0, q1, ignore, poses = PK.round_setup(
         np.ascontiguousarray(boxes, dtype=np.float64), np.ascontiguousarray(goal_sides), rem,
         src, dst, owner, is_goal, -offset, -behind)
