@@ -13,6 +13,7 @@ failed, so none changes a plan that an earlier pass finds: parking, a deep pass
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -57,8 +58,13 @@ class _DeadEnd(Exception):  # noqa: N818
 def scenario_problem(scenario: Scenario) -> str | None:
     """Why a scenario cannot be planned at all (a goal square crossing a wall), else None."""
     ws, size = scenario.workspace, scenario.box_spec.size
-    poses = np.array([g.pose for g in scenario.goals]).reshape(-1, 3)
-    for g, c in zip(scenario.goals, square_corners(poses, size).tolist(), strict=True):
+    h = size / math.sqrt(2.0) + 1e-9  # every corner lies within h of the centre: inside
+    near = [g for g in scenario.goals
+            if not (h <= g.x <= ws.width - h and h <= g.y <= ws.height - h)]
+    if not near:
+        return None
+    poses = np.array([g.pose for g in near]).reshape(-1, 3)
+    for g, c in zip(near, square_corners(poses, size).tolist(), strict=True):
         xs, ys = [p[0] for p in c], [p[1] for p in c]  # all goals' corners in one call
         if min(xs) < 0 or min(ys) < 0 or max(xs) > ws.width or max(ys) > ws.height:
             return f"goal {g.name} at ({g.x:.3f}, {g.y:.3f}) crosses a wall (see fit_goals)"
