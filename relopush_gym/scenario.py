@@ -105,13 +105,14 @@ class Scenario:
 
     def box_poses(self) -> np.ndarray:
         """``(N, 3)`` box poses in ``boxes`` order."""
-        return np.array([b.pose for b in self.boxes]).reshape(-1, 3)
+        return np.array([(b.x, b.y, b.th) for b in self.boxes], dtype=np.float64).reshape(-1, 3)
 
     def goal_poses(self) -> np.ndarray:
         """``(N, 3)`` goal poses ordered like ``boxes`` (the goal assigned to each box)."""
         goals = {g.name: g for g in self.goals}
         target = dict(self.assignment)
-        return np.array([goals[target[b.name]].pose for b in self.boxes]).reshape(-1, 3)
+        picked = [goals[target[b.name]] for b in self.boxes]
+        return np.array([(g.x, g.y, g.th) for g in picked], dtype=np.float64).reshape(-1, 3)
 
     def with_state(
         self, robot: np.ndarray, box_poses: np.ndarray, overlap_tolerance: float = 0.01

@@ -223,6 +223,8 @@ class CollisionWorld:
             hit = self._masks.get(key)
             if hit is not None:
                 return hit
+            if all(type(k) is int for k in key):  # the usual case: no array round trip
+                return self._int_mask(key)
         skip = np.zeros(self.n_obstacles, dtype=np.bool_)
         idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
         idx = idx[idx >= 0]
@@ -231,6 +233,17 @@ class CollisionWorld:
         skip[idx] = True
         if key is not None and all(isinstance(k, int) for k in key):
             self._masks[key] = skip
+        return skip
+
+    def _int_mask(self, key: tuple[int, ...]) -> NDArray[np.bool_]:
+        """The cached skip mask of a few plain int indices (negative ones skipped)."""
+        skip = np.zeros(self.n_obstacles, dtype=np.bool_)
+        for k in key:
+            if k >= self.n_obstacles:
+                raise ValueError(f"ignore index out of range 0..{self.n_obstacles - 1}: {k}")
+            if k >= 0:
+                skip[k] = True
+        self._masks[key] = skip
         return skip
 
     def poses_free(
@@ -246,11 +259,7 @@ class CollisionWorld:
         Returns:
             ``(N,)`` bool, True = free.
         """
-        p = check_poses(poses)
-        rects, radii, obs, bounds = self.kernel_args(footprint)
-        out: NDArray[np.bool_] = K.poses_free_kernel(p, rects, radii, obs, self._skip(ignore),
-                                                     bounds)
-        return out
+        return self.trusted_poses_free(check_poses(poses), footprint, ignore)
 
     def first_collision(
         self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
@@ -271,14 +280,10 @@ class CollisionWorld:
         checked (every 4th and the last first, so a collision is found about 4x sooner than
         by :meth:`first_collision`), and nothing between samples.
         """
-        p = check_poses(poses)
-        rects, radii, obs, bounds = self.kernel_args(footprint)
-        if self.sweep_tolerance > 0.0:
-            return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))
-        return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))
+        return self.trusted_path_free(check_poses(poses), footprint, ignore)
 
     def trusted_path_free(
-        self, poses: FloatArray, footprint: Footprint, ignore: list[int] | None = None
+        self, poses: FloatArray, footprint: Footprint, ignore: ArrayLike | None = None
     ) -> bool:
         """:meth:`path_free` without the input checks, for the planner's own paths.
 
@@ -292,9 +297,10 @@ class CollisionWorld:
             return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))
         return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))
 
-    def trusted_poses_free(self, poses: FloatArray, footprint: Footprint) -> NDArray[np.bool_]:
+    def trusted_poses_free(self, poses: FloatArray, footprint: Footprint,
+                           ignore: ArrayLike | None = None) -> NDArray[np.bool_]:
         """:meth:`poses_free` without the input checks (as :meth:`trusted_path_free`)."""
         rects, radii, obs, bounds = self.kernel_args(footprint)
         out: NDArray[np.bool_] = K.poses_free_kernel(np.ascontiguousarray(poses), rects, radii,
-                                                     obs, self._none_skipped, bounds)
+                                                     obs, self._skip(ignore), bounds)
         return out
