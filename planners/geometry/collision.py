@@ -1,10 +1,11 @@
 """Exact footprint collision checks against oriented box squares and the workspace walls.
 
-A :class:`Footprint` is a union of rectangles fixed in the robot's rear-axle frame (the car,
-optionally with the pushed box at the bumper). A :class:`CollisionWorld` holds the walls and
-the other boxes (as oriented squares, not points: a correction of the original's point
-obstacles) and answers batched queries through numba kernels with an exact separating-axis
-test. Touching counts as free; any strictly positive overlap is a collision.
+A :class:`Footprint` (:mod:`planners.geometry.footprint`) is a union of rectangles in the
+robot's rear-axle frame (the car, optionally with the pushed box at the bumper). A
+:class:`CollisionWorld` holds the walls and the other boxes (as oriented squares, not points:
+a correction of the original's point obstacles) and answers batched queries through numba
+kernels with an exact separating-axis test. Touching counts as free; any strictly positive
+overlap is a collision.
 """
 
 from __future__ import annotations
@@ -16,98 +17,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planners.geometry import _collision_kernels as K
-from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+from planners.geometry.footprint import Footprint, Rect, check_poses, footprint_args
+from relopush_gym.specs import Workspace
+
+__all__ = ["CollisionWorld", "Footprint", "Rect", "check_poses"]
 
 FloatArray = NDArray[np.float64]
-Rect = tuple[float, float, float, float]
-
-
-def check_poses(poses: ArrayLike, name: str = "poses") -> FloatArray:
-    """Return ``poses`` as a finite, C-contiguous float64 ``(N, 3)`` array.
-
-    Raises:
-        ValueError: wrong shape or any NaN/inf (checked before any kernel runs, because OMPL
-            and the kernels would otherwise return garbage silently).
-    """
-    p = np.asarray(poses, dtype=np.float64)
-    if p.ndim == 1:
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {p.shape}")
-    # a finite sum proves every entry finite (the elementwise test only when it is not);
-    # a few poses are summed as Python floats, cheaper than a numpy reduction
-    total = sum(p.ravel().tolist()) if p.shape[0] <= 16 else np.add.reduce(p, None)
-    if not math.isfinite(total) and not np.isfinite(p).all():
-        raise ValueError(f"{name} contains NaN or inf")
-    return np.ascontiguousarray(p)
-
-
-@dataclass(frozen=True, slots=True)
-class Footprint:
-    """A union of rectangles ``(x_min, x_max, y_min, y_max)`` [m] in the rear-axle frame."""
-
-    rects: tuple[Rect, ...]
-    _hash: int = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        if not self.rects:
-            raise ValueError("Footprint needs at least one rectangle")
-        for r in self.rects:
-            if len(r) != 4 or not all(math.isfinite(v) for v in r):
-                raise ValueError(f"Footprint rectangle must be 4 finite numbers, got {r!r}")
-            if r[1] <= r[0] or r[3] <= r[2]:
-                raise ValueError(f"Footprint rectangle has no area: {r!r}")
-        object.__setattr__(self, "_hash", hash(self.rects))
-
-    def __hash__(self) -> int:
-        """The rectangles' hash, computed once (worlds look kernel arrays up by footprint)."""
-        return self._hash
-
-    @classmethod
-    def car(cls, car: CarSpec, margin: float = 0.0) -> Footprint:
-        """The car body ``x in [-back, front]``, ``|y| <= width/2``, grown by ``margin`` [m]."""
-        hw = car.half_width + margin
-        return cls(((-car.back - margin, car.front + margin, -hw, hw),))
-
-    @classmethod
-    def pushing(cls, car: CarSpec, box: BoxSpec, margin: float = 0.0) -> Footprint:
-        """The car plus the pushed box square just ahead of the bumper, grown by ``margin``."""
-        hb = box.size / 2.0 + margin
-        body = cls.car(car, margin).rects[0]
-        front = (car.front - margin, car.front + box.size + margin, -hb, hb)
-        return cls((body, front))
-
-    def as_array(self) -> FloatArray:
-        """The rectangles as a ``(R, 4)`` float64 array (kernel layout)."""
-        return np.asarray(self.rects, dtype=np.float64).reshape(-1, 4)
-
-    @property
-    def reach(self) -> float:
-        """Largest distance [m] from the rear axle to any footprint point."""
-        a = self.as_array()
-        return float(np.max(np.hypot(np.abs(a[:, :2]).max(1), np.abs(a[:, 2:]).max(1))))
-
-
-_FOOTPRINT_ARGS: dict[tuple[Footprint, float], tuple[FloatArray, FloatArray]] = {}
-
-
-def _footprint_args(footprint: Footprint, half: float) -> tuple[FloatArray, FloatArray]:
-    """``(rects, radii)`` kernel arrays of ``footprint`` against squares of half side ``half``.
-
-    Shared by every world with the same ``half`` (planning builds many worlds).
-    """
-    hit = _FOOTPRINT_ARGS.get((footprint, half))
-    if hit is None:
-        rects = footprint.as_array()
-        hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
-        lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
-        radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
-                                 0.5 * (rects[:, 2] + rects[:, 3]), lim,
-                                 np.full(len(rects), footprint.reach)])
-        hit = (rects, np.ascontiguousarray(radii))
-        if len(_FOOTPRINT_ARGS) < 256:
-            _FOOTPRINT_ARGS[(footprint, half)] = hit
-    return hit
 
 
 def _packed_obstacles(obs: FloatArray, half: float) -> FloatArray:
@@ -161,14 +76,33 @@ class CollisionWorld:
                 raise ValueError(f"CollisionWorld.{name} must be finite and >= 0, got {v!r}")
         if self.box_size <= 0.0:
             raise ValueError("CollisionWorld.box_size must be > 0")
+        self._derive(obs)
+
+    def _derive(self, obs: FloatArray) -> None:
+        """Store ``obs`` read-only and the kernels' arrays derived from it (frozen: dict)."""
         obs.setflags(write=False)
-        object.__setattr__(self, "obstacles", obs)
-        object.__setattr__(self, "_obs", _packed_obstacles(
-            obs, self.box_size / 2.0 + self.obstacle_margin))
         m, ws = self.wall_margin, self.workspace
-        object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m,
-                                                      self.sweep_tolerance]))
-        object.__setattr__(self, "_none_skipped", np.zeros(len(obs), dtype=np.bool_))
+        self.__dict__.update(
+            obstacles=obs, _obs=_packed_obstacles(obs, self.box_size / 2.0 + self.obstacle_margin),
+            _bounds=np.array([m, ws.width - m, m, ws.height - m, self.sweep_tolerance]),
+            _none_skipped=np.zeros(len(obs), dtype=np.bool_))
+
+    @classmethod
+    def trusted(cls, workspace: Workspace, obstacles: FloatArray, box_size: float,
+                wall_margin: float, obstacle_margin: float,
+                sweep_tolerance: float) -> CollisionWorld:
+        """A world without the constructor's checks, for a planner's own box layouts.
+
+        ``obstacles`` ``(M, 3)`` are finite poses the planner computed and the sizes and
+        margins come from a validated ``PlannerConfig`` and ``BoxSpec``; planning builds a
+        world per layout, where the checks and the dataclass machinery were half the cost.
+        """
+        world = object.__new__(cls)
+        world.__dict__.update(workspace=workspace, box_size=box_size, wall_margin=wall_margin,
+                              obstacle_margin=obstacle_margin,
+                              sweep_tolerance=sweep_tolerance, _args={}, _masks={})
+        world._derive(np.array(obstacles, dtype=np.float64).reshape(-1, 3))
+        return world
 
     @property
     def n_obstacles(self) -> int:
@@ -202,7 +136,7 @@ class CollisionWorld:
         """
         hit = self._args.get(footprint)
         if hit is None:
-            hit = _footprint_args(footprint, self.box_size / 2.0 + self.obstacle_margin)
+            hit = footprint_args(footprint, self.box_size / 2.0 + self.obstacle_margin)
             self._args[footprint] = hit
         return hit[0], hit[1], self._obs, self._bounds
 

@@ -161,7 +161,9 @@ class Mover:
         key = boxes.tobytes()
         hit = self._worlds.get(key)
         if hit is None:
-            hit = collision_world(self.scenario, self.config, boxes)
+            sc, cfg = self.scenario, self.config  # a validated config and box spec
+            hit = CollisionWorld.trusted(sc.workspace, boxes, sc.box_spec.size, cfg.wall_margin,
+                                         cfg.obstacle_margin, cfg.sweep_tolerance)
             self._worlds[key] = hit
         return hit
 
