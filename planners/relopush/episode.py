@@ -240,8 +240,10 @@ class Mover:
         if not self.world(state.boxes).trusted_path_free(path, self.push_fp, [box]):
             raise MotionFailed(FailureReason.NO_PUSH_EDGE, f"push of box {box} collides")
         box_path = box_ahead(path, self.offset)
-        self._append(state, Segment.trusted(kind, self.scenario.boxes[box].name, path,
-                                            np.ones(len(path), dtype=np.int8), True, box_path))
+        forward = np.empty(len(path), dtype=np.int8)
+        forward.fill(1)  # np.ones without its wrapper
+        self._append(state, Segment.trusted(kind, self.scenario.boxes[box].name, path, forward,
+                                            True, box_path))
         state.boxes[box] = box_path[-1]
         tail = path if state.tail is None else np.concatenate([state.tail, path[1:]])
         state.tail = tail[-64:]

@@ -69,6 +69,13 @@ class EdgeBatch:
 Repair = Callable[["PushGraph", EdgeBatch, IntArray], dict[int, EdgeMotion]]
 
 
+def _filled(shape: tuple[int, ...], value: float | bool, dtype: type) -> np.ndarray:
+    """``np.full(shape, value, dtype)`` (a third of its cost: no wrapper)."""
+    out: np.ndarray = np.empty(shape, dtype=dtype)
+    out.fill(value)
+    return out
+
+
 @dataclass
 class PushGraph:
     """One round's PT graph over the remaining boxes ``remaining`` (scenario indices).
@@ -93,8 +100,8 @@ class PushGraph:
 
     def __post_init__(self) -> None:
         v = len(self.vertices)
-        self.weight = np.full((v, v), np.inf)
-        self.approachable = np.ones(v, dtype=bool)
+        self.weight = _filled((v, v), np.inf, np.float64)  # np.full, without its wrapper
+        self.approachable = _filled((v,), True, np.bool_)
         self._prereloc = np.zeros((v, v), dtype=bool)  # edge u -> v starts with a prereloc
 
     @property
