@@ -79,10 +79,32 @@ class Segment:
         if self.pushing and (self.box_path is None or self.box is None):
             raise ValueError("a pushing segment needs box and box_path")
 
+    @classmethod
+    def trusted(cls, kind: SegmentKind, box: str | None, path: FloatArray,
+                direction: NDArray[np.int8], pushing: bool,
+                box_path: FloatArray | None = None) -> Segment:
+        """A segment from fresh arrays a planner built and hands over: no checks, no copies.
+
+        For the planners' motion building (two segments per motion, where the checks and
+        copies of the constructor were a tenth of a motion's Python time): ``path``
+        ``(K, 3)`` float64, ``direction`` ``(K,)`` int8 and ``box_path`` must be valid as
+        the constructor requires and held by nobody else; they are made read-only here.
+        """
+        seg = object.__new__(cls)
+        for name, value in (("kind", kind), ("box", box), ("path", path),
+                            ("direction", direction), ("pushing", pushing),
+                            ("box_path", box_path)):
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(seg, name, value)
+        return seg
+
     @property
     def length(self) -> float:
         """Driven length [m]: the sum of the chord lengths between consecutive poses."""
-        return float(np.linalg.norm(np.diff(self.path[:, :2], axis=0), axis=1).sum())
+        d = self.path[1:, :2] - self.path[:-1, :2]
+        # np.linalg.norm(d, axis=1) is this sum of squares and root, without its overhead
+        return float(np.sqrt(np.add.reduce(d * d, axis=1)).sum())
 
 
 @dataclass(frozen=True, slots=True)
@@ -145,8 +167,9 @@ def compute_metrics(
     segments: tuple[Segment, ...], planning_time_s: float
 ) -> PlanMetrics:
     """Metrics of a segment list: every driven metre counts, including approaches."""
-    total = sum(s.length for s in segments)
-    push = sum(s.length for s in segments if s.pushing)
+    lengths = [s.length for s in segments]  # each once (the push sum reuses them)
+    total = sum(lengths)
+    push = sum(ln for ln, s in zip(lengths, segments, strict=True) if s.pushing)
     n_pre = sum(1 for s in segments if s.kind is SegmentKind.PRERELOCATE)
     n_blk = sum(1 for s in segments if s.kind is SegmentKind.CLEAR_BLOCKER)
     return PlanMetrics(True, planning_time_s, float(total), float(push), n_pre, n_blk)

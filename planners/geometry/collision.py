@@ -1,10 +1,11 @@
 """Exact footprint collision checks against oriented box squares and the workspace walls.
 
-A :class:`Footprint` is a union of rectangles fixed in the robot's rear-axle frame (the car,
-optionally with the pushed box at the bumper). A :class:`CollisionWorld` holds the walls and
-the other boxes (as oriented squares, not points: a correction of the original's point
-obstacles) and answers batched queries through numba kernels with an exact separating-axis
-test. Touching counts as free; any strictly positive overlap is a collision.
+A :class:`Footprint` (:mod:`planners.geometry.footprint`) is a union of rectangles in the
+robot's rear-axle frame (the car, optionally with the pushed box at the bumper). A
+:class:`CollisionWorld` holds the walls and the other boxes (as oriented squares, not points:
+a correction of the original's point obstacles) and answers batched queries through numba
+kernels with an exact separating-axis test. Touching counts as free; any strictly positive
+overlap is a collision.
 """
 
 from __future__ import annotations
@@ -16,90 +17,22 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planners.geometry import _collision_kernels as K
-from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+from planners.geometry.footprint import Footprint, Rect, check_poses, footprint_args
+from relopush_gym.specs import Workspace
+
+__all__ = ["CollisionWorld", "Footprint", "Rect", "check_poses"]
 
 FloatArray = NDArray[np.float64]
-Rect = tuple[float, float, float, float]
 
 
-def check_poses(poses: ArrayLike, name: str = "poses") -> FloatArray:
-    """Return ``poses`` as a finite, C-contiguous float64 ``(N, 3)`` array.
-
-    Raises:
-        ValueError: wrong shape or any NaN/inf (checked before any kernel runs, because OMPL
-            and the kernels would otherwise return garbage silently).
-    """
-    p = np.asarray(poses, dtype=np.float64)
-    if p.ndim == 1:
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {p.shape}")
-    # a finite sum proves every entry finite (the elementwise test only when it is not)
-    if not math.isfinite(np.add.reduce(p, None)) and not np.isfinite(p).all():
-        raise ValueError(f"{name} contains NaN or inf")
-    return np.ascontiguousarray(p)
-
-
-@dataclass(frozen=True, slots=True)
-class Footprint:
-    """A union of rectangles ``(x_min, x_max, y_min, y_max)`` [m] in the rear-axle frame."""
-
-    rects: tuple[Rect, ...]
-
-    def __post_init__(self) -> None:
-        if not self.rects:
-            raise ValueError("Footprint needs at least one rectangle")
-        for r in self.rects:
-            if len(r) != 4 or not all(math.isfinite(v) for v in r):
-                raise ValueError(f"Footprint rectangle must be 4 finite numbers, got {r!r}")
-            if r[1] <= r[0] or r[3] <= r[2]:
-                raise ValueError(f"Footprint rectangle has no area: {r!r}")
-
-    @classmethod
-    def car(cls, car: CarSpec, margin: float = 0.0) -> Footprint:
-        """The car body ``x in [-back, front]``, ``|y| <= width/2``, grown by ``margin`` [m]."""
-        hw = car.half_width + margin
-        return cls(((-car.back - margin, car.front + margin, -hw, hw),))
-
-    @classmethod
-    def pushing(cls, car: CarSpec, box: BoxSpec, margin: float = 0.0) -> Footprint:
-        """The car plus the pushed box square just ahead of the bumper, grown by ``margin``."""
-        hb = box.size / 2.0 + margin
-        body = cls.car(car, margin).rects[0]
-        front = (car.front - margin, car.front + box.size + margin, -hb, hb)
-        return cls((body, front))
-
-    def as_array(self) -> FloatArray:
-        """The rectangles as a ``(R, 4)`` float64 array (kernel layout)."""
-        return np.asarray(self.rects, dtype=np.float64).reshape(-1, 4)
-
-    @property
-    def reach(self) -> float:
-        """Largest distance [m] from the rear axle to any footprint point."""
-        a = self.as_array()
-        return float(np.max(np.hypot(np.abs(a[:, :2]).max(1), np.abs(a[:, 2:]).max(1))))
-
-
-_FOOTPRINT_ARGS: dict[tuple[Footprint, float], tuple[FloatArray, FloatArray]] = {}
-
-
-def _footprint_args(footprint: Footprint, half: float) -> tuple[FloatArray, FloatArray]:
-    """``(rects, radii)`` kernel arrays of ``footprint`` against squares of half side ``half``.
-
-    Shared by every world with the same ``half`` (planning builds many worlds).
-    """
-    hit = _FOOTPRINT_ARGS.get((footprint, half))
-    if hit is None:
-        rects = footprint.as_array()
-        hx, hy = 0.5 * (rects[:, 1] - rects[:, 0]), 0.5 * (rects[:, 3] - rects[:, 2])
-        lim = np.hypot(hx, hy) + half * math.sqrt(2.0) + 1e-9
-        radii = np.column_stack([0.5 * (rects[:, 0] + rects[:, 1]),
-                                 0.5 * (rects[:, 2] + rects[:, 3]), lim,
-                                 np.full(len(rects), footprint.reach)])
-        hit = (rects, np.ascontiguousarray(radii))
-        if len(_FOOTPRINT_ARGS) < 256:
-            _FOOTPRINT_ARGS[(footprint, half)] = hit
-    return hit
+def _packed_obstacles(obs: FloatArray, half: float) -> FloatArray:
+    """The kernels' ``(M, 5)`` obstacle rows ``(x, y, cos yaw, sin yaw, half side)``."""
+    packed = np.empty((len(obs), 5))
+    packed[:, :2] = obs[:, :2]
+    packed[:, 2] = np.cos(obs[:, 2])
+    packed[:, 3] = np.sin(obs[:, 2])
+    packed[:, 4] = half
+    return packed
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,7 +66,9 @@ class CollisionWorld:
 
     def __post_init__(self) -> None:
         obs = np.array(self.obstacles, dtype=np.float64).reshape(-1, 3)
-        if not np.all(np.isfinite(obs)):
+        # a finite sum proves every entry finite (the elementwise test only when it is not)
+        total = sum(obs.ravel().tolist()) if obs.shape[0] <= 16 else np.add.reduce(obs, None)
+        if not math.isfinite(total) and not np.isfinite(obs).all():
             raise ValueError("CollisionWorld.obstacles contains NaN or inf")
         for name in ("box_size", "wall_margin", "obstacle_margin", "sweep_tolerance"):
             v = getattr(self, name)
@@ -141,16 +76,33 @@ class CollisionWorld:
                 raise ValueError(f"CollisionWorld.{name} must be finite and >= 0, got {v!r}")
         if self.box_size <= 0.0:
             raise ValueError("CollisionWorld.box_size must be > 0")
+        self._derive(obs)
+
+    def _derive(self, obs: FloatArray) -> None:
+        """Store ``obs`` read-only and the kernels' arrays derived from it (frozen: dict)."""
         obs.setflags(write=False)
-        object.__setattr__(self, "obstacles", obs)
-        half = self.box_size / 2.0 + self.obstacle_margin
-        packed = np.column_stack([obs[:, :2], np.cos(obs[:, 2]), np.sin(obs[:, 2]),
-                                  np.full(len(obs), half)])
-        object.__setattr__(self, "_obs", np.ascontiguousarray(packed))
         m, ws = self.wall_margin, self.workspace
-        object.__setattr__(self, "_bounds", np.array([m, ws.width - m, m, ws.height - m,
-                                                      self.sweep_tolerance]))
-        object.__setattr__(self, "_none_skipped", np.zeros(len(obs), dtype=np.bool_))
+        self.__dict__.update(
+            obstacles=obs, _obs=_packed_obstacles(obs, self.box_size / 2.0 + self.obstacle_margin),
+            _bounds=np.array([m, ws.width - m, m, ws.height - m, self.sweep_tolerance]),
+            _none_skipped=np.zeros(len(obs), dtype=np.bool_))
+
+    @classmethod
+    def trusted(cls, workspace: Workspace, obstacles: FloatArray, box_size: float,
+                wall_margin: float, obstacle_margin: float,
+                sweep_tolerance: float) -> CollisionWorld:
+        """A world without the constructor's checks, for a planner's own box layouts.
+
+        ``obstacles`` ``(M, 3)`` are finite poses the planner computed and the sizes and
+        margins come from a validated ``PlannerConfig`` and ``BoxSpec``; planning builds a
+        world per layout, where the checks and the dataclass machinery were half the cost.
+        """
+        world = object.__new__(cls)
+        world.__dict__.update(workspace=workspace, box_size=box_size, wall_margin=wall_margin,
+                              obstacle_margin=obstacle_margin,
+                              sweep_tolerance=sweep_tolerance, _args={}, _masks={})
+        world._derive(np.array(obstacles, dtype=np.float64).reshape(-1, 3))
+        return world
 
     @property
     def n_obstacles(self) -> int:
@@ -184,7 +136,7 @@ class CollisionWorld:
         """
         hit = self._args.get(footprint)
         if hit is None:
-            hit = _footprint_args(footprint, self.box_size / 2.0 + self.obstacle_margin)
+            hit = footprint_args(footprint, self.box_size / 2.0 + self.obstacle_margin)
             self._args[footprint] = hit
         return hit[0], hit[1], self._obs, self._bounds
 
@@ -200,10 +152,13 @@ class CollisionWorld:
         """
         if ignore is None:
             return self._none_skipped
-        key = tuple(ignore) if isinstance(ignore, list) and len(ignore) <= 4 else None
-        hit = self._masks.get(key) if key is not None else None
-        if hit is not None:
-            return hit
+        key = tuple(ignore) if type(ignore) is list and len(ignore) <= 4 else None
+        if key is not None:
+            hit = self._masks.get(key)
+            if hit is not None:
+                return hit
+            if all(type(k) is int for k in key):  # the usual case: no array round trip
+                return self._int_mask(key)
         skip = np.zeros(self.n_obstacles, dtype=np.bool_)
         idx = np.atleast_1d(np.asarray(ignore, dtype=np.int64))
         idx = idx[idx >= 0]
@@ -212,6 +167,17 @@ class CollisionWorld:
         skip[idx] = True
         if key is not None and all(isinstance(k, int) for k in key):
             self._masks[key] = skip
+        return skip
+
+    def _int_mask(self, key: tuple[int, ...]) -> NDArray[np.bool_]:
+        """The cached skip mask of a few plain int indices (negative ones skipped)."""
+        skip = np.zeros(self.n_obstacles, dtype=np.bool_)
+        for k in key:
+            if k >= self.n_obstacles:
+                raise ValueError(f"ignore index out of range 0..{self.n_obstacles - 1}: {k}")
+            if k >= 0:
+                skip[k] = True
+        self._masks[key] = skip
         return skip
 
     def poses_free(
@@ -227,11 +193,7 @@ class CollisionWorld:
         Returns:
             ``(N,)`` bool, True = free.
         """
-        p = check_poses(poses)
-        rects, radii, obs, bounds = self.kernel_args(footprint)
-        out: NDArray[np.bool_] = K.poses_free_kernel(p, rects, radii, obs, self._skip(ignore),
-                                                     bounds)
-        return out
+        return self.trusted_poses_free(check_poses(poses), footprint, ignore)
 
     def first_collision(
         self, poses: ArrayLike, footprint: Footprint, ignore: ArrayLike | None = None
@@ -252,8 +214,27 @@ class CollisionWorld:
         checked (every 4th and the last first, so a collision is found about 4x sooner than
         by :meth:`first_collision`), and nothing between samples.
         """
-        p = check_poses(poses)
+        return self.trusted_path_free(check_poses(poses), footprint, ignore)
+
+    def trusted_path_free(
+        self, poses: FloatArray, footprint: Footprint, ignore: ArrayLike | None = None
+    ) -> bool:
+        """:meth:`path_free` without the input checks, for the planner's own paths.
+
+        ``poses`` must be a finite float64 ``(N, 3)`` array the planner built (samples of
+        its own curves and searches), so :func:`check_poses` (a reduction and two copies
+        per call, thousands of calls per plan) proves nothing there; the answer is the same.
+        """
+        p = np.ascontiguousarray(poses)
         rects, radii, obs, bounds = self.kernel_args(footprint)
         if self.sweep_tolerance > 0.0:
             return bool(K.swept_path_free(p, rects, radii, obs, self._skip(ignore), bounds))
         return bool(K.all_free_kernel(p, rects, radii, obs, self._skip(ignore), bounds))
+
+    def trusted_poses_free(self, poses: FloatArray, footprint: Footprint,
+                           ignore: ArrayLike | None = None) -> NDArray[np.bool_]:
+        """:meth:`poses_free` without the input checks (as :meth:`trusted_path_free`)."""
+        rects, radii, obs, bounds = self.kernel_args(footprint)
+        out: NDArray[np.bool_] = K.poses_free_kernel(np.ascontiguousarray(poses), rects, radii,
+                                                     obs, self._skip(ignore), bounds)
+        return out

@@ -9,9 +9,11 @@ out. Exceeding the deadline raises :class:`BudgetExceeded`.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +21,7 @@ from numpy.typing import NDArray
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.plan import FailureReason, Segment, SegmentKind
+from planners.relopush import _pose_kernels as PK
 from planners.relopush.push_poses import axle_behind, box_ahead, contact_offset, straight_poses
 from planners.search.hybrid_astar import (
     HybridAStar,
@@ -26,8 +29,9 @@ from planners.search.hybrid_astar import (
     HybridAStarResult,
     SearchStatus,
 )
-from relopush_gym.geometry import to_local, wrap_to_pi
+from relopush_gym.geometry import to_local
 from relopush_gym.scenario import Scenario
+from relopush_gym.specs import BoxSpec, CarSpec
 
 FloatArray = NDArray[np.float64]
 
@@ -69,19 +73,21 @@ Option = Callable[[EpisodeState], None]
 
 
 def same_pose(a: FloatArray, b: FloatArray, tol: float = 1e-9) -> bool:
-    """Whether two poses agree in position [m] and yaw [rad] within ``tol``."""
-    return bool(np.hypot(a[0] - b[0], a[1] - b[1]) <= tol
-                and abs(float(wrap_to_pi(a[2] - b[2]))) <= tol)
+    """Whether two poses agree in position [m] and yaw [rad] within ``tol``.
+
+    The yaw wrap in scalar math (the values of ``wrap_to_pi``, without its arrays).
+    """
+    (ax, ay, ath), (bx, by, bth) = a.tolist(), b.tolist()
+    yaw = (ath - bth + math.pi) % (2.0 * math.pi) - math.pi
+    return bool(np.hypot(ax - bx, ay - by) <= tol) and abs(yaw) <= tol
 
 
 def motion_directions(path: FloatArray) -> NDArray[np.int8]:
     """Per-step driving direction (+1/-1) of ``path`` from its geometry; last entry repeated."""
     if len(path) < 2:
         return np.ones(len(path), dtype=np.int8)
-    d = np.diff(path[:, :2], axis=0)
-    along = d[:, 0] * np.cos(path[:-1, 2]) + d[:, 1] * np.sin(path[:-1, 2])
-    step = np.where(along < 0.0, -1, 1).astype(np.int8)
-    return np.append(step, step[-1]).astype(np.int8)
+    out: NDArray[np.int8] = PK.directions_kernel(np.ascontiguousarray(path, dtype=np.float64))
+    return out
 
 
 def collision_world(scenario: Scenario, config: PlannerConfig,
@@ -99,6 +105,12 @@ def reach_search(config: PlannerConfig) -> HybridAStar:
     return HybridAStar(hcfg)
 
 
+@lru_cache(maxsize=16)
+def _footprints(car: CarSpec, box: BoxSpec) -> tuple[Footprint, Footprint]:
+    """The car's and the pushing footprint, built and checked once per pair of specs."""
+    return Footprint.car(car), Footprint.pushing(car, box)
+
+
 class Mover:
     """Builds verified motions in one scenario under one deadline."""
 
@@ -106,8 +118,7 @@ class Mover:
                  reach: HybridAStar | None = None) -> None:
         self.scenario, self.config, self.deadline = scenario, config, deadline
         self.offset = contact_offset(scenario.car, scenario.box_spec)
-        self.car_fp = Footprint.car(scenario.car)
-        self.push_fp = Footprint.pushing(scenario.car, scenario.box_spec)
+        self.car_fp, self.push_fp = _footprints(scenario.car, scenario.box_spec)
         self.reach = reach or reach_search(config)
         self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
         self._worlds: dict[bytes, CollisionWorld] = {}
@@ -150,7 +161,9 @@ class Mover:
         key = boxes.tobytes()
         hit = self._worlds.get(key)
         if hit is None:
-            hit = collision_world(self.scenario, self.config, boxes)
+            sc, cfg = self.scenario, self.config  # a validated config and box spec
+            hit = CollisionWorld.trusted(sc.workspace, boxes, sc.box_spec.size, cfg.wall_margin,
+                                         cfg.obstacle_margin, cfg.sweep_tolerance)
             self._worlds[key] = hit
         return hit
 
@@ -162,10 +175,8 @@ class Mover:
     def _retreat(self, state: EpisodeState) -> FloatArray:
         """Reverse along the last forward motion by ``config.retreat`` (poses from the robot)."""
         assert state.tail is not None
-        back = state.tail[::-1]
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(back[:, :2], axis=0).T))])
-        n = int(np.searchsorted(arc, self.config.retreat - 1e-12)) + 1
-        return back[: min(n, len(back))].copy()
+        back = np.ascontiguousarray(state.tail[::-1])
+        return back[: PK.retreat_count(back, self.config.retreat)].copy()
 
     def plan_reach(self, start: FloatArray, goal: FloatArray, boxes: FloatArray,
                    fp: Footprint | None = None, planner: HybridAStar | None = None
@@ -194,7 +205,7 @@ class Mover:
         released = self._released(state, world)
         if state.tail is not None:
             back = self._retreat(state)
-            if len(back) > 1 and not world.path_free(back[1:], self.car_fp, ignore=released):
+            if len(back) > 1 and not world.trusted_path_free(back[1:], self.car_fp, released):
                 raise MotionFailed(FailureReason.APPROACH_FAILED, "retreat blocked")
             parts.append(back)
             start = back[-1]
@@ -202,7 +213,7 @@ class Mover:
         push_in = straight_poses(pre, self.config.standoff, self.config.sample_step)
         # checked first: it is cheap, and a blocked push-in makes the search pointless
         # driving straight at the target face cannot hit the target (it may be inflated)
-        if not world.path_free(push_in, self.car_fp, ignore=[box]):
+        if not world.trusted_path_free(push_in, self.car_fp, [box]):
             raise MotionFailed(FailureReason.APPROACH_FAILED, "push-in blocked")
         res = self.plan_reach(start, pre, state.boxes)
         if res.status is not SearchStatus.FOUND:
@@ -211,12 +222,12 @@ class Mover:
         reach = np.asarray(res.path, dtype=np.float64).copy()
         reach[0], reach[-1] = start, pre
         # the stored poses are what an executor follows: check their own motion as well
-        if not world.path_free(reach, self.car_fp):
+        if not world.trusted_path_free(reach, self.car_fp):
             raise MotionFailed(FailureReason.APPROACH_FAILED, "reaching path collides")
         parts += [reach, push_in]
         path = np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
-        self._append(state, Segment(SegmentKind.APPROACH, self.scenario.boxes[box].name, path,
-                                    motion_directions(path), False))
+        self._append(state, Segment.trusted(SegmentKind.APPROACH, self.scenario.boxes[box].name,
+                                            path, motion_directions(path), False))
         state.tail = push_in
 
     def push(self, state: EpisodeState, box: int, kind: SegmentKind, path: FloatArray) -> None:
@@ -226,11 +237,13 @@ class Mover:
             raise MotionFailed(FailureReason.NO_SOLUTION, "push does not start at the robot")
         path = path.copy()
         path[0] = state.robot
-        if not self.world(state.boxes).path_free(path, self.push_fp, ignore=[box]):
+        if not self.world(state.boxes).trusted_path_free(path, self.push_fp, [box]):
             raise MotionFailed(FailureReason.NO_PUSH_EDGE, f"push of box {box} collides")
         box_path = box_ahead(path, self.offset)
-        self._append(state, Segment(kind, self.scenario.boxes[box].name, path,
-                                    np.ones(len(path), dtype=np.int8), True, box_path))
+        forward = np.empty(len(path), dtype=np.int8)
+        forward.fill(1)  # np.ones without its wrapper
+        self._append(state, Segment.trusted(kind, self.scenario.boxes[box].name, path, forward,
+                                            True, box_path))
         state.boxes[box] = box_path[-1]
         tail = path if state.tail is None else np.concatenate([state.tail, path[1:]])
         state.tail = tail[-64:]

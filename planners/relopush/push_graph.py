@@ -14,15 +14,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.geometry.dubins import edges_free
+from planners.geometry.dubins import edges_free, edges_free_trusted
+from planners.relopush import _pose_kernels as PK
 from planners.relopush.push_poses import axle_behind, vertex_poses
+from planners.relopush.round_layout import edge_pairs, round_layout
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -69,6 +69,13 @@ class EdgeBatch:
 Repair = Callable[["PushGraph", EdgeBatch, IntArray], dict[int, EdgeMotion]]
 
 
+def _filled(shape: tuple[int, ...], value: float | bool, dtype: type) -> np.ndarray:
+    """``np.full(shape, value, dtype)`` (a third of its cost: no wrapper)."""
+    out: np.ndarray = np.empty(shape, dtype=dtype)
+    out.fill(value)
+    return out
+
+
 @dataclass
 class PushGraph:
     """One round's PT graph over the remaining boxes ``remaining`` (scenario indices).
@@ -93,8 +100,8 @@ class PushGraph:
 
     def __post_init__(self) -> None:
         v = len(self.vertices)
-        self.weight = np.full((v, v), np.inf)
-        self.approachable = np.ones(v, dtype=bool)
+        self.weight = _filled((v, v), np.inf, np.float64)  # np.full, without its wrapper
+        self.approachable = _filled((v,), True, np.bool_)
         self._prereloc = np.zeros((v, v), dtype=bool)  # edge u -> v starts with a prereloc
 
     @property
@@ -118,8 +125,8 @@ class PushGraph:
             self._prereloc[u, v] = motion.prereloc is not None
 
     def solve(self) -> None:
-        """All-pairs shortest paths (Floyd-Warshall, :func:`_floyd_warshall`)."""
-        self.dist, self.nxt = _floyd_warshall(self.weight)
+        """All-pairs shortest paths (Floyd-Warshall, ``_pose_kernels.floyd_warshall``)."""
+        self.dist, self.nxt = PK.floyd_warshall(self.weight)
         self._costs = None
 
     def _first_hop_weights(self, u: int) -> FloatArray:
@@ -140,14 +147,11 @@ class PushGraph:
     def cost_matrices(self) -> FloatArray:
         """``(m, 4, 4)``: :meth:`cost_matrix` of every box, computed once (rounds revisit).
 
-        The same sums and minima as one box at a time, for all boxes in one numpy call.
+        The same sums and minima as one box at a time, for all boxes in one kernel call.
         """
         if self._costs is None:
-            m, box = self.m, np.arange(4 * self.m)
-            w = np.where(self.approachable[box, None] | self._prereloc[box],
-                         self.weight[box], np.inf).reshape(m, 4, -1)
-            d = self.dist[:, 4 * m:].reshape(-1, m, 4).transpose(1, 0, 2)  # (m, V, 4)
-            self._costs = (w[:, :, :, None] + d[:, None, :, :]).min(axis=2)
+            self._costs = PK.cost_kernel(self.weight, self.dist, self.approachable,
+                                         self._prereloc, self.m)
         return self._costs
 
     def delivery_path(self, r: int, i: int, j: int) -> list[int]:
@@ -168,66 +172,17 @@ class PushGraph:
         return out
 
 
-@njit(cache=True)
-def _floyd_warshall(weight: FloatArray) -> tuple[FloatArray, IntArray]:
-    """``(dist, next hop)`` of all pairs; ``next`` is -1 where unreachable.
-
-    Pivot by pivot, in place (row and column ``k`` do not change while ``k`` is the pivot,
-    the weights being >= 0), so the values are those of the vectorised pivot update.
-    """
-    n = weight.shape[0]
-    d = weight.copy()
-    nxt = np.full((n, n), -1, dtype=np.int64)
-    for i in range(n):
-        for j in range(n):
-            if np.isfinite(weight[i, j]):
-                nxt[i, j] = j
-        d[i, i] = 0.0
-        nxt[i, i] = i
-    for k in range(n):
-        for i in range(n):
-            dik = d[i, k]
-            for j in range(n):
-                via = dik + d[k, j]
-                if via < d[i, j]:
-                    d[i, j] = via
-                    nxt[i, j] = nxt[i, k]
-    return d, nxt
-
-
-@lru_cache(maxsize=16)
-def _edge_pairs(m: int) -> tuple[IntArray, IntArray]:
-    """``(src, dst)`` vertex indices of the candidate edges of a round with ``m`` boxes."""
-    r = np.arange(m)
-    ra, rb = np.meshgrid(r, r, indexing="ij")
-    pairs = np.column_stack([ra.ravel(), rb.ravel()])
-    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    k = np.arange(4)
-    ki, kj = [a.ravel() for a in np.meshgrid(k, k, indexing="ij")]
-    src_bb = (4 * pairs[:, :1] + ki[None]).ravel()
-    dst_bb = (4 * pairs[:, 1:] + kj[None]).ravel()
-    ga, gb = [a.ravel() for a in np.meshgrid(r, r, indexing="ij")]
-    src_bg = (4 * ga[:, None] + ki[None]).ravel()
-    dst_bg = (4 * m + 4 * gb[:, None] + kj[None]).ravel()
-    src = np.concatenate([src_bb, src_bg]).astype(np.int64)
-    dst = np.concatenate([dst_bb, dst_bg]).astype(np.int64)
-    src.setflags(write=False)
-    dst.setflags(write=False)
-    return src, dst
-
-
 def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray
                    ) -> tuple[FloatArray, IntArray, NDArray[np.bool_]]:
     """Vertices, owners and goal flags of a round (box sides first, then goal sides).
 
     ``goal_sides`` are the ``(4 N, 3)`` arrival vertices of every box's goal (already fitted
-    inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`).
+    inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`). The owners and
+    flags are shared read-only arrays (one per set of remaining boxes).
     """
-    rows = (4 * remaining[:, None] + np.arange(4)[None]).ravel()
-    verts = np.vstack([vertex_poses(boxes[remaining]), goal_sides[rows]])
-    owner = np.tile(np.repeat(remaining, 4), 2)
-    is_goal = np.repeat([False, True], 4 * len(remaining))
-    return verts, owner.astype(np.int64), is_goal
+    rows, owner, is_goal = round_layout(tuple(np.asarray(remaining).tolist()))
+    verts = np.concatenate([vertex_poses(boxes[remaining]), goal_sides[rows]])
+    return verts, owner, is_goal
 
 
 def edge_batch(graph: PushGraph) -> EdgeBatch:
@@ -235,14 +190,15 @@ def edge_batch(graph: PushGraph) -> EdgeBatch:
 
     Box -> goal edges are needed for every remaining goal, not only the box's own: a path
     ``Y -> X -> goal(Y)`` ends with an edge from a vertex of X. Goals already filled get no
-    vertices (the original added them and checked edges into them: wasted work).
+    vertices (the original added them and checked edges into them: wasted work). Contact
+    poses are computed once per vertex, then gathered per edge (the same values).
     """
-    src, dst = _edge_pairs(graph.m)
-    tgt = np.where(graph.is_goal[dst], -1, graph.owner[dst])
-    ignore = np.column_stack([graph.owner[src], tgt]).astype(np.int64)
-    q0 = axle_behind(graph.vertices[src], graph.offset)
-    q1 = axle_behind(graph.vertices[dst], graph.offset)
-    return EdgeBatch(src, dst, q0, q1, ignore)
+    src, dst = edge_pairs(graph.m)
+    ignore = np.empty((len(src), 2), dtype=np.int64)
+    ignore[:, 0] = graph.owner[src]
+    ignore[:, 1] = np.where(graph.is_goal[dst], -1, graph.owner[dst])
+    contact = axle_behind(graph.vertices, graph.offset)
+    return EdgeBatch(src, dst, contact[src], contact[dst], ignore)
 
 
 def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: CollisionWorld,
@@ -272,6 +228,38 @@ def through_blockers(batch: EdgeBatch, edges: IntArray, boxes: IntArray, world: 
     return out
 
 
+def _round(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
+           behind: float) -> tuple[PushGraph, EdgeBatch, FloatArray]:
+    """The empty graph, the edge batch and the box sides' poses ``behind`` [m] behind them.
+
+    :func:`round_vertices` and :func:`edge_batch` in one kernel call (the same values).
+    """
+    rem = np.ascontiguousarray(remaining, dtype=np.int64)
+    _, owner, is_goal = round_layout(tuple(rem.tolist()))
+    src, dst = edge_pairs(len(rem))
+    verts, q0, q1, ignore, poses = PK.round_setup(
+        np.ascontiguousarray(boxes, dtype=np.float64), np.ascontiguousarray(goal_sides), rem,
+        src, dst, owner, is_goal, -offset, -behind)
+    return PushGraph(remaining, verts, owner, is_goal, offset), EdgeBatch(
+        src, dst, q0, q1, ignore), poses
+
+
+def _add_free(graph: PushGraph, batch: EdgeBatch, free: NDArray[np.bool_],
+              length: FloatArray) -> None:
+    """Add the free edges of ``batch`` to a graph that has no edges yet.
+
+    The batch's ``(src, dst)`` pairs are distinct, so this is :meth:`PushGraph.add` for
+    each free edge of finite length, without the per-edge weight lookups.
+    """
+    ok = np.nonzero(free & (length < np.inf))[0]
+    src, dst = batch.src[ok], batch.dst[ok]
+    graph.weight[src, dst] = length[ok]
+    q0, q1 = batch.q0[ok], batch.q1[ok]
+    for k, (u, v, ln) in enumerate(zip(src.tolist(), dst.tolist(), length[ok].tolist(),
+                                       strict=True)):
+        graph.motions[(u, v)] = EdgeMotion(q0[k], q1[k], ln)
+
+
 def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, offset: float,
                 world: CollisionWorld, footprint: Footprint, r_push: float, step: float,
                 repair: Repair | None = None,
@@ -294,17 +282,14 @@ def build_graph(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArray, 
         through: If given, the penalty [m] of edges that are free once one more remaining
             box is moved away (:func:`through_blockers`).
     """
-    verts, owner, is_goal = round_vertices(boxes, goal_sides, remaining)
-    graph = PushGraph(remaining, verts, owner, is_goal, offset)
-    if approach is not None:
-        graph.approachable = ~is_goal & world.poses_free(
-            axle_behind(verts, offset + approach[1]), approach[0])
-    batch = edge_batch(graph)
-    free, length = edges_free(batch.q0, batch.q1, r_push, step, world, footprint, batch.ignore)
-    ok = np.flatnonzero(free)
-    for e, u, v, ln in zip(ok.tolist(), batch.src[ok].tolist(), batch.dst[ok].tolist(),
-                           length[ok].tolist(), strict=True):
-        graph.add(u, v, EdgeMotion(batch.q0[e], batch.q1[e], ln))
+    graph, batch, behind = _round(boxes, goal_sides, remaining, offset,
+                                  offset + (0.0 if approach is None else approach[1]))
+    if approach is not None:  # goal vertices start no delivery
+        graph.approachable = np.zeros(len(graph.vertices), dtype=bool)
+        graph.approachable[: len(behind)] = world.trusted_poses_free(behind, approach[0])
+    free, length = edges_free_trusted(batch.q0, batch.q1, r_push, step, world, footprint,
+                                      batch.ignore)
+    _add_free(graph, batch, free, length)
     if repair is not None:
         for k, motion in repair(graph, batch, np.flatnonzero(~free)).items():
             graph.add(int(batch.src[k]), int(batch.dst[k]), motion)

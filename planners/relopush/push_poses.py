@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from relopush_gym.geometry import as_poses, offset_poses, wrap_to_pi, yaw_error_mod
+from planners.relopush import _pose_kernels as PK
+from relopush_gym.geometry import as_poses, yaw_error_mod
 from relopush_gym.specs import BoxSpec, CarSpec
 
 FloatArray = NDArray[np.float64]
@@ -29,21 +30,29 @@ def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:
         centres: ``(N, 3)`` box poses.
         n_sides: Pushing sides K per box.
     """
-    c = as_poses(centres)
-    k = np.arange(n_sides) * (2.0 * np.pi / n_sides)
-    out = np.repeat(c, n_sides, axis=0)
-    out[:, 2] = wrap_to_pi(out[:, 2] + np.tile(k, len(c)))
+    out: FloatArray = PK.vertex_kernel(np.ascontiguousarray(as_poses(centres)), int(n_sides))
+    return out
+
+
+def _offset(poses: ArrayLike, forward: float) -> FloatArray:
+    """``relopush_gym.geometry.offset_poses`` in one kernel call (the same values)."""
+    p = np.asarray(poses, dtype=np.float64)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"poses must have shape (3,) or (N, 3), got {p.shape}")
+    out: FloatArray = PK.offset_kernel(np.ascontiguousarray(p), float(forward))
     return out
 
 
 def axle_behind(vertices: ArrayLike, distance: float) -> FloatArray:
     """Rear-axle poses ``distance`` [m] behind each box-centre vertex along its heading."""
-    return offset_poses(vertices, -distance)
+    return _offset(vertices, -distance)
 
 
 def box_ahead(axle_poses: ArrayLike, distance: float) -> FloatArray:
     """Box-centre poses ``distance`` [m] ahead of each rear-axle pose (the box at the bumper)."""
-    return offset_poses(axle_poses, distance)
+    return _offset(axle_poses, distance)
 
 
 def straight_poses(start: ArrayLike, length: float, step: float) -> FloatArray:
@@ -53,11 +62,8 @@ def straight_poses(start: ArrayLike, length: float, step: float) -> FloatArray:
     """
     s0 = np.asarray(start, dtype=np.float64).reshape(3)
     n = max(1, int(np.ceil(abs(length) / step - 1e-9)))
-    t = np.arange(n + 1, dtype=np.float64) * (length / n)  # np.linspace(0, length, n + 1)
-    t[-1] = length
-    out = np.repeat(s0[None], n + 1, axis=0)
-    out[:, 0] += t * np.cos(s0[2])
-    out[:, 1] += t * np.sin(s0[2])
+    out: FloatArray = PK.straight_kernel(float(s0[0]), float(s0[1]), float(s0[2]),
+                                         float(length), n)
     return out
 
 
@@ -66,8 +72,14 @@ def delivered_mask(
 ) -> NDArray[np.bool_]:
     """Which boxes are within ``tolerance`` [m] and ``yaw_tolerance`` [rad] (mod 90 deg) of goal."""
     b, g = as_poses(box_poses), as_poses(goal_poses)
-    dist = np.hypot(b[:, 0] - g[:, 0], b[:, 1] - g[:, 1])
-    return np.asarray((dist <= tolerance) & (yaw_error_mod(b[:, 2], g[:, 2]) <= yaw_tolerance))
+    if b.shape != g.shape:  # broadcast (one goal for many boxes): the array formula
+        dist = np.hypot(b[:, 0] - g[:, 0], b[:, 1] - g[:, 1])
+        return np.asarray((dist <= tolerance)
+                          & (yaw_error_mod(b[:, 2], g[:, 2]) <= yaw_tolerance))
+    out: NDArray[np.bool_] = PK.delivered_kernel(np.ascontiguousarray(b),
+                                                 np.ascontiguousarray(g), float(tolerance),
+                                                 float(yaw_tolerance))
+    return out
 
 
 def fit_arrivals(vertices: ArrayLike, car: CarSpec, box: BoxSpec, width: float, height: float,
@@ -80,18 +92,11 @@ def fit_arrivals(vertices: ArrayLike, car: CarSpec, box: BoxSpec, width: float, 
     height - margin]``; shifts longer than ``max_shift`` [m] (use the goal tolerance less a
     safety margin) are not applied, so the edge checks reject that arrival instead.
     """
-    v = as_poses(vertices).copy()
     off = contact_offset(car, box)
     corners = np.array([[-car.back, car.half_width], [-car.back, -car.half_width],
                         [car.front, car.half_width], [car.front, -car.half_width],
                         [car.front + box.size, box.size / 2.0],
                         [car.front + box.size, -box.size / 2.0]]) - [off, 0.0]
-    c, s = np.cos(v[:, 2])[:, None], np.sin(v[:, 2])[:, None]
-    x = v[:, :1] + c * corners[None, :, 0] - s * corners[None, :, 1]
-    y = v[:, 1:2] + s * corners[None, :, 0] + c * corners[None, :, 1]
-    shift = np.column_stack([
-        np.maximum(margin - x.min(1), 0.0) - np.maximum(x.max(1) - (width - margin), 0.0),
-        np.maximum(margin - y.min(1), 0.0) - np.maximum(y.max(1) - (height - margin), 0.0)])
-    ok = np.hypot(shift[:, 0], shift[:, 1]) <= max_shift
-    v[ok, :2] += shift[ok]
-    return v
+    out: FloatArray = PK.fit_kernel(np.ascontiguousarray(as_poses(vertices)), corners, margin,
+                                    width - margin, height - margin, max_shift)
+    return out
