@@ -236,9 +236,7 @@ class HybridAStar:
         while True:
             if not escaped and state.cnt[2] >= after:
                 escaped = True
-                more, lazy = escape_targets(g, cfg, world, lat, coll)
-                targets = np.ascontiguousarray(np.vstack([targets, more]))
-                ends.extend(lazy)
+                targets = self._add_escapes(g, world, coll, targets, ends)
             code = AK.search_chunk(state.nodes, state.heap, state.closed, state.cnt, lat.prims,
                                    costs, coll, heur, (inv_res, ny, bins), params, targets,
                                    self._chunk)
@@ -250,25 +248,12 @@ class HybridAStar:
             if time.perf_counter() > stop:
                 return 4, state, targets, ends
 
-    def _chain_samples(self, state: SearchState, chain: list[int]) -> tuple[FloatArray,
-                                                                            np.ndarray]:
-        """World samples ``(K, 3)`` of the chain's primitives and each one's direction.
-
-        :meth:`Lattice.world_samples` for all of them at once, with the same arithmetic
-        (``math`` trig per parent), so the poses are the same to the bit.
-        """
-        idx = np.array(chain)
-        prim = state.nodes[3][idx]
-        start = state.nodes[0][state.nodes[2][idx]]
-        c = np.array([math.cos(t) for t in start[:, 2]])[:, None]
-        s = np.array([math.sin(t) for t in start[:, 2]])[:, None]
-        local = self.lattice.prims[prim]
-        out = np.empty(local.shape)
-        out[..., 0] = start[:, 0, None] + c * local[..., 0] - s * local[..., 1]
-        out[..., 1] = start[:, 1, None] + s * local[..., 0] + c * local[..., 1]
-        out[..., 2] = start[:, 2, None] + local[..., 2]
-        d = np.repeat(self.lattice.directions[prim], local.shape[1]).astype(np.int8)
-        return out.reshape(-1, 3), d
+    def _add_escapes(self, g: FloatArray, world: CollisionWorld, coll: KernelArgs,
+                     targets: FloatArray, ends: list[Run | LazyRun | None]) -> FloatArray:
+        """``targets`` with the goal's escape targets appended; their runs join ``ends``."""
+        more, lazy = escape_targets(g, self.config, world, self.lattice, coll)
+        ends.extend(lazy)
+        return np.ascontiguousarray(np.vstack([targets, more]))
 
     def _finish(
         self, state: SearchState, target: FloatArray,
@@ -282,9 +267,10 @@ class HybridAStar:
         chain = state.chain(int(state.cnt[3]))
         parts, dirs = [poses[0][None, :]], []
         if chain:
-            samples, prim_dirs = self._chain_samples(state, chain)
-            parts.append(samples)
-            dirs.append(prim_dirs)
+            idx = np.array(chain)
+            prim = state.nodes[3][idx]
+            parts.append(self.lattice.chain_samples(poses[state.nodes[2][idx]], prim))
+            dirs.append(np.repeat(self.lattice.directions[prim], self.lattice.prims.shape[1]))
         length = self.lattice.step * len(chain)
         shot_poses, shot_dirs, shot_len = shot or shot_path(poses[int(state.cnt[3])], target,
                                                             self.config, coll)

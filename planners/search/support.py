@@ -90,6 +90,22 @@ class Lattice:
         return np.column_stack([x, y, pose[2] + local[:, 2]])
 
 
+    def chain_samples(self, starts: FloatArray, prims: NDArray[np.int64]) -> FloatArray:
+        """:meth:`world_samples` of primitive ``prims[k]`` from ``starts[k]``, concatenated.
+
+        ``(K S, 3)``, with the same arithmetic (``math`` trig per start), so the poses are
+        the same to the bit as K calls of :meth:`world_samples`.
+        """
+        c = np.array([math.cos(t) for t in starts[:, 2]])[:, None]
+        s = np.array([math.sin(t) for t in starts[:, 2]])[:, None]
+        local = self.prims[prims]
+        out = np.empty(local.shape)
+        out[..., 0] = starts[:, 0, None] + c * local[..., 0] - s * local[..., 1]
+        out[..., 1] = starts[:, 1, None] + s * local[..., 0] + c * local[..., 1]
+        out[..., 2] = starts[:, 2, None] + local[..., 2]
+        return out.reshape(-1, 3)
+
+
 def free_radius(footprint: Footprint) -> float:
     """Radius [m] of the largest disk about the rear axle inside the footprint (0 if none)."""
     best = 0.0
