@@ -108,6 +108,8 @@ class PlannerConfig:
     push_search: bool = True
     push_search_expansions: int = 6000
     push_search_time_s: float = 5.0
+    direct_pass: bool = True
+    direct_backtracks: int = 1
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02

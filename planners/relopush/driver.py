@@ -46,6 +46,7 @@ class SearchPass:
     backtracks: int = 1
     park: bool = False
     push: bool = False
+    merged: bool = False
 
 
 class _DeadEnd(Exception):  # noqa: N818
@@ -142,6 +143,9 @@ class GraphPlanner:
             out.append(SearchPass(backtracks=cfg.deep_backtracks))
         if cfg.push_search:
             out.append(SearchPass(park=cfg.max_parks > 0, push=True))
+        if cfg.direct_pass:
+            out.append(SearchPass(backtracks=cfg.direct_backtracks, park=cfg.max_parks > 0,
+                                  merged=True))
         return out
 
     def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from itertools import chain
 from functools import partial
 
 import numpy as np
@@ -30,6 +31,19 @@ from planners.relopush.push_poses import axle_behind, box_ahead, straight_poses
 from relopush_gym.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
+
+
+def direct_edges(graph: PushGraph) -> list[tuple[float, int, list[int]]]:
+    """``(length, r, [u, v])`` of every startable single-edge delivery, side -> own arrival."""
+    out = []
+    for r in range(graph.m):
+        for i in range(4):
+            u = graph.box_vertex(r, i)
+            for j in range(4):
+                mo = graph.motions.get((u, graph.goal_vertex(r, j)))
+                if mo is not None and (graph.approachable[u] or mo.prereloc is not None):
+                    out.append((mo.length, r, [u, graph.goal_vertex(r, j)]))
+    return out
 
 
 class ReloPushPlanner(GraphPlanner):
@@ -55,11 +69,13 @@ class ReloPushPlanner(GraphPlanner):
         graph with the extended prerelocation repair and offers its untried paths.
         """
         tried: dict[tuple[int, ...], PushGraph] = {}
-        for extended in (False, True)[: 2 if self.config.use_extended_prereloc else 1]:
-            for verts, graph in self._round(mover, state, extended):
-                if tuple(verts) not in tried:
-                    tried[tuple(verts)] = graph
-                    yield partial(self.deliver, mover, graph=graph, verts=verts)
+        kinds = (False, True)[: 2 if self.config.use_extended_prereloc else 1]
+        rounds = (self._merged_round(mover, state, kinds) if self._pass.merged
+                  else chain.from_iterable(self._round(mover, state, e) for e in kinds))
+        for verts, graph in rounds:
+            if tuple(verts) not in tried:
+                tried[tuple(verts)] = graph
+                yield partial(self.deliver, mover, graph=graph, verts=verts)
         if not self.config.use_retry_orders:
             return
         for choice in (1, 2):  # the same paths with other blocker placements
@@ -113,6 +129,26 @@ class ReloPushPlanner(GraphPlanner):
                                                e[0]))
         for _, r, i, j in order:
             yield graph.delivery_path(r, i, j), graph
+
+    def _merged_round(self, mover: Mover, state: EpisodeState, kinds: tuple[bool, ...]
+                      ) -> Iterator[tuple[list[int], PushGraph]]:
+        """The entries of both graphs and their direct edges in one order (priority, cost).
+
+        The ``merged`` pass: a priority box whose only entries are in the extended graph, or
+        whose cheapest path needs a blocker that cannot be placed, is still tried first.
+        """
+        mover.check_time()
+        entries: list[tuple[float, int, PushGraph, list[int] | None, int]] = []
+        for extended in kinds:
+            graph = self._graph(mover, state, extended)
+            for r, cost in enumerate(graph.cost_matrices().tolist()):
+                entries += [(cost[i][j], r, graph, None, 4 * i + j) for j in range(4)
+                            for i in range(4) if math.isfinite(cost[i][j])]
+            entries += [(ln, r, graph, verts, 0) for ln, r, verts in direct_edges(graph)]
+        rank = {b: k for k, b in enumerate(self._priority)}
+        entries.sort(key=lambda e: (rank.get(int(e[2].remaining[e[1]]), len(rank)), e[0]))
+        for _, r, graph, verts, ij in entries:
+            yield (verts or graph.delivery_path(r, ij // 4, ij % 4)), graph
 
     # --- executing one delivery --------------------------------------------------------
     def deliver(self, mover: Mover, state: EpisodeState, *, graph: PushGraph,
