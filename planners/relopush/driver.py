@@ -143,9 +143,8 @@ class GraphPlanner:
             out.append(SearchPass(backtracks=cfg.deep_backtracks))
         if cfg.push_search:
             out.append(SearchPass(park=cfg.max_parks > 0, push=True))
-        if cfg.direct_pass:
-            out.append(SearchPass(backtracks=cfg.direct_backtracks, park=cfg.max_parks > 0,
-                                  merged=True))
+        if cfg.merged_rounds:
+            out.append(SearchPass(park=cfg.max_parks > 0, merged=True))
         return out
 
     def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:
