@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from itertools import chain
 from functools import partial
+from itertools import chain
 
 import numpy as np
 from numpy.typing import NDArray
