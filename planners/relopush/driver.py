@@ -7,8 +7,9 @@ end. With ``retry_orders`` a dead end backtracks to an earlier round's next opti
 N + 1 times per attempt) and restarts with the stuck boxes first (at most N restarts). When
 all attempts fail, later passes search further, each only after the ones before have
 failed, so none changes a plan that an earlier pass finds: parking, a deep pass
-(``deep_backtracks`` times the backtracking allowance), then searched pushes with parking
-(``last_resort``).
+(``deep_backtracks`` times the backtracking allowance), searched pushes with parking
+(``last_resort``), then merged rounds with parking (``merged_rounds``: the subclass offers
+all its entries of a round in one priority order).
 """
 
 from __future__ import annotations
@@ -41,7 +42,10 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class SearchPass:
-    """One pass of the search: backtracking allowance multiplier, last resorts offered."""
+    """One pass of the search: backtracking allowance multiplier, last resorts offered.
+
+    ``merged``: a round offers all its entries in one order (``ReloPushPlanner``).
+    """
 
     backtracks: int = 1
     park: bool = False
@@ -131,7 +135,7 @@ class GraphPlanner:
         """The search passes in order (each runs only after the ones before dead-ended).
 
         Plain; with parking (as before issue 9 item 4, so its plans are kept exactly); deep
-        backtracking; searched pushes and parking.
+        backtracking; searched pushes and parking; merged rounds and parking.
         """
         cfg = self.config
         out = [SearchPass()]

@@ -66,7 +66,8 @@ class ReloPushPlanner(GraphPlanner):
         """Graph round: every finite (box, side, arrival) entry, cheapest first.
 
         With ``extended_prereloc``, once the paper's graph is exhausted the round rebuilds the
-        graph with the extended prerelocation repair and offers its untried paths.
+        graph with the extended prerelocation repair and offers its untried paths. In the
+        merged pass both graphs' entries and the direct edges come in one order instead.
         """
         tried: dict[tuple[int, ...], PushGraph] = {}
         kinds = (False, True)[: 2 if self.config.use_extended_prereloc else 1]
