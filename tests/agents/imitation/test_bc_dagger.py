@@ -206,7 +206,7 @@ def test_imitate_cli_trains_saves_and_evaluates(root: Path, tmp_path: Path,
 def test_a_takeover_round_stores_the_experts_part_from_the_switch_on(root: Path) -> None:
     """The learner drives to a switch, the expert plans from there and its part is kept."""
     demos = load_datasets(root, [ID])
-    cfg = DAggerConfig(rounds=1, episodes_per_round=1, mixing="takeover", retrain=True,
+    cfg = DAggerConfig(rounds=1, episodes_per_round=2, mixing="takeover", retrain=True,
                        takeover=TakeoverConfig(success_switches=1, failure_switches=4),
                        bc=BCConfig(epochs=1, batch_size=64, hidden=(32,), val_fraction=0.0))
     env = _env()
