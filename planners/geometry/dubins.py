@@ -175,10 +175,7 @@ def edges_free(
         raise ValueError(f"ignore must have shape (E, k) with E={a.shape[0]}, got {ign.shape}")
     if ign.size and ign.max() >= world.n_obstacles:
         raise ValueError(f"ignore index {ign.max()} out of range ({world.n_obstacles} obstacles)")
-    rects, radii, obs, bounds = world.kernel_args(footprint)
-    free, length = EK.edges_free_kernel(a, b, r, st, rects, radii, obs, bounds,
-                                       np.ascontiguousarray(ign))
-    return free, length
+    return edges_free_trusted(a, b, r, st, world, footprint, ign)
 
 
 def edges_free_trusted(
@@ -213,12 +210,9 @@ def first_free(
     q0 = check_poses(cand_q0, "cand_q0")
     q1 = check_poses(q1s, "q1s")
     ign = np.asarray(ignore, dtype=np.int64).reshape(len(q1), -1)
-    rects, radii, obs, bounds = world.kernel_args(footprint)
-    best, length = EK.first_free_kernel(
-        np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(counts, dtype=np.int64),
-        q0, q1, _check_rho(rho), _check_step(step), need_long, rects, radii, obs, bounds,
-        np.ascontiguousarray(ign))
-    return best, length
+    return first_free_trusted(np.asarray(starts, dtype=np.int64),
+                              np.asarray(counts, dtype=np.int64), q0, q1, _check_rho(rho),
+                              _check_step(step), world, footprint, ign, need_long)
 
 
 def first_free_trusted(
@@ -254,5 +248,4 @@ def is_long_path(q0: ArrayLike, q1: ArrayLike, rho: float) -> NDArray[np.bool_]:
         ``(N,)`` bool.
     """
     a, b = _pairs(q0, q1)
-    out: NDArray[np.bool_] = K.long_path_batch(a, b, _check_rho(rho))
-    return out
+    return is_long_path_trusted(a, b, _check_rho(rho))

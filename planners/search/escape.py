@@ -43,16 +43,21 @@ def _short_lattice(cfg: HybridAStarConfig) -> Lattice:
     return Lattice.build(cfg, step=cfg.escape_step)
 
 
+def offers_escapes(cfg: HybridAStarConfig) -> bool:
+    """Whether ``cfg`` searches use escape targets (reversing only: a run drives both ways)."""
+    return cfg.allow_reverse and cfg.escape_targets > 0
+
+
 def escape_targets(
     g: FloatArray, cfg: HybridAStarConfig, world: CollisionWorld, full: Lattice,
     coll: KernelArgs,
 ) -> tuple[FloatArray, list[LazyRun]]:
     """Up to ``cfg.escape_targets`` open poses near goal ``g`` and each one's run into it.
 
-    Returns ``(targets (K, 3), runs)``; empty when reversing is not allowed (a run drives
-    both ways) or no open pose is within reach. Each run is built when called.
+    Returns ``(targets (K, 3), runs)``; empty when :func:`offers_escapes` is false or no
+    open pose is within reach. Each run is built when called.
     """
-    if not cfg.allow_reverse or cfg.escape_targets < 1:
+    if not offers_escapes(cfg):
         return np.zeros((0, 3)), []
     short = _short_lattice(cfg)
     keyp = (1.0 / ESCAPE_XY_RESOLUTION,
@@ -78,17 +83,16 @@ def _run_into_goal(i: int, pose: FloatArray, parent: np.ndarray, prim: np.ndarra
                    short: Lattice) -> Run:
     """The car's motion from node ``i`` back along the search's moves into the goal.
 
-    The search moved from a parent to node ``i`` by short primitive ``p`` in direction
-    ``d``; the car drives that arc the other way (``-d``), from ``i`` to the parent.
+    The search moved from a parent to each node by short primitive ``p`` in direction
+    ``d``; the car drives each arc the other way (``-d``), from the node to its parent.
     """
-    parts, dirs = [pose[i][None, :]], []
-    while parent[i] >= 0:
-        p, up = int(prim[i]), int(parent[i])
-        arc = np.vstack([pose[up][None, :], short.world_samples(pose[up], p)])[::-1]
-        parts.append(arc[1:])
-        dirs.append(np.full(arc.shape[0] - 1, -short.directions[p], dtype=np.int8))
-        i = up
-    poses = np.vstack(parts)
-    d = np.concatenate(dirs) if dirs else np.ones(0, dtype=np.int8)
-    directions = np.append(d, d[-1] if d.size else 1).astype(np.int8)
-    return poses, directions, short.step * (len(parts) - 1)
+    chain = [i]  # node i, then its ancestors below the goal (node 0)
+    while parent[chain[-1]] > 0:
+        chain.append(int(parent[chain[-1]]))
+    idx = np.array(chain)
+    ups = pose[parent[idx]]
+    samples = short.chain_samples(ups, prim[idx]).reshape(len(idx), -1, 3)
+    arcs = np.concatenate([ups[:, None, :], samples], axis=1)[:, ::-1]  # node -> parent
+    poses = np.vstack([pose[i][None, :], arcs[:, 1:].reshape(-1, 3)])
+    d = np.repeat(-short.directions[prim[idx]], samples.shape[1]).astype(np.int8)
+    return poses, np.append(d, d[-1]), short.step * len(idx)

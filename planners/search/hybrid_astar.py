@@ -25,7 +25,7 @@ from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 from planners.search import _astar_kernel as AK
 from planners.search import _search_kernels as SK
 from planners.search.config import HybridAStarConfig, SearchStatus
-from planners.search.escape import LazyRun, escape_targets, in_pocket
+from planners.search.escape import LazyRun, escape_targets, in_pocket, offers_escapes
 from planners.search.support import (
     HeuristicCache,
     KernelArgs,
@@ -231,7 +231,7 @@ class HybridAStar:
                            cfg.shot_length_ratio])
         coll = kernel_args(world, footprint)
         ends: list[Run | LazyRun | None] = list(runs)
-        escaped = cfg.escape_targets < 1 or not cfg.allow_reverse
+        escaped = not offers_escapes(cfg)
         after = 0 if not escaped and in_pocket(g, lat, coll) else cfg.escape_after
         while True:
             if not escaped and state.cnt[2] >= after:
