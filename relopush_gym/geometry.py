@@ -67,11 +67,7 @@ def to_local(poses: ArrayLike, world_xy: ArrayLike) -> FloatArray:
 
 def offset_poses(poses: ArrayLike, forward: float) -> FloatArray:
     """Move each pose ``forward`` metres along its own heading (negative moves back)."""
-    p = np.array(poses, dtype=np.float64)  # a copy, checked as in as_poses
-    if p.ndim == 1:
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"poses must have shape (3,) or (N, 3), got {p.shape}")
+    p = as_poses(poses).copy()
     yaw = p[:, 2]
     p[:, 0] += forward * np.cos(yaw)
     p[:, 1] += forward * np.sin(yaw)

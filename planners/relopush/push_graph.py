@@ -176,6 +176,8 @@ def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArra
                    ) -> tuple[FloatArray, IntArray, NDArray[np.bool_]]:
     """Vertices, owners and goal flags of a round (box sides first, then goal sides).
 
+    The numpy reference of the planner's one-kernel round setup (:func:`_round`, tested equal).
+
     ``goal_sides`` are the ``(4 N, 3)`` arrival vertices of every box's goal (already fitted
     inside the walls, see :func:`planners.relopush.push_poses.fit_arrivals`). The owners and
     flags are shared read-only arrays (one per set of remaining boxes).
@@ -187,6 +189,8 @@ def round_vertices(boxes: FloatArray, goal_sides: FloatArray, remaining: IntArra
 
 def edge_batch(graph: PushGraph) -> EdgeBatch:
     """All candidate edges: every ordered pair of distinct boxes, every box -> every goal.
+
+    The numpy reference of :func:`_round`'s edge batch (tested equal).
 
     Box -> goal edges are needed for every remaining goal, not only the box's own: a path
     ``Y -> X -> goal(Y)`` ends with an edge from a vertex of X. Goals already filled get no

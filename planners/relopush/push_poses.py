@@ -36,12 +36,7 @@ def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:
 
 def _offset(poses: ArrayLike, forward: float) -> FloatArray:
     """``relopush_gym.geometry.offset_poses`` in one kernel call (the same values)."""
-    p = np.asarray(poses, dtype=np.float64)
-    if p.ndim == 1:
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"poses must have shape (3,) or (N, 3), got {p.shape}")
-    out: FloatArray = PK.offset_kernel(np.ascontiguousarray(p), float(forward))
+    out: FloatArray = PK.offset_kernel(np.ascontiguousarray(as_poses(poses)), float(forward))
     return out
 
 

@@ -8,8 +8,14 @@ from planners.benchmark import load_scenarios
 from planners.config import PlannerConfig
 from planners.geometry import dubins
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.relopush.push_graph import PushGraph, build_graph, edge_batch, round_vertices
-from planners.relopush.push_poses import contact_offset, vertex_poses
+from planners.relopush.push_graph import (
+    PushGraph,
+    _round,
+    build_graph,
+    edge_batch,
+    round_vertices,
+)
+from planners.relopush.push_poses import axle_behind, contact_offset, vertex_poses
 from planners.validate import ValidationRules, _geometry, fill_in
 
 
@@ -27,6 +33,24 @@ def test_edge_batch_counts_match_the_reference(rng: np.random.Generator) -> None
         assert not np.any(g.is_goal[batch.src])
         same = g.owner[batch.src] == g.owner[batch.dst]
         assert not np.any(same & ~g.is_goal[batch.dst])
+
+
+def test_the_round_kernel_equals_the_numpy_reference(rng: np.random.Generator) -> None:
+    for n, rem in ((3, [0, 1, 2]), (8, [1, 4, 5, 7]), (2, [1])):
+        boxes = np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5, n),
+                                 rng.uniform(-np.pi, np.pi, n)])
+        goals = vertex_poses(np.column_stack([rng.uniform(0, 4, n), rng.uniform(0, 5, n),
+                                              np.zeros(n)]))
+        remaining = np.array(rem, dtype=np.int64)
+        graph, batch, behind = _round(boxes, goals, remaining, 0.375, 0.5)
+        verts, owner, is_goal = round_vertices(boxes, goals, remaining)
+        ref = edge_batch(PushGraph(remaining, verts, owner, is_goal, 0.375))
+        np.testing.assert_array_equal(graph.vertices, verts)
+        np.testing.assert_array_equal(graph.owner, owner)
+        np.testing.assert_array_equal(graph.is_goal, is_goal)
+        for name in ("src", "dst", "q0", "q1", "ignore"):
+            np.testing.assert_array_equal(getattr(batch, name), getattr(ref, name))
+        np.testing.assert_array_equal(behind, axle_behind(verts[: 4 * len(rem)], 0.5))
 
 
 def test_floyd_warshall_matches_bellman_ford(rng: np.random.Generator) -> None:
