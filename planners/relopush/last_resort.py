@@ -8,6 +8,12 @@ failed, so they add solutions but never change a plan found without them.
   from each side the car can stand behind to each of its goal's 4 arrivals, capped at
   ``push_search_expansions``. The graph's Dubins edges only go via other boxes' sides; a
   search finds the multi-turn routes around obstacles that a box next to a wall needs.
+- *Relocated pushes.* A box that still has no delivery gets the exhaustive box-pose search
+  of ``planners.push_reach`` in the live world: pushes on any face, any number of face
+  changes (each with a free standoff), until a pose is reached from which a free Dubins push
+  reaches one of its goal's arrivals. Each run of pushes on one face becomes an approach and a
+  prerelocation, the last push the delivery. It finds the routes that need the box turned
+  round first, as a box near a wall with its goal behind it (``relocation_cells`` caps it).
 - *Parking.* One remaining box is pushed straight to one of its ``park_targets`` nearest
   targets that keep ``blocker_clearance`` from the other boxes and from every remaining goal;
   the search goes on from there (the box stays undelivered).
@@ -23,10 +29,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
+from planners.geometry.collision import CollisionWorld
+from planners.geometry import dubins
 from planners.plan import SegmentKind
+from planners.push_reach import PushReachConfig, PushReachSearch
 from planners.relopush.blockers import blocker_targets
-from planners.relopush.episode import EpisodeState, Mover, Option
-from planners.relopush.push_poses import axle_behind, vertex_poses
+from planners.relopush.episode import EpisodeState, Mover, Option, same_pose
+from planners.relopush.push_poses import axle_behind, box_ahead, vertex_poses
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 
 FloatArray = NDArray[np.float64]
@@ -82,6 +91,73 @@ def deliver_along(mover: Mover, state: EpisodeState, *, box: int, path: FloatArr
     state.order.append(mover.scenario.boxes[box].name)
 
 
+def relocated_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
+                     boxes: list[int]) -> Iterator[Option]:
+    """Deliveries of ``boxes`` after face-changing pushes (see the module doc), one per box."""
+    cfg = mover.config
+    search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp,
+                             PushReachConfig(samples=max(1, round(0.1 / cfg.sample_step)),
+                                             max_cells=cfg.relocation_cells),
+                             cfg.standoff, mover.car_fp)
+    world = mover.world(state.boxes)
+    for n in boxes:
+        arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
+        res = search.run(state.boxes[n], world, partial(_shots_free, mover, world, n, arrivals),
+                         ignore=[n], check=mover.check_time)
+        if res.reached and res.box is not None:
+            q0, q1, _ = _shots(mover, world, n, arrivals, res.box[None])
+            final = dubins.path(q0[0], q1[0], cfg.r_push, cfg.sample_step)
+            yield partial(deliver_relocated, mover, box=n, pushes=res.pushes, final=final)
+
+
+def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
+           boxes: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+    """The free Dubins pushes (starts, ends, box rows) from the sides of ``boxes`` with a free
+    standoff to the arrivals.
+
+    Only boxes within ``relocation_reach`` [m] of the goal are tried: a far pose gets closer
+    in a later layer, and each try costs a whole edge check.
+    """
+    cfg = mover.config
+    goal = box_ahead(arrivals[:1], mover.offset)[0]
+    near = np.flatnonzero(np.hypot(boxes[:, 0] - goal[0], boxes[:, 1] - goal[1])
+                          <= cfg.relocation_reach)
+    q0 = axle_behind(vertex_poses(boxes[near]), mover.offset)
+    stand = world.trusted_poses_free(axle_behind(q0, cfg.standoff), mover.car_fp, [n])
+    a, b = np.repeat(q0[stand], 4, axis=0), np.tile(arrivals, (int(stand.sum()), 1))
+    free = dubins.edges_free_trusted(a, b, cfg.r_push, cfg.sample_step, world, mover.push_fp,
+                                     np.full((len(a), 1), n, dtype=np.int64))[0]
+    rows = np.repeat(np.repeat(near, 4)[stand], 4)
+    return a[free], b[free], rows[free]
+
+
+def _shots_free(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
+                boxes: FloatArray) -> NDArray[np.bool_]:
+    out = np.zeros(len(boxes), dtype=bool)
+    out[_shots(mover, world, n, arrivals, boxes)[2]] = True
+    return out
+
+
+def deliver_relocated(mover: Mover, state: EpisodeState, *, box: int,
+                      pushes: tuple[FloatArray, ...], final: FloatArray) -> None:
+    """Push ``box`` along ``pushes`` (one prerelocation per face), then deliver it on ``final``."""
+    for run in _runs(pushes):
+        mover.approach(state, box, run[0])
+        mover.push(state, box, SegmentKind.PRERELOCATE, run)
+    deliver_along(mover, state, box=box, path=final)
+
+
+def _runs(pushes: tuple[FloatArray, ...]) -> list[FloatArray]:
+    """Consecutive pushes that continue each other (one face), joined into one path each."""
+    runs: list[list[FloatArray]] = []
+    for p in pushes:
+        if runs and same_pose(runs[-1][-1][-1], p[0], 1e-6):
+            runs[-1].append(p[1:])
+        else:
+            runs.append([p])
+    return [np.concatenate(r) for r in runs]
+
+
 def parkings(mover: Mover, state: EpisodeState) -> Iterator[Option]:
     """Every remaining box's ``park_targets`` nearest parking pushes (see the module doc)."""
     cfg, sc = mover.config, mover.scenario
@@ -100,4 +176,5 @@ def park(mover: Mover, state: EpisodeState, *, box: int, heading: float, dist: f
     state.parks += 1
 
 
-__all__ = ["deliver_along", "park", "parkings", "push_searcher", "searched_pushes"]
+__all__ = ["deliver_along", "deliver_relocated", "park", "parkings", "push_searcher",
+           "relocated_pushes", "searched_pushes"]

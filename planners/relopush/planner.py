@@ -24,7 +24,7 @@ from planners.plan import FailureReason, SegmentKind
 from planners.relopush.blockers import blocker_targets, path_blockers
 from planners.relopush.driver import GraphPlanner, Option, scenario_problem
 from planners.relopush.episode import EpisodeState, MotionFailed, Mover
-from planners.relopush.last_resort import parkings, searched_pushes
+from planners.relopush.last_resort import parkings, relocated_pushes, searched_pushes
 from planners.relopush.prerelocation import PreRelocator
 from planners.relopush.push_graph import EdgeMotion, PushGraph, Repair, build_graph
 from planners.relopush.push_poses import axle_behind, box_ahead, straight_poses
@@ -100,6 +100,8 @@ class ReloPushPlanner(GraphPlanner):
         if self._pass.push:
             yield from searched_pushes(mover, state, self._goal_sides, todo,
                                        self._push_search)
+            if cfg.relocation_search:
+                yield from relocated_pushes(mover, state, self._goal_sides, todo)
         if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)
 
