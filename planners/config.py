@@ -65,9 +65,10 @@ class PlannerConfig:
         push_search_expansions: Expansion cap of one such push search (deterministic).
         push_search_time_s: Wall-clock safety cap of one push search [s], set well above the
             expansion cap's cost so that results do not depend on machine load.
-        relocation_search: With ``push_search``, a box the searched pushes cannot deliver
-            either gets face-changing pushes from an exhaustive box-pose search
-            (``planners.push_reach``, ``last_resort``): an improvement, issue 9 item 4.
+        relocation_search: With ``push_search``, in the same pass, after a round's searched
+            pushes: each box without a graph delivery gets face-changing pushes from an
+            exhaustive box-pose search (``planners.push_reach``, ``last_resort``): an
+            improvement, issue 9 item 4.
         relocation_cells: Cell cap of one such search (deterministic).
         relocation_reach: Only box poses this close [m] to the goal try the final Dubins push.
         merged_rounds: With ``retry_orders``, once every pass above has failed, a last pass

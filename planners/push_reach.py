@@ -4,21 +4,22 @@ The search runs over box poses, not car poses. From a box pose the car may push 
 4 faces (so any number of face changes) along a forward arc of ``step`` metres whose
 curvature is a fraction (``curvatures``) of ``1 / r_push``, the box held at the bumper. A
 push is kept when the car + box footprint is free at its start, its end and the
-``samples - 1`` poses between (spaced ``step / samples``) and, where a ``standoff`` is given,
-the car alone is free that far behind the face (where the planner's approach ends). Reached
-poses are kept once per cell of ``(x, y, yaw mod 90 deg)``; the search runs layer by layer
-until a pose is accepted or no new cell is reached, so it is exhaustive on that lattice.
+``samples - 1`` poses between (spaced ``step / samples``). A push on a face the car does not
+already hold also needs the car alone free ``standoff`` behind the face: that is where the
+planner's approach ends, before its straight push-in. Reached states are kept once per cell
+of ``(x, y, yaw mod 90 deg, face held)``; the search runs layer by layer until a pose is
+accepted or no new cell is reached, so it is exhaustive on that lattice.
 
 Two users:
 
-- the failure certificate (``planners.certificate``) runs it in the empty room with no
-  standoff and a goal test ``goal_slack`` looser than the env's tolerance. It checks less
-  than the planner does (no drive between faces, no standoff, no checks between its samples),
-  so it over-approximates where the planner can take the box; a goal it never comes near is
-  out of the planner's reach on that lattice. Two poses in one cell count as one (the usual
-  Hybrid A* pruning), so the proof holds for the search lattice;
-- the planner's last resort (``planners.relopush.last_resort``) runs it in the live world
-  with the standoff, and accepts a pose from which a free Dubins push reaches an arrival.
+- the failure certificate (``planners.certificate``) runs it in the empty room with a goal
+  test ``goal_slack`` looser than the env's tolerance. It checks less than the planner does
+  (not the car's drive to the standoff pose, nor the footprint between its samples), so it
+  over-approximates where the planner can take the box; a goal it never comes near is out of
+  the planner's reach on that lattice. Two states in one cell count as one (the usual Hybrid
+  A* pruning), so the proof holds for the search lattice;
+- the planner's last resort (``planners.relopush.last_resort``) runs it in the live world and
+  accepts a pose from which a free Dubins push reaches an arrival.
 """
 
 from __future__ import annotations
@@ -30,10 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planners import _push_reach_kernel as K
 from planners.geometry.collision import CollisionWorld, Footprint
 
 FloatArray = NDArray[np.float64]
-QUARTER = math.pi / 2.0
+QUARTER = K.QUARTER
+#: The car at no face of the box (it has to approach first).
+NO_FACE = K.NO_FACE
 #: Which of ``(N, 3)`` box poses are accepted as arrived.
 Accept = Callable[[FloatArray], NDArray[np.bool_]]
 
@@ -51,6 +55,9 @@ class PushReachConfig:
         goal_slack: What the certificate adds to the goal tolerance [m] (and ``yaw_cell`` to
             the yaw tolerance), so a pose pruned near the goal's cell still counts.
         max_cells: Cap on reached cells; stopping there means "not exhausted".
+        track_face: Keep the face the car holds in the state, so a push continuing the last
+            one needs no standoff (as the planner's approach). Off, every push needs it: a
+            stricter, up to 5x smaller search that the planner's last resort may use.
     """
 
     cell: float = 0.04
@@ -60,6 +67,7 @@ class PushReachConfig:
     samples: int = 2
     goal_slack: float = 0.04
     max_cells: int = 3_000_000
+    track_face: bool = True
 
     def __post_init__(self) -> None:
         if min(self.cell, self.yaw_cell, self.step) <= 0 or self.samples < 1:
@@ -93,9 +101,12 @@ def canonical(poses: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True, slots=True)
 class _Layer:
+    """One push deeper: box poses, their parent rows, push indices and the face each holds."""
+
     boxes: FloatArray
     parent: NDArray[np.int64]
     push: NDArray[np.int64]
+    held: NDArray[np.int64]
 
 
 class PushReachSearch:
@@ -105,28 +116,29 @@ class PushReachSearch:
         off: Rear axle -> box centre distance [m] with the box at the bumper.
         r_push: Smallest pushing turning radius [m].
         push_fp: The car + box footprint in the rear-axle frame.
+        car_fp: The car's footprint.
+        standoff: A push on a face other than the one the car holds needs the car free this
+            far [m] behind the face (where the planner's approach ends).
         config: The lattice.
-        standoff: If given, a push needs the car (``car_fp``) free this far [m] behind it.
-        car_fp: The car's footprint (with ``standoff``).
     """
 
-    def __init__(self, off: float, r_push: float, push_fp: Footprint,
-                 config: PushReachConfig | None = None, standoff: float | None = None,
-                 car_fp: Footprint | None = None) -> None:
-        if standoff is not None and car_fp is None:
-            raise ValueError("PushReachSearch: a standoff needs the car footprint")
+    def __init__(self, off: float, r_push: float, push_fp: Footprint, car_fp: Footprint,
+                 standoff: float, config: PushReachConfig | None = None) -> None:
         self.off, self.r_push, self.push_fp = off, r_push, push_fp
+        self.car_fp, self.standoff = car_fp, standoff
         self.config = config or PushReachConfig()
-        self.standoff, self.car_fp = standoff, car_fp
 
     def pushes(self, boxes: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Car samples ``(B, 4 C, S + 1, 3)`` and end box poses ``(B * 4 C, 3)`` of each push."""
+        """Car samples ``(B, 4 C, S + 1, 3)`` and end box poses ``(B * 4 C, 3)`` of each push.
+
+        Push ``f * C + c`` is on face ``f`` (heading ``yaw + f pi/2``) with curvature ``c``.
+        """
         cfg, off = self.config, self.off
         heads = boxes[:, None, 2] + QUARTER * np.arange(4.0)[None, :]
-        h0 = heads[:, :, None, None]
-        x0 = (boxes[:, None, 0] - off * np.cos(heads))[:, :, None, None]
-        y0 = (boxes[:, None, 1] - off * np.sin(heads))[:, :, None, None]
-        kappa = (np.asarray(cfg.curvatures) / self.r_push)[None, None, :, None]
+        h0 = np.repeat(heads, len(cfg.curvatures), axis=1)[:, :, None]
+        x0 = boxes[:, None, None, 0] - off * np.cos(h0)
+        y0 = boxes[:, None, None, 1] - off * np.sin(h0)
+        kappa = np.tile(np.asarray(cfg.curvatures) / self.r_push, 4)[None, :, None]
         s = cfg.step * np.arange(cfg.samples + 1) / cfg.samples
         dh = kappa * s
         line = kappa == 0.0
@@ -134,7 +146,6 @@ class PushReachSearch:
         dx = np.where(line, s * np.cos(h0), (np.sin(h0 + dh) - np.sin(h0)) / k)
         dy = np.where(line, s * np.sin(h0), (np.cos(h0) - np.cos(h0 + dh)) / k)
         car = np.stack(np.broadcast_arrays(x0 + dx, y0 + dy, h0 + dh), axis=-1)
-        car = car.reshape(len(boxes), -1, cfg.samples + 1, 3)
         end = car[:, :, -1].reshape(-1, 3)
         box = np.column_stack([end[:, 0] + off * np.cos(end[:, 2]),
                                end[:, 1] + off * np.sin(end[:, 2]), end[:, 2]])
@@ -143,7 +154,7 @@ class PushReachSearch:
     def run(self, start: FloatArray, world: CollisionWorld, accept: Accept,
             ignore: list[int] | None = None, check: Callable[[], None] | None = None
             ) -> PushReach:
-        """Search from box pose ``start`` (3,) until ``accept`` takes a reached pose.
+        """Search from box pose ``start`` (3,), the car at no face, until ``accept`` takes one.
 
         Args:
             start: The box pose ``(x [m], y [m], yaw [rad])``.
@@ -153,10 +164,11 @@ class PushReachSearch:
             check: Called once per layer (the planner's deadline check).
         """
         cfg = self.config
-        grid = _Grid(world, cfg)
-        layers = [_Layer(canonical(np.asarray(start, dtype=np.float64).reshape(1, 3)),
-                         np.zeros(1, np.int64), np.zeros(1, np.int64))]
-        grid.mark(layers[0].boxes)
+        grid = _Grid.of(world, cfg)
+        first = canonical(np.asarray(start, dtype=np.float64).reshape(1, 3))
+        layers = [_Layer(first, np.zeros(1, np.int64), np.zeros(1, np.int64),
+                         np.full(1, NO_FACE, np.int64))]
+        grid.mark(first[0], NO_FACE)
         cells = 1
         while len(layers[-1].boxes):
             hit = np.flatnonzero(accept(layers[-1].boxes))
@@ -166,27 +178,22 @@ class PushReachSearch:
                 return PushReach(False, False, cells, len(layers) - 1)
             if check is not None:
                 check()
-            layers.append(self._expand(layers[-1].boxes, grid, world, ignore))
+            layers.append(self._expand(layers[-1], grid, world, ignore))
             cells += len(layers[-1].boxes)
         return PushReach(False, True, cells, len(layers) - 1)
 
-    def _expand(self, boxes: FloatArray, grid: _Grid, world: CollisionWorld,
+    def _expand(self, layer: _Layer, grid: _Grid, world: CollisionWorld,
                 ignore: list[int] | None) -> _Layer:
-        """The new cells one push away from ``boxes`` (marked in ``grid``)."""
-        car, ends = self.pushes(boxes)
-        n = car.shape[1]
-        ok = world.trusted_poses_free(np.ascontiguousarray(car.reshape(-1, 3)), self.push_fp,
-                                      ignore).reshape(-1, car.shape[2]).all(axis=1)
-        if self.standoff is not None:
-            assert self.car_fp is not None
-            back = car[:, :, 0].reshape(-1, 3).copy()
-            back[:, 0] -= self.standoff * np.cos(back[:, 2])
-            back[:, 1] -= self.standoff * np.sin(back[:, 2])
-            ok &= world.trusted_poses_free(back, self.car_fp, ignore)
-        rows = np.flatnonzero(ok)
-        keep = grid.claim(ends[rows])
-        rows = rows[keep]
-        return _Layer(ends[rows], rows // n, rows % n)
+        """The new cells one push away from ``layer`` (marked in ``grid``), in one kernel."""
+        cfg = self.config
+        push_rects, push_radii, obs, bounds = world.kernel_args(self.push_fp)
+        car_rects, car_radii, _, _ = world.kernel_args(self.car_fp)
+        lattice = np.array([self.off, cfg.step, self.standoff, cfg.cell, cfg.yaw_cell])
+        out = K.expand_kernel(layer.boxes, layer.held, grid.seen, grid.shape, lattice,
+                              np.asarray(cfg.curvatures) / self.r_push, cfg.samples,
+                              cfg.track_face, push_rects, push_radii, car_rects, car_radii,
+                              obs, world.skip_mask(ignore), bounds)
+        return _Layer(*out)
 
     def _found(self, layers: list[_Layer], row: int, cells: int) -> PushReach:
         """The pushes from the start to ``layers[-1].boxes[row]``."""
@@ -199,40 +206,27 @@ class PushReachSearch:
         return PushReach(True, False, cells, len(layers) - 1, tuple(out[::-1]), box)
 
 
+@dataclass(frozen=True, slots=True)
 class _Grid:
-    """The reached cells of ``(x, y, yaw mod 90 deg)``."""
+    """The reached cells of ``(x, y, yaw mod 90 deg, face held)``, flat."""
 
-    def __init__(self, world: CollisionWorld, cfg: PushReachConfig) -> None:
+    cfg: PushReachConfig
+    shape: NDArray[np.int64]
+    seen: NDArray[np.bool_]
+
+    @classmethod
+    def of(cls, world: CollisionWorld, cfg: PushReachConfig) -> _Grid:
         ws = world.workspace
-        self.cfg = cfg
-        self.shape = (int(ws.width / cfg.cell) + 1, int(ws.height / cfg.cell) + 1,
-                      int(math.ceil(QUARTER / cfg.yaw_cell)))
-        self.seen = np.zeros(int(np.prod(self.shape)), dtype=bool)
+        shape = np.array([int(ws.width / cfg.cell) + 1, int(ws.height / cfg.cell) + 1,
+                          math.ceil(QUARTER / cfg.yaw_cell), NO_FACE + 1], dtype=np.int64)
+        return cls(cfg, shape, np.zeros(int(np.prod(shape)), dtype=bool))
 
-    def _index(self, boxes: FloatArray) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
-        cfg = self.cfg
-        ix = np.floor(boxes[:, 0] / cfg.cell).astype(np.int64)
-        iy = np.floor(boxes[:, 1] / cfg.cell).astype(np.int64)
-        it = np.clip(np.floor((boxes[:, 2] + QUARTER / 2.0) / cfg.yaw_cell).astype(np.int64),
-                     0, self.shape[2] - 1)
-        inside = (ix >= 0) & (ix < self.shape[0]) & (iy >= 0) & (iy < self.shape[1])
-        flat = (np.where(inside, ix, 0) * self.shape[1] + np.where(inside, iy, 0)) \
-            * self.shape[2] + it
-        return flat, inside
-
-    def mark(self, boxes: FloatArray) -> None:
-        flat, inside = self._index(boxes)
-        self.seen[flat[inside]] = True
-
-    def claim(self, boxes: FloatArray) -> NDArray[np.int64]:
-        """Rows of ``boxes`` that reach a new cell, the first per cell (now marked)."""
-        flat, inside = self._index(boxes)
-        rows = np.flatnonzero(inside)
-        cell, first = np.unique(flat[rows], return_index=True)
-        new = ~self.seen[cell]
-        self.seen[cell[new]] = True
-        out: NDArray[np.int64] = np.sort(rows[first[new]])
-        return out
+    def mark(self, box: FloatArray, held: int) -> None:
+        """Mark the cell of one box state (the start)."""
+        idx = K.cell_of(float(box[0]), float(box[1]), float(box[2]), held, self.cfg.cell,
+                        self.cfg.yaw_cell, self.shape)
+        if idx >= 0:
+            self.seen[idx] = True
 
 
 __all__ = ["Accept", "PushReach", "PushReachConfig", "PushReachSearch", "canonical"]

@@ -21,6 +21,7 @@ failed, so they add solutions but never change a plan found without them.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import replace
 from functools import partial
@@ -29,8 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners.config import PlannerConfig
-from planners.geometry.collision import CollisionWorld
 from planners.geometry import dubins
+from planners.geometry.collision import CollisionWorld
 from planners.plan import SegmentKind
 from planners.push_reach import PushReachConfig, PushReachSearch
 from planners.relopush.blockers import blocker_targets
@@ -95,10 +96,11 @@ def relocated_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
                      boxes: list[int]) -> Iterator[Option]:
     """Deliveries of ``boxes`` after face-changing pushes (see the module doc), one per box."""
     cfg = mover.config
-    search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp,
-                             PushReachConfig(samples=max(1, round(0.1 / cfg.sample_step)),
-                                             max_cells=cfg.relocation_cells),
-                             cfg.standoff, mover.car_fp)
+    lattice = PushReachConfig()
+    search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp, mover.car_fp,
+                             cfg.standoff, replace(lattice, max_cells=cfg.relocation_cells,
+                                                   samples=math.ceil(lattice.step
+                                                                     / cfg.sample_step)))
     world = mover.world(state.boxes)
     for n in boxes:
         arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
@@ -112,8 +114,7 @@ def relocated_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
 
 def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
            boxes: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
-    """The free Dubins pushes (starts, ends, box rows) from the sides of ``boxes`` with a free
-    standoff to the arrivals.
+    """The free Dubins pushes (starts, ends, box rows) from free-standoff sides to arrivals.
 
     Only boxes within ``relocation_reach`` [m] of the goal are tried: a far pose gets closer
     in a later layer, and each try costs a whole edge check.

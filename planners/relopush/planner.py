@@ -93,14 +93,14 @@ class ReloPushPlanner(GraphPlanner):
         """Last resorts of a round (``planners.relopush.last_resort``).
 
         Searched pushes for the boxes without a graph delivery (``routed`` have one), then
-        parking.
+        (``relocate``) their relocated pushes, then parking.
         """
         cfg = self.config
         todo = [int(b) for b in np.flatnonzero(~state.delivered) if int(b) not in routed]
         if self._pass.push:
             yield from searched_pushes(mover, state, self._goal_sides, todo,
                                        self._push_search)
-            if cfg.relocation_search:
+            if self._pass.relocate:
                 yield from relocated_pushes(mover, state, self._goal_sides, todo)
         if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from planners.benchmark import load_scenarios
 from planners.certificate import Certifier, FailureClass, alone
@@ -29,6 +30,17 @@ def test_paper_instance_boxes_are_feasible_alone() -> None:
     cert = Certifier().certify(sc)
     assert cert.failure_class is FailureClass.PLANNER_FAILURE
     assert cert.box is None
+
+
+@pytest.mark.parametrize(("name", "index"), [("m4", 0), ("m8", 3)])
+def test_the_search_reaches_every_goal_the_planner_delivers(name: str, index: int) -> None:
+    """The proof's search over-approximates the planner: where ReloPush delivers a box alone,
+    the search (run without step 1) comes near its goal too."""
+    sc, cert = load_scenarios(name, (4.0, 5.2))[index], Certifier()
+    for k in range(0, sc.n_boxes, 2):
+        assert cert._planner.plan(alone(sc, k)).success
+        res = cert.search(sc, k)
+        assert res.reached, (name, index, k, res)
 
 
 def test_alone_keeps_one_box_and_its_goal() -> None:

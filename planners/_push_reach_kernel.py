@@ -1,0 +1,88 @@
+"""numba kernel of one layer of the box-pose search (private; ``planners.push_reach``).
+
+One pass per reached pose: each face's standoff test (unless the car holds that face), each
+push's footprint samples (the arcs of ``PushReachSearch.pushes``), the end box pose with its
+yaw folded into ``[-pi/4, pi/4)``, and the first claim of each new cell in row order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planners.geometry._collision_kernels import pose_free
+
+QUARTER = math.pi / 2.0
+NO_FACE = 4
+
+
+@njit(cache=True)
+def cell_of(bx: float, by: float, byaw: float, held: int, cell: float, yaw_cell: float,
+          shape: np.ndarray) -> int:
+    """Flat cell index of a box state, or -1 outside the grid."""
+    ix, iy = int(math.floor(bx / cell)), int(math.floor(by / cell))
+    if ix < 0 or ix >= shape[0] or iy < 0 or iy >= shape[1]:
+        return -1
+    it = min(max(int(math.floor((byaw + QUARTER / 2.0) / yaw_cell)), 0), shape[2] - 1)
+    return ((ix * shape[1] + iy) * shape[2] + it) * shape[3] + held
+
+
+@njit(cache=True)
+def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, shape: np.ndarray,
+                  lattice: np.ndarray, kappas: np.ndarray, samples: int, track_face: bool,
+                  push_rects: np.ndarray, push_radii: np.ndarray, car_rects: np.ndarray,
+                  car_radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+                  bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One layer: ``(boxes, parent rows, push indices, held faces)`` of the new cells.
+
+    ``lattice`` is ``(off, step, standoff, cell, yaw_cell)`` [m, m, m, m, rad].
+    """
+    off, step, standoff, cell, yaw_cell = lattice[0], lattice[1], lattice[2], lattice[3], \
+        lattice[4]
+    n_c = kappas.shape[0]
+    cap = boxes.shape[0] * 4 * n_c
+    out = np.empty((cap, 3))
+    parent = np.empty(cap, dtype=np.int64)
+    push = np.empty(cap, dtype=np.int64)
+    hold = np.empty(cap, dtype=np.int64)
+    n = 0
+    for i in range(boxes.shape[0]):
+        for f in range(4):
+            h0 = boxes[i, 2] + QUARTER * f
+            x0, y0 = boxes[i, 0] - off * math.cos(h0), boxes[i, 1] - off * math.sin(h0)
+            if f != held[i] and not pose_free(x0 - standoff * math.cos(h0),
+                                              y0 - standoff * math.sin(h0), h0, car_rects,
+                                              car_radii, obs, skip, bounds):
+                continue
+            if not pose_free(x0, y0, h0, push_rects, push_radii, obs, skip, bounds):
+                continue  # every push on this face starts here
+            for c in range(n_c):
+                k = kappas[c]
+                ok = True
+                x, y, h = x0, y0, h0
+                for j in range(1, samples + 1):
+                    s = step * j / samples
+                    if k == 0.0:
+                        x, y, h = x0 + s * math.cos(h0), y0 + s * math.sin(h0), h0
+                    else:
+                        h = h0 + k * s
+                        x = x0 + (math.sin(h) - math.sin(h0)) / k
+                        y = y0 + (math.cos(h0) - math.cos(h)) / k
+                    if not pose_free(x, y, h, push_rects, push_radii, obs, skip, bounds):
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                bx, by = x + off * math.cos(h), y + off * math.sin(h)
+                byaw = (h + QUARTER / 2.0) % QUARTER - QUARTER / 2.0
+                face = int(round((h - byaw) / QUARTER)) % 4 if track_face else NO_FACE
+                idx = cell_of(bx, by, byaw, face, cell, yaw_cell, shape)
+                if idx < 0 or seen[idx]:
+                    continue
+                seen[idx] = True
+                out[n, 0], out[n, 1], out[n, 2] = bx, by, byaw
+                parent[n], push[n], hold[n] = i, f * n_c + c, face
+                n += 1
+    return out[:n].copy(), parent[:n].copy(), push[:n].copy(), hold[:n].copy()
