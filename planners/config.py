@@ -70,7 +70,8 @@ class PlannerConfig:
             exhaustive box-pose search (``planners.push_reach``, ``last_resort``): an
             improvement, issue 9 item 4.
         relocation_cells: Cell cap of one such search (deterministic).
-        relocation_reach: Only box poses this close [m] to the goal try the final Dubins push.
+        relocation_shots: Per search layer, the box poses nearest the goal that try the final
+            Dubins push to an arrival.
         merged_rounds: With ``retry_orders``, once every pass above has failed, a last pass
             (with parking) offers each round's paper-graph entries, extended-graph entries
             and single-edge deliveries (side -> own arrival, even where a cheaper path via
@@ -123,7 +124,7 @@ class PlannerConfig:
     push_search_time_s: float = 5.0
     relocation_search: bool = True
     relocation_cells: int = 300_000
-    relocation_reach: float = 1.0
+    relocation_shots: int = 128
     merged_rounds: bool = True
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
@@ -138,16 +139,16 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         require_finite(self, ("r_push", "r_free", "sample_step", "prereloc_step", "blocker_step",
                               "goal_tolerance", "yaw_tolerance", "time_budget_s",
-                              "reach_time_s", "push_search_time_s", "relocation_reach"))
+                              "reach_time_s", "push_search_time_s"))
         require_finite(self, ("standoff", "retreat", "wall_margin", "obstacle_margin",
                               "sweep_tolerance", "blocker_clearance", "fit_safety"),
                        strict=False)
         if self.deep_backtracks < 1:
             raise ValueError(f"PlannerConfig.deep_backtracks must be >= 1, "
                              f"got {self.deep_backtracks}")
-        if self.relocation_cells < 1:
-            raise ValueError(f"PlannerConfig.relocation_cells must be >= 1, "
-                             f"got {self.relocation_cells}")
+        if min(self.relocation_cells, self.relocation_shots) < 1:
+            raise ValueError(f"PlannerConfig.relocation_cells and relocation_shots must be "
+                             f">= 1, got {self.relocation_cells}, {self.relocation_shots}")
         if self.push_search_expansions < 1:
             raise ValueError(f"PlannerConfig.push_search_expansions must be >= 1, "
                              f"got {self.push_search_expansions}")

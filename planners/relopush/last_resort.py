@@ -116,13 +116,13 @@ def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
            boxes: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """The free Dubins pushes (starts, ends, box rows) from free-standoff sides to arrivals.
 
-    Only boxes within ``relocation_reach`` [m] of the goal are tried: a far pose gets closer
-    in a later layer, and each try costs a whole edge check.
+    Only the ``relocation_shots`` boxes nearest the goal are tried: each try costs a whole
+    edge check, and a layer holds up to tens of thousands of poses.
     """
     cfg = mover.config
     goal = box_ahead(arrivals[:1], mover.offset)[0]
-    near = np.flatnonzero(np.hypot(boxes[:, 0] - goal[0], boxes[:, 1] - goal[1])
-                          <= cfg.relocation_reach)
+    dist = np.hypot(boxes[:, 0] - goal[0], boxes[:, 1] - goal[1])
+    near = np.sort(np.argsort(dist, kind="stable")[:cfg.relocation_shots])
     q0 = axle_behind(vertex_poses(boxes[near]), mover.offset)
     stand = world.trusted_poses_free(axle_behind(q0, cfg.standoff), mover.car_fp, [n])
     a, b = np.repeat(q0[stand], 4, axis=0), np.tile(arrivals, (int(stand.sum()), 1))

@@ -13,7 +13,7 @@ from planners.benchmark import load_scenarios
 @pytest.mark.parametrize("field, value", [("r_push", -1.0), ("sample_step", 0.0),
                                           ("standoff", -0.1), ("time_budget_s", math.nan),
                                           ("max_prereloc_tries", -1), ("relocation_cells", 0),
-                                          ("relocation_reach", math.inf)])
+                                          ("relocation_shots", 0)])
 def test_bad_values_name_the_field(field: str, value: float) -> None:
     with pytest.raises(ValueError, match=field):
         PlannerConfig(**{field: value})
