@@ -65,10 +65,10 @@ class PlannerConfig:
         push_search_expansions: Expansion cap of one such push search (deterministic).
         push_search_time_s: Wall-clock safety cap of one push search [s], set well above the
             expansion cap's cost so that results do not depend on machine load.
-        relocation_search: With ``push_search``, in the same pass, after a round's searched
-            pushes: each box without a graph delivery gets face-changing pushes from an
-            exhaustive box-pose search (``planners.push_reach``, ``last_resort``): an
-            improvement, issue 9 item 4.
+        relocation_search: With ``push_search``, a last pass after the merged rounds: as the
+            searched-push pass, but after a round's searched pushes each box without a graph
+            delivery also gets face-changing pushes from the box-pose search
+            (``planners.push_reach``, ``last_resort``): an improvement, issue 9 item 4.
         relocation_cells: Cell cap of one such search (deterministic).
         relocation_shots: Per search layer, the box poses nearest the goal that try the final
             Dubins push to an arrival.

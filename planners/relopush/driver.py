@@ -7,9 +7,10 @@ end. With ``retry_orders`` a dead end backtracks to an earlier round's next opti
 N + 1 times per attempt) and restarts with the stuck boxes first (at most N restarts). When
 all attempts fail, later passes search further, each only after the ones before have
 failed, so none changes a plan that an earlier pass finds: parking, a deep pass
-(``deep_backtracks`` times the backtracking allowance), searched and relocated pushes with
-parking (``last_resort``), then merged rounds with parking
-(``merged_rounds``: the subclass offers all its entries of a round in one priority order).
+(``deep_backtracks`` times the backtracking allowance), searched pushes with parking
+(``last_resort``), merged rounds with parking (``merged_rounds``: the subclass offers all its
+entries of a round in one priority order), then searched and relocated pushes with parking
+(``relocation_search``).
 """
 
 from __future__ import annotations
@@ -143,7 +144,8 @@ class GraphPlanner:
         """The search passes in order (each runs only after the ones before dead-ended).
 
         Plain; with parking (as before issue 9 item 4, so its plans are kept exactly); deep
-        backtracking; searched (and relocated) pushes and parking; merged rounds and parking.
+        backtracking; searched pushes and parking; merged rounds and parking; searched and
+        relocated pushes and parking.
         """
         cfg = self.config
         out = [SearchPass()]
@@ -154,10 +156,11 @@ class GraphPlanner:
         if cfg.deep_backtracks > 1:
             out.append(SearchPass(backtracks=cfg.deep_backtracks))
         if cfg.push_search:
-            out.append(SearchPass(park=cfg.max_parks > 0, push=True,
-                                  relocate=cfg.relocation_search))
+            out.append(SearchPass(park=cfg.max_parks > 0, push=True))
         if cfg.merged_rounds:
             out.append(SearchPass(park=cfg.max_parks > 0, merged=True))
+        if cfg.push_search and cfg.relocation_search:
+            out.append(SearchPass(park=cfg.max_parks > 0, push=True, relocate=True))
         return out
 
     def _search(self, mover: Mover, state: EpisodeState) -> EpisodeState:

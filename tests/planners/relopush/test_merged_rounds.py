@@ -34,10 +34,10 @@ def _scenario() -> Scenario:
     return fit_goals(parse_line(_LINE))
 
 
-def test_the_merged_pass_runs_last_and_can_be_switched_off() -> None:
-    assert ReloPushPlanner(PlannerConfig()).passes()[-1] == SearchPass(park=True, merged=True)
+def test_the_merged_pass_runs_before_the_relocation_pass_and_can_be_switched_off() -> None:
+    assert ReloPushPlanner(PlannerConfig()).passes()[-2] == SearchPass(park=True, merged=True)
     without = ReloPushPlanner(PlannerConfig(merged_rounds=False)).passes()
-    assert all(not p.merged for p in without) and len(without) == 4
+    assert all(not p.merged for p in without) and len(without) == 5
     assert ReloPushPlanner(PlannerConfig(paper_mode=True)).passes() == [SearchPass()]
 
 

@@ -33,7 +33,8 @@ def test_without_relocation_search_the_same_box_fails() -> None:
     assert not isinstance(plan, Plan)
 
 
-def test_the_push_pass_offers_relocated_pushes_only_when_switched_on() -> None:
-    on = [p for p in ReloPushPlanner(PlannerConfig()).passes() if p.push]
-    off = [p for p in ReloPushPlanner(PlannerConfig(relocation_search=False)).passes() if p.push]
-    assert [p.relocate for p in on] == [True] and [p.relocate for p in off] == [False]
+def test_relocated_pushes_come_in_a_last_pass_only_when_switched_on() -> None:
+    on = ReloPushPlanner(PlannerConfig()).passes()
+    off = ReloPushPlanner(PlannerConfig(relocation_search=False)).passes()
+    assert [p.relocate for p in on] == [False] * (len(on) - 1) + [True]
+    assert on[-1].push and on[:-1] == off

@@ -239,8 +239,9 @@ def test_deep_backtracking_finds_another_delivery_order() -> None:
 def test_later_passes_run_only_after_a_dead_end() -> None:
     planner = ReloPushPlanner(PlannerConfig())
     assert planner.passes() == [SearchPass(), SearchPass(park=True), SearchPass(backtracks=20),
-                                SearchPass(park=True, push=True, relocate=True),
-                                SearchPass(park=True, merged=True)]
+                                SearchPass(park=True, push=True),
+                                SearchPass(park=True, merged=True),
+                                SearchPass(park=True, push=True, relocate=True)]
     assert ReloPushPlanner(PlannerConfig(paper_mode=True)).passes() == [SearchPass()]
     # a paper instance is planned in the first pass, so the later passes change nothing
     scenario = load_scenarios("m4", WS)[3]
