@@ -30,8 +30,45 @@ def cell_of(bx: float, by: float, byaw: float, held: int, cell: float, yaw_cell:
 
 
 @njit(cache=True)
+def arc_end(x0: float, y0: float, h0: float, k: float, s: float) -> tuple[float, float, float]:
+    """The rear axle ``s`` [m] along a forward arc of curvature ``k`` [1/m] from a pose."""
+    if k == 0.0:
+        return x0 + s * math.cos(h0), y0 + s * math.sin(h0), h0
+    h = h0 + k * s
+    return x0 + (math.sin(h) - math.sin(h0)) / k, y0 + (math.cos(h0) - math.cos(h)) / k, h
+
+
+@njit(cache=True)
+def _push_free(x0: float, y0: float, h0: float, k: float, step: float, samples: int,
+               rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+               bounds: np.ndarray) -> bool:
+    """Whether the footprint is free at each of the push's samples after its start."""
+    for j in range(1, samples + 1):
+        x, y, h = arc_end(x0, y0, h0, k, step * j / samples)
+        if not pose_free(x, y, h, rects, radii, obs, skip, bounds):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _face_open(x0: float, y0: float, h0: float, held: bool, standoff: float,
+               push_rects: np.ndarray, push_radii: np.ndarray, car_rects: np.ndarray,
+               car_radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
+               bounds: np.ndarray) -> bool:
+    """Whether pushes may start at contact pose ``(x0, y0, h0)``.
+
+    The car and box must be free there, and the car ``standoff`` [m] behind it unless the car
+    already holds this face.
+    """
+    if not held and not pose_free(x0 - standoff * math.cos(h0), y0 - standoff * math.sin(h0),
+                                  h0, car_rects, car_radii, obs, skip, bounds):
+        return False
+    return pose_free(x0, y0, h0, push_rects, push_radii, obs, skip, bounds)
+
+
+@njit(cache=True)
 def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, shape: np.ndarray,
-                  lattice: np.ndarray, kappas: np.ndarray, samples: int, track_face: bool,
+                  lattice: np.ndarray, kappas: np.ndarray, samples: int,
                   push_rects: np.ndarray, push_radii: np.ndarray, car_rects: np.ndarray,
                   car_radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
                   bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -52,32 +89,17 @@ def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, shape: 
         for f in range(4):
             h0 = boxes[i, 2] + QUARTER * f
             x0, y0 = boxes[i, 0] - off * math.cos(h0), boxes[i, 1] - off * math.sin(h0)
-            if f != held[i] and not pose_free(x0 - standoff * math.cos(h0),
-                                              y0 - standoff * math.sin(h0), h0, car_rects,
-                                              car_radii, obs, skip, bounds):
+            if not _face_open(x0, y0, h0, f == held[i], standoff, push_rects, push_radii,
+                              car_rects, car_radii, obs, skip, bounds):
                 continue
-            if not pose_free(x0, y0, h0, push_rects, push_radii, obs, skip, bounds):
-                continue  # every push on this face starts here
             for c in range(n_c):
-                k = kappas[c]
-                ok = True
-                x, y, h = x0, y0, h0
-                for j in range(1, samples + 1):
-                    s = step * j / samples
-                    if k == 0.0:
-                        x, y, h = x0 + s * math.cos(h0), y0 + s * math.sin(h0), h0
-                    else:
-                        h = h0 + k * s
-                        x = x0 + (math.sin(h) - math.sin(h0)) / k
-                        y = y0 + (math.cos(h0) - math.cos(h)) / k
-                    if not pose_free(x, y, h, push_rects, push_radii, obs, skip, bounds):
-                        ok = False
-                        break
-                if not ok:
+                if not _push_free(x0, y0, h0, kappas[c], step, samples, push_rects,
+                                  push_radii, obs, skip, bounds):
                     continue
+                x, y, h = arc_end(x0, y0, h0, kappas[c], step)
                 bx, by = x + off * math.cos(h), y + off * math.sin(h)
                 byaw = (h + QUARTER / 2.0) % QUARTER - QUARTER / 2.0
-                face = int(round((h - byaw) / QUARTER)) % 4 if track_face else NO_FACE
+                face = int(round((h - byaw) / QUARTER)) % 4
                 idx = cell_of(bx, by, byaw, face, cell, yaw_cell, shape)
                 if idx < 0 or seen[idx]:
                     continue

@@ -55,9 +55,6 @@ class PushReachConfig:
         goal_slack: What the certificate adds to the goal tolerance [m] (and ``yaw_cell`` to
             the yaw tolerance), so a pose pruned near the goal's cell still counts.
         max_cells: Cap on reached cells; stopping there means "not exhausted".
-        track_face: Keep the face the car holds in the state, so a push continuing the last
-            one needs no standoff (as the planner's approach). Off, every push needs it: a
-            stricter, up to 5x smaller search that the planner's last resort may use.
     """
 
     cell: float = 0.04
@@ -67,7 +64,6 @@ class PushReachConfig:
     samples: int = 2
     goal_slack: float = 0.04
     max_cells: int = 3_000_000
-    track_face: bool = True
 
     def __post_init__(self) -> None:
         if min(self.cell, self.yaw_cell, self.step) <= 0 or self.samples < 1:
@@ -191,8 +187,8 @@ class PushReachSearch:
         lattice = np.array([self.off, cfg.step, self.standoff, cfg.cell, cfg.yaw_cell])
         out = K.expand_kernel(layer.boxes, layer.held, grid.seen, grid.shape, lattice,
                               np.asarray(cfg.curvatures) / self.r_push, cfg.samples,
-                              cfg.track_face, push_rects, push_radii, car_rects, car_radii,
-                              obs, world.skip_mask(ignore), bounds)
+                              push_rects, push_radii, car_rects, car_radii, obs,
+                              world.skip_mask(ignore), bounds)
         return _Layer(*out)
 
     def _found(self, layers: list[_Layer], row: int, cells: int) -> PushReach:

@@ -57,7 +57,7 @@ def test_canonical_folds_yaw_by_quarter_turns() -> None:
 def test_one_kernel_layer_matches_a_numpy_reference() -> None:
     """Each kept push: footprint free at every sample, standoff free unless the face is held,
     and the first push into each new cell, in row order."""
-    search = _search(PushReachConfig(track_face=True))
+    search = _search()
     world = _room(np.array([[2.3, 2.9, 0.0], [1.4, 2.2, 0.4]]))
     rng = np.random.default_rng(3)
     boxes = canonical(np.column_stack([rng.uniform(0.4, 3.6, 60), rng.uniform(0.4, 4.8, 60),
