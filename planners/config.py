@@ -65,6 +65,13 @@ class PlannerConfig:
         push_search_expansions: Expansion cap of one such push search (deterministic).
         push_search_time_s: Wall-clock safety cap of one push search [s], set well above the
             expansion cap's cost so that results do not depend on machine load.
+        merged_rounds: With ``retry_orders``, once every pass above has failed, a pass
+            (with parking) offers each round's paper-graph entries, extended-graph entries
+            and single-edge deliveries (side -> own arrival, even where a cheaper path via
+            other boxes exists) in one order, priority boxes first, cheapest first. Before,
+            a box whose entries are all in the extended graph, or whose cheapest path needs
+            a blocker that cannot be placed, was tried only after every other box's paper
+            entries (an improvement, issue 9 item 4).
         relocation_search: With ``push_search``, a last pass after the merged rounds: as the
             searched-push pass, but after a round's searched pushes each box without a graph
             delivery also gets face-changing pushes from the box-pose search
@@ -72,13 +79,6 @@ class PlannerConfig:
         relocation_cells: Cell cap of one such search (deterministic).
         relocation_shots: Per search layer, the box poses nearest the goal that try the final
             Dubins push to an arrival.
-        merged_rounds: With ``retry_orders``, once every pass above has failed, a last pass
-            (with parking) offers each round's paper-graph entries, extended-graph entries
-            and single-edge deliveries (side -> own arrival, even where a cheaper path via
-            other boxes exists) in one order, priority boxes first, cheapest first. Before,
-            a box whose entries are all in the extended graph, or whose cheapest path needs
-            a blocker that cannot be placed, was tried only after every other box's paper
-            entries (an improvement, issue 9 item 4).
         goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
             (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
             env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
@@ -122,10 +122,10 @@ class PlannerConfig:
     push_search: bool = True
     push_search_expansions: int = 6000
     push_search_time_s: float = 5.0
+    merged_rounds: bool = True
     relocation_search: bool = True
     relocation_cells: int = 300_000
     relocation_shots: int = 128
-    merged_rounds: bool = True
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
