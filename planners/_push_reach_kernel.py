@@ -1,8 +1,11 @@
 """numba kernel of one layer of the box-pose search (private; ``planners.push_reach``).
 
-One pass per reached pose: each face's standoff test (unless the car holds that face), each
-push's footprint samples (the arcs of ``PushReachSearch.pushes``), the end box pose with its
-yaw folded into ``[-pi/4, pi/4)``, and the first claim of each new cell in row order.
+One pass per reached pose: each push's end box pose (the arcs of ``PushReachSearch.pushes``)
+with its yaw folded into ``[-pi/4, pi/4)``, and, only for a push that reaches a new cell, the
+face's standoff test (unless the car holds that face) and the push's footprint samples. A
+free push claims its cell, the first in row order. Testing the cell first gives the same
+result as testing collisions first (a reached cell is never claimed again) at a fraction of
+the collision tests.
 """
 
 from __future__ import annotations
@@ -89,19 +92,23 @@ def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, shape: 
         for f in range(4):
             h0 = boxes[i, 2] + QUARTER * f
             x0, y0 = boxes[i, 0] - off * math.cos(h0), boxes[i, 1] - off * math.sin(h0)
-            if not _face_open(x0, y0, h0, f == held[i], standoff, push_rects, push_radii,
-                              car_rects, car_radii, obs, skip, bounds):
-                continue
+            opened = -1  # the face test runs once, and only if a push reaches a new cell
             for c in range(n_c):
-                if not _push_free(x0, y0, h0, kappas[c], step, samples, push_rects,
-                                  push_radii, obs, skip, bounds):
-                    continue
                 x, y, h = arc_end(x0, y0, h0, kappas[c], step)
                 bx, by = x + off * math.cos(h), y + off * math.sin(h)
                 byaw = (h + QUARTER / 2.0) % QUARTER - QUARTER / 2.0
                 face = int(round((h - byaw) / QUARTER)) % 4
                 idx = cell_of(bx, by, byaw, face, cell, yaw_cell, shape)
                 if idx < 0 or seen[idx]:
+                    continue  # a reached cell: the collision tests could not change that
+                if opened < 0:
+                    opened = int(_face_open(x0, y0, h0, f == held[i], standoff, push_rects,
+                                            push_radii, car_rects, car_radii, obs, skip,
+                                            bounds))
+                if opened == 0:
+                    break
+                if not _push_free(x0, y0, h0, kappas[c], step, samples, push_rects,
+                                  push_radii, obs, skip, bounds):
                     continue
                 seen[idx] = True
                 out[n, 0], out[n, 1], out[n, 2] = bx, by, byaw

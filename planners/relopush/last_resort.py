@@ -94,22 +94,36 @@ def deliver_along(mover: Mover, state: EpisodeState, *, box: int, path: FloatArr
 
 def relocated_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
                      boxes: list[int]) -> Iterator[Option]:
-    """Deliveries of ``boxes`` after face-changing pushes (see the module doc), one per box."""
-    cfg = mover.config
-    lattice = PushReachConfig()
+    """Deliveries of ``boxes`` after face-changing pushes (see the module doc), one per box.
+
+    Each search is memoised per plan by box layout and box: restarts and backtracks come back
+    to the same layouts, and a search that finds nothing runs to its cell cap.
+    """
+    for n in boxes:
+        key = (state.boxes.tobytes(), n)
+        if key not in mover.relocations:
+            mover.relocations[key] = _relocation(mover, state, goal_sides, n)
+        found = mover.relocations[key]
+        if found is not None:
+            yield partial(deliver_relocated, mover, box=n, pushes=found[0], final=found[1])
+
+
+def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int
+                ) -> tuple[tuple[FloatArray, ...], FloatArray] | None:
+    """The pushes and the final Dubins delivery of box ``n``, or None if none is found."""
+    cfg, lattice = mover.config, PushReachConfig()
     search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp, mover.car_fp,
                              cfg.standoff, replace(lattice, max_cells=cfg.relocation_cells,
                                                    samples=math.ceil(lattice.step
                                                                      / cfg.sample_step)))
     world = mover.world(state.boxes)
-    for n in boxes:
-        arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
-        res = search.run(state.boxes[n], world, partial(_shots_free, mover, world, n, arrivals),
-                         ignore=[n], check=mover.check_time)
-        if res.reached and res.box is not None:
-            q0, q1, _ = _shots(mover, world, n, arrivals, res.box[None])
-            final = dubins.path(q0[0], q1[0], cfg.r_push, cfg.sample_step)
-            yield partial(deliver_relocated, mover, box=n, pushes=res.pushes, final=final)
+    arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
+    res = search.run(state.boxes[n], world, partial(_shots_free, mover, world, n, arrivals),
+                     ignore=[n], check=mover.check_time)
+    if not res.reached or res.box is None:
+        return None
+    q0, q1, _ = _shots(mover, world, n, arrivals, res.box[None])
+    return res.pushes, dubins.path(q0[0], q1[0], cfg.r_push, cfg.sample_step)
 
 
 def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
