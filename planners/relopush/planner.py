@@ -69,6 +69,9 @@ class ReloPushPlanner(GraphPlanner):
         graph with the extended prerelocation repair and offers its untried paths. In the
         merged pass both graphs' entries and the direct edges come in one order instead.
         """
+        if self._pass.relocate:  # the stuck boxes' relocated pushes come first here
+            stuck = [b for b in self._priority if not state.delivered[b]]
+            yield from relocated_pushes(mover, state, self._goal_sides, stuck)
         tried: dict[tuple[int, ...], PushGraph] = {}
         kinds = (False, True)[: 2 if self.config.use_extended_prereloc else 1]
         rounds = (self._merged_round(mover, state, kinds) if self._pass.merged
@@ -100,8 +103,9 @@ class ReloPushPlanner(GraphPlanner):
         if self._pass.push:
             yield from searched_pushes(mover, state, self._goal_sides, todo,
                                        self._push_search)
-            if self._pass.relocate:
-                yield from relocated_pushes(mover, state, self._goal_sides, todo)
+            if self._pass.relocate:  # also for boxes whose graph entries all failed
+                rest = [int(b) for b in np.flatnonzero(~state.delivered) if int(b) in routed]
+                yield from relocated_pushes(mover, state, self._goal_sides, todo + rest)
         if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)
 
