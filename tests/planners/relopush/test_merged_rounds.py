@@ -61,7 +61,9 @@ def test_direct_edges_offer_the_single_push_that_the_cheapest_path_avoids() -> N
 
 def test_the_merged_pass_plans_what_every_earlier_pass_misses() -> None:
     scenario = _scenario()
-    before = ReloPushPlanner(PlannerConfig(merged_rounds=False)).plan(scenario, 30.0)
+    # the passes before the merged one (the relocation pass after it is off too)
+    before = ReloPushPlanner(PlannerConfig(merged_rounds=False, relocation_search=False)
+                             ).plan(scenario, 30.0)
     assert not before.success
     result = ReloPushPlanner(PlannerConfig()).plan(scenario, 30.0)
     assert isinstance(result, Plan), result
