@@ -73,9 +73,10 @@ class PlannerConfig:
             a blocker that cannot be placed, was tried only after every other box's paper
             entries (an improvement, issue 9 item 4).
         relocation_search: With ``push_search``, a last pass after the merged rounds: as the
-            searched-push pass, but after a round's searched pushes each box without a graph
-            delivery also gets face-changing pushes from the box-pose search
-            (``planners.push_reach``, ``last_resort``): an improvement, issue 9 item 4.
+            searched-push pass, but after a round's searched pushes every remaining box also
+            gets face-changing pushes from the box-pose search (``planners.push_reach``,
+            ``last_resort``), the stuck boxes' first in each round after a restart: an
+            improvement, issue 9 item 4.
         relocation_cells: Cell cap of one such search (deterministic).
         relocation_shots: Per search layer, the box poses nearest the goal that try the final
             Dubins push to an arrival.

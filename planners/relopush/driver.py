@@ -47,7 +47,8 @@ class SearchPass:
     """One pass of the search: backtracking allowance multiplier, last resorts offered.
 
     ``merged``: a round offers all its entries in one order (``ReloPushPlanner``).
-    ``relocate``: with ``push``, relocated pushes follow the searched ones.
+    ``relocate``: with ``push``, relocated pushes follow the searched ones, and after a
+    restart the stuck boxes' relocated pushes open each round (``ReloPushPlanner``).
     """
 
     backtracks: int = 1

@@ -67,7 +67,8 @@ class ReloPushPlanner(GraphPlanner):
 
         With ``extended_prereloc``, once the paper's graph is exhausted the round rebuilds the
         graph with the extended prerelocation repair and offers its untried paths. In the
-        merged pass both graphs' entries and the direct edges come in one order instead.
+        merged pass both graphs' entries and the direct edges come in one order instead. In
+        the relocation pass the stuck boxes' relocated pushes come first.
         """
         if self._pass.relocate:  # the stuck boxes' relocated pushes come first here
             stuck = [b for b in self._priority if not state.delivered[b]]
@@ -96,7 +97,7 @@ class ReloPushPlanner(GraphPlanner):
         """Last resorts of a round (``planners.relopush.last_resort``).
 
         Searched pushes for the boxes without a graph delivery (``routed`` have one), then
-        (``relocate``) their relocated pushes, then parking.
+        (``relocate``) relocated pushes for every remaining box, those first, then parking.
         """
         cfg = self.config
         todo = [int(b) for b in np.flatnonzero(~state.delivered) if int(b) not in routed]
