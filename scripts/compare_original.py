@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import json
 import math
 import os
 import subprocess
@@ -48,10 +47,11 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from tqdm import tqdm
 
+from agents.runner.output import Sink
 from agents.runner.provenance import machine, machine_line
 from relopush_gym.instances import PAPER_FILES, paper_instance_path
 from scripts import args as a
@@ -140,34 +140,31 @@ def _jsonable(x: Any) -> Any:
 
 
 class JsonlLog:
-    """Records appended to ``OUT.part`` as they come; :meth:`commit` renames it to ``OUT``."""
+    """Strict-JSON records on the runner's ``OUT.part`` stream, renamed to ``OUT`` on commit.
+
+    The stream is ``agents.runner.output.Sink``: whole fsynced lines, an atomic rename.
+    """
 
     def __init__(self, path: Path) -> None:
-        self.path = path
-        self.part = path.with_name(path.name + ".part")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._f: IO[str] | None = open(self.part, "w", encoding="utf-8")
+        self._sink: Sink | None = Sink(path, [])
 
     def write(self, record: Record) -> None:
-        """Append one record and push it to disk."""
-        assert self._f is not None, "log already closed"
-        self._f.write(json.dumps(_jsonable(record), allow_nan=False) + "\n")
-        self._f.flush()
-        os.fsync(self._f.fileno())
+        """Append one record (NaN as null) and push it to disk."""
+        assert self._sink is not None, "log already closed"
+        self._sink.write(_jsonable(record))
 
     def commit(self) -> None:
         """Close and rename ``OUT.part`` to ``OUT`` (atomic)."""
-        if self._f is not None:
-            self._f.close()
-            self._f = None
-            os.replace(self.part, self.path)
+        if self._sink is not None:
+            self._sink.close(complete=True)
+            self._sink = None
 
     def close(self) -> None:
         """Close without renaming (an interrupted run): the records stay in ``OUT.part``."""
-        if self._f is not None:
-            self._f.close()
-            self._f = None
-            print(f"run incomplete: the records so far are in {self.part}", file=sys.stderr)
+        if self._sink is not None:
+            part = self._sink.close(complete=False)
+            self._sink = None
+            print(f"run incomplete: the records so far are in {part}", file=sys.stderr)
 
 
 def _say(line: str) -> None:
