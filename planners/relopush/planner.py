@@ -100,12 +100,13 @@ class ReloPushPlanner(GraphPlanner):
         (``relocate``) relocated pushes for every remaining box, those first, then parking.
         """
         cfg = self.config
-        todo = [int(b) for b in np.flatnonzero(~state.delivered) if int(b) not in routed]
+        remaining = [int(b) for b in np.flatnonzero(~state.delivered)]
+        todo = [b for b in remaining if b not in routed]
         if self._pass.push:
             yield from searched_pushes(mover, state, self._goal_sides, todo,
                                        self._push_search)
             if self._pass.relocate:  # also for boxes whose graph entries all failed
-                rest = [int(b) for b in np.flatnonzero(~state.delivered) if int(b) in routed]
+                rest = [b for b in remaining if b in routed]
                 yield from relocated_pushes(mover, state, self._goal_sides, todo + rest)
         if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)
