@@ -72,14 +72,16 @@ class PlannerConfig:
             a box whose entries are all in the extended graph, or whose cheapest path needs
             a blocker that cannot be placed, was tried only after every other box's paper
             entries (an improvement, issue 9 item 4).
-        relocation_search: With ``push_search``, a last pass after the merged rounds: as the
-            searched-push pass, but after a round's searched pushes every remaining box also
+        relocation_search: With ``retry_orders``, two passes where every remaining box
             gets face-changing pushes from the box-pose search (``planners.push_reach``,
-            ``last_resort``), the stuck boxes' first in each round after a restart: an
-            improvement, issue 9 item 4.
-        relocation_cells: Cell cap of one such search (deterministic).
-        relocation_shots: Per search layer, the box poses nearest the goal that try the final
-            Dubins push to an arrival.
+            ``last_resort``) after a round's other options, the stuck boxes' first in each
+            round after a restart: one with parking right after the parking pass, and (with
+            ``push_search``) a last one after the merged rounds that also has the searched
+            pushes (an improvement, issue 9 item 4).
+        relocation_cells: Cell cap of one such search (deterministic). The search expands
+            the reached poses nearest the goal first, ``PushReachConfig.batch`` at a time.
+        relocation_shots: Per expansion, the new box poses nearest the goal that try the
+            final Dubins push to an arrival.
         goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
             (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
             env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).

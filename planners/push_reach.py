@@ -55,6 +55,8 @@ class PushReachConfig:
         goal_slack: What the certificate adds to the goal tolerance [m] (and ``yaw_cell`` to
             the yaw tolerance), so a pose pruned near the goal's cell still counts.
         max_cells: Cap on reached cells; stopping there means "not exhausted".
+        batch: States expanded per kernel call when the search runs nearest first
+            (``PushReachSearch.run``'s ``toward``).
     """
 
     cell: float = 0.04
@@ -64,10 +66,12 @@ class PushReachConfig:
     samples: int = 2
     goal_slack: float = 0.04
     max_cells: int = 3_000_000
+    batch: int = 512
 
     def __post_init__(self) -> None:
-        if min(self.cell, self.yaw_cell, self.step) <= 0 or self.samples < 1:
-            raise ValueError(f"PushReachConfig needs positive cells, step and samples: {self}")
+        if min(self.cell, self.yaw_cell, self.step) <= 0 or min(self.samples, self.batch) < 1:
+            raise ValueError(f"PushReachConfig needs positive cells, step, samples and batch: "
+                             f"{self}")
         if not self.curvatures or any(abs(c) > 1.0 for c in self.curvatures):
             raise ValueError(f"PushReachConfig.curvatures must lie in [-1, 1]: {self.curvatures}")
 
@@ -148,8 +152,8 @@ class PushReachSearch:
         return car, canonical(box)
 
     def run(self, start: FloatArray, world: CollisionWorld, accept: Accept,
-            ignore: list[int] | None = None, check: Callable[[], None] | None = None
-            ) -> PushReach:
+            ignore: list[int] | None = None, check: Callable[[], None] | None = None,
+            toward: FloatArray | None = None) -> PushReach:
         """Search from box pose ``start`` (3,), the car at no face, until ``accept`` takes one.
 
         Args:
@@ -157,49 +161,106 @@ class PushReachSearch:
             world: Walls and obstacles.
             accept: Which reached box poses end the search.
             ignore: Obstacle indices to treat as absent (the pushed box itself).
-            check: Called once per layer (the planner's deadline check).
+            check: Called once per expansion (the planner's deadline check).
+            toward: A point ``(x, y)`` [m]: expand the ``batch`` reached poses nearest it
+                first instead of layer by layer (breadth first). Either order is
+                exhaustive on the lattice (which of a cell's states is kept, so the exact
+                cell count, depends on the order); nearest first reaches an accepted pose
+                near the point after far fewer cells.
         """
         cfg = self.config
         grid = _Grid.of(world, cfg)
         first = canonical(np.asarray(start, dtype=np.float64).reshape(1, 3))
-        layers = [_Layer(first, np.zeros(1, np.int64), np.zeros(1, np.int64),
-                         np.full(1, NO_FACE, np.int64))]
         grid.mark(first[0], NO_FACE)
-        cells = 1
-        while len(layers[-1].boxes):
-            hit = np.flatnonzero(accept(layers[-1].boxes))
-            if len(hit):
-                return self._found(layers, int(hit[0]), cells)
-            if cells > cfg.max_cells:
-                return PushReach(False, False, cells, len(layers) - 1)
+        tree = _Tree(first, toward)
+        if accept(first)[0]:
+            return PushReach(True, False, 1, 0, (), first[0].copy())
+        steps = 0
+        while tree.open.size:
+            if tree.n > cfg.max_cells:
+                return PushReach(False, False, tree.n, steps)
             if check is not None:
                 check()
-            layers.append(self._expand(layers[-1], grid, world, ignore))
-            cells += len(layers[-1].boxes)
-        return PushReach(False, True, cells, len(layers) - 1)
+            rows = tree.pick(cfg.batch if toward is not None else tree.open.size)
+            layer = self._expand(tree.boxes[rows], tree.held[rows], grid, world, ignore)
+            new = tree.add(layer, rows)
+            steps += 1
+            hit = np.flatnonzero(accept(layer.boxes))
+            if len(hit):
+                return self._found(tree, int(new[hit[0]]), steps)
+        return PushReach(False, True, tree.n, steps)
 
-    def _expand(self, layer: _Layer, grid: _Grid, world: CollisionWorld,
-                ignore: list[int] | None) -> _Layer:
-        """The new cells one push away from ``layer`` (marked in ``grid``), in one kernel."""
+    def _expand(self, boxes: FloatArray, held: NDArray[np.int64], grid: _Grid,
+                world: CollisionWorld, ignore: list[int] | None) -> _Layer:
+        """The new cells one push away from ``boxes`` (marked in ``grid``), in one kernel."""
         cfg = self.config
         push_rects, push_radii, obs, bounds = world.kernel_args(self.push_fp)
         car_rects, car_radii, _, _ = world.kernel_args(self.car_fp)
         lattice = np.array([self.off, cfg.step, self.standoff, cfg.cell, cfg.yaw_cell])
-        out = K.expand_kernel(layer.boxes, layer.held, grid.seen, grid.shape, lattice,
+        out = K.expand_kernel(boxes, held, grid.seen, grid.shape, lattice,
                               np.asarray(cfg.curvatures) / self.r_push, cfg.samples,
                               push_rects, push_radii, car_rects, car_radii, obs,
                               world.skip_mask(ignore), bounds)
         return _Layer(*out)
 
-    def _found(self, layers: list[_Layer], row: int, cells: int) -> PushReach:
-        """The pushes from the start to ``layers[-1].boxes[row]``."""
-        box, out = layers[-1].boxes[row].copy(), []
-        for depth in range(len(layers) - 1, 0, -1):
-            layer = layers[depth]
-            parent = layers[depth - 1].boxes[layer.parent[row]]
-            out.append(self.pushes(parent[None])[0][0, layer.push[row]])
-            row = int(layer.parent[row])
-        return PushReach(True, False, cells, len(layers) - 1, tuple(out[::-1]), box)
+    def _found(self, tree: _Tree, row: int, steps: int) -> PushReach:
+        """The pushes from the start to reached state ``row``."""
+        box, out = tree.boxes[row].copy(), []
+        while tree.parent[row] >= 0:
+            parent = tree.boxes[tree.parent[row]]
+            out.append(self.pushes(parent[None])[0][0, tree.push[row]])
+            row = int(tree.parent[row])
+        return PushReach(True, False, tree.n, steps, tuple(out[::-1]), box)
+
+
+class _Tree:
+    """Every reached state (box pose, face held, parent row, push index), and the open rows.
+
+    Arrays grow by doubling; ``open`` holds the rows not expanded yet, ``key`` their order
+    (distance to ``toward`` [m], or nothing for breadth first).
+    """
+
+    def __init__(self, first: FloatArray, toward: FloatArray | None) -> None:
+        self.toward = None if toward is None else np.asarray(toward, dtype=np.float64)[:2]
+        self.n = 1
+        self.boxes = np.zeros((1024, 3))
+        self.boxes[0] = first[0]
+        self.held = np.full(1024, NO_FACE, np.int64)
+        self.parent = np.full(1024, -1, np.int64)
+        self.push = np.zeros(1024, np.int64)
+        self.open = np.zeros(1, np.int64)
+        self.key = self._key(first)
+
+    def _key(self, boxes: FloatArray) -> FloatArray:
+        if self.toward is None:
+            return np.zeros(len(boxes))
+        return np.hypot(boxes[:, 0] - self.toward[0], boxes[:, 1] - self.toward[1])
+
+    def pick(self, k: int) -> NDArray[np.int64]:
+        """Take the ``k`` open rows of lowest key out of ``open`` (all of them if fewer)."""
+        if k >= self.open.size:
+            rows, self.open, self.key = self.open, self.open[:0], self.key[:0]
+            return rows
+        part = np.argpartition(self.key, k)
+        take, keep = np.sort(part[:k]), part[k:]
+        rows = self.open[take]
+        self.open, self.key = self.open[keep], self.key[keep]
+        return rows
+
+    def add(self, layer: _Layer, rows: NDArray[np.int64]) -> NDArray[np.int64]:
+        """Append ``layer`` (parents index ``rows``); returns the new rows, now open."""
+        m = len(layer.boxes)
+        while self.n + m > len(self.boxes):
+            for name in ("boxes", "held", "parent", "push"):
+                a = getattr(self, name)
+                setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
+        new = np.arange(self.n, self.n + m, dtype=np.int64)
+        self.boxes[new], self.held[new] = layer.boxes, layer.held
+        self.parent[new], self.push[new] = rows[layer.parent], layer.push
+        self.n += m
+        self.open = np.concatenate([self.open, new])
+        self.key = np.concatenate([self.key, self._key(layer.boxes)])
+        return new
 
 
 @dataclass(frozen=True, slots=True)

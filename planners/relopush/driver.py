@@ -6,11 +6,12 @@ motions cannot be built is crossed out on its own; a round with no workable opti
 end. With ``retry_orders`` a dead end backtracks to an earlier round's next option (at most
 N + 1 times per attempt) and restarts with the stuck boxes first (at most N restarts). When
 all attempts fail, later passes search further, each only after the ones before have
-failed, so none changes a plan that an earlier pass finds: parking, a deep pass
+failed, so none changes a plan that an earlier pass finds: parking, relocated pushes with
+parking (``relocation_search``: face-changing pushes from the box-pose search), a deep pass
 (``deep_backtracks`` times the backtracking allowance), searched pushes with parking
 (``last_resort``), merged rounds with parking (``merged_rounds``: the subclass offers all its
 entries of a round in one priority order), then searched and relocated pushes with parking
-(``relocation_search``).
+(``relocation_search`` with ``push_search``).
 """
 
 from __future__ import annotations
@@ -47,8 +48,9 @@ class SearchPass:
     """One pass of the search: backtracking allowance multiplier, last resorts offered.
 
     ``merged``: a round offers all its entries in one order (``ReloPushPlanner``).
-    ``relocate``: with ``push``, relocated pushes follow the searched ones, and after a
-    restart the stuck boxes' relocated pushes open each round (``ReloPushPlanner``).
+    ``relocate``: relocated pushes are offered after a round's other options (after the
+    searched ones with ``push``), and after a restart the stuck boxes' relocated pushes open
+    each round (``ReloPushPlanner``).
     """
 
     backtracks: int = 1
@@ -144,9 +146,9 @@ class GraphPlanner:
     def passes(self) -> list[SearchPass]:
         """The search passes in order (each runs only after the ones before dead-ended).
 
-        Plain; with parking (as before issue 9 item 4, so its plans are kept exactly); deep
-        backtracking; searched pushes and parking; merged rounds and parking; searched and
-        relocated pushes and parking.
+        Plain; with parking (as before issue 9 item 4, so its plans are kept exactly);
+        relocated pushes and parking; deep backtracking; searched pushes and parking; merged
+        rounds and parking; searched and relocated pushes and parking.
         """
         cfg = self.config
         out = [SearchPass()]
@@ -154,6 +156,8 @@ class GraphPlanner:
             return out
         if cfg.max_parks > 0:
             out.append(SearchPass(park=True))
+        if cfg.relocation_search:  # cheap: relocated pushes without the Hybrid A* pushes
+            out.append(SearchPass(park=cfg.max_parks > 0, relocate=True))
         if cfg.deep_backtracks > 1:
             out.append(SearchPass(backtracks=cfg.deep_backtracks))
         if cfg.push_search:

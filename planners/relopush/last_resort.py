@@ -119,7 +119,8 @@ def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: in
     world = mover.world(state.boxes)
     arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
     res = search.run(state.boxes[n], world, partial(_shots_free, mover, world, n, arrivals),
-                     ignore=[n], check=mover.check_time)
+                     ignore=[n], check=mover.check_time,
+                     toward=box_ahead(arrivals[:1], mover.offset)[0])
     if not res.reached or res.box is None:
         return None
     q0, q1, _ = _shots(mover, world, n, arrivals, res.box[None])

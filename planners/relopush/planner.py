@@ -88,7 +88,7 @@ class ReloPushPlanner(GraphPlanner):
                 if path_blockers(graph, list(key)):
                     yield partial(self.deliver, mover, graph=graph, verts=list(key),
                                   choice=choice)
-        if self._pass.park or self._pass.push:
+        if self._pass.park or self._pass.push or self._pass.relocate:
             yield from self.last_resorts(mover, state, {int(graph.owner[k[0]])
                                                         for k, graph in tried.items()})
 
@@ -105,9 +105,9 @@ class ReloPushPlanner(GraphPlanner):
         if self._pass.push:
             yield from searched_pushes(mover, state, self._goal_sides, todo,
                                        self._push_search)
-            if self._pass.relocate:  # also for boxes whose graph entries all failed
-                rest = [b for b in remaining if b in routed]
-                yield from relocated_pushes(mover, state, self._goal_sides, todo + rest)
+        if self._pass.relocate:  # also for boxes whose graph entries all failed
+            rest = [b for b in remaining if b in routed]
+            yield from relocated_pushes(mover, state, self._goal_sides, todo + rest)
         if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)
 

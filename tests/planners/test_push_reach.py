@@ -63,10 +63,10 @@ def test_one_kernel_layer_matches_a_numpy_reference() -> None:
     boxes = canonical(np.column_stack([rng.uniform(0.4, 3.6, 60), rng.uniform(0.4, 4.8, 60),
                                        rng.uniform(-np.pi, np.pi, 60)]))
     held = rng.integers(0, NO_FACE + 1, 60)
-    from planners.push_reach import _Grid, _Layer
+    from planners.push_reach import _Grid
 
     grid = _Grid.of(world, search.config)
-    got = search._expand(_Layer(boxes, held * 0, held * 0, held), grid, world, None)
+    got = search._expand(boxes, held, grid, world, None)
     car, ends = search.pushes(boxes)
     n_c = len(search.config.curvatures)
     ok = world.poses_free(car.reshape(-1, 3), search.push_fp).reshape(car.shape[:3]).all(axis=2)
@@ -105,6 +105,34 @@ def test_a_found_path_is_a_chain_of_pushes_that_ends_near_the_goal() -> None:
     assert faces >= 1  # this box needs a face change: it starts 0.57 m below the top wall
 
 
+def test_nearest_first_reaches_the_goal_after_fewer_cells_on_a_valid_chain() -> None:
+    search, world = _search(PushReachConfig(batch=64)), _room(np.array([[2.0, 2.6, 0.0]]))
+    start, goal = np.array([2.0, 1.0, np.pi / 2]), np.array([2.0, 4.2, np.pi / 2])
+    accept = partial(near_goal, goal=goal, tolerance=0.05, yaw_tolerance=np.radians(10))
+    wide = search.run(start, world, accept)
+    near = search.run(start, world, accept, toward=goal)
+    assert wide.reached and near.reached and near.box is not None
+    assert near.cells < wide.cells / 2  # breadth first fills the room behind the start too
+    assert np.hypot(*(near.box[:2] - goal[:2])) <= 0.05
+    prev = start
+    for p in near.pushes:  # each push starts where the box is, and is free
+        np.testing.assert_allclose(box_ahead(p[:1], OFF)[0, :2], prev[:2], atol=1e-9)
+        assert world.poses_free(p, search.push_fp).all()
+        prev = box_ahead(p[-1:], OFF)[0]
+    np.testing.assert_allclose(prev[:2], near.box[:2], atol=1e-9)
+
+
+@pytest.mark.parametrize("batch", [1, 7, 512])
+def test_nearest_first_exhausts_about_as_many_cells_as_breadth_first(batch: int) -> None:
+    """Both keep one state per cell; which one (so what it reaches next) depends on order."""
+    search = _search(PushReachConfig(batch=batch))
+    start, never = np.array([0.41, 4.68, 0.0]), (lambda b: np.zeros(len(b), bool))
+    wide = search.run(start, _room(), never)
+    near = search.run(start, _room(), never, toward=np.array([3.0, 1.0]))
+    assert wide.exhausted and near.exhausted
+    assert abs(near.cells - wide.cells) <= 0.05 * wide.cells
+
+
 def test_a_box_in_a_corner_exhausts_its_cells() -> None:
     res = _search().run(np.array([0.41, 4.68, 0.0]), _room(), lambda b: np.zeros(len(b), bool))
     assert res.exhausted and not res.reached and 1 < res.cells < 5000
@@ -117,7 +145,7 @@ def test_the_cell_cap_stops_the_search_unexhausted() -> None:
 
 
 @pytest.mark.parametrize("bad", [dict(cell=0.0), dict(samples=0), dict(curvatures=(1.5,)),
-                                 dict(curvatures=())])
+                                 dict(curvatures=()), dict(batch=0)])
 def test_bad_lattices_are_rejected(bad: dict) -> None:
     with pytest.raises(ValueError, match="PushReachConfig"):
         PushReachConfig(**bad)

@@ -6,6 +6,7 @@ import numpy as np
 
 from planners import Plan, PlannerConfig, ReloPushPlanner
 from planners.plan import SegmentKind
+from planners.relopush.driver import SearchPass
 from planners.validate import validate_plan
 from relopush_gym.scenario import Placement, Scenario, fit_goals
 
@@ -33,8 +34,10 @@ def test_without_relocation_search_the_same_box_fails() -> None:
     assert not isinstance(plan, Plan)
 
 
-def test_relocated_pushes_come_in_a_last_pass_only_when_switched_on() -> None:
+def test_relocated_pushes_come_in_two_passes_only_when_switched_on() -> None:
+    """One cheap pass right after parking, one last pass with the searched pushes too."""
     on = ReloPushPlanner(PlannerConfig()).passes()
     off = ReloPushPlanner(PlannerConfig(relocation_search=False)).passes()
-    assert [p.relocate for p in on] == [False] * (len(on) - 1) + [True]
-    assert on[-1].push and on[:-1] == off
+    assert [p.relocate for p in on] == [False, False, True] + [False] * (len(on) - 4) + [True]
+    assert on[2] == SearchPass(park=True, relocate=True)
+    assert on[-1].push and [p for p in on if not p.relocate] == off

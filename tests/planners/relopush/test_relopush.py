@@ -15,7 +15,8 @@ from planners.validate import validate_plan
 from relopush_gym.scenario import Placement, Scenario, ScenarioError
 
 WS = (4.0, 5.2)
-_OLD = {"push_search": False, "deep_backtracks": 1}  # the search before issue 9 item 4
+# the search before issue 9 item 4
+_OLD = {"push_search": False, "deep_backtracks": 1, "relocation_search": False}
 
 
 @pytest.fixture(scope="module")
@@ -41,10 +42,10 @@ def test_m3_needs_and_gets_a_prerelocation(planner: ReloPushPlanner) -> None:
     scenario = load_scenarios("m3", WS)[0]
     plan = _valid_plan(planner, scenario)
     assert plan.metrics.n_prerelocations >= 1
-    # the searched-push last resort (a forward Hybrid A* push) is another way round the
-    # prerelocation; the graph mechanisms alone need it
+    # the searched pushes (forward Hybrid A*) and the relocated pushes (box-pose search) are
+    # other ways round the prerelocation; the graph mechanisms alone need it
     without = ReloPushPlanner(PlannerConfig(prerelocation=False, blocker_removal=False,
-                                            push_search=False))
+                                            push_search=False, relocation_search=False))
     assert not without.plan(scenario, time_budget_s=20.0).success
 
 
@@ -222,10 +223,13 @@ def _line(text: str) -> Scenario:
 def test_searched_push_delivers_the_box_the_graph_cannot() -> None:
     scenario = _line(_PUSH_LINE)  # random_3 #3: b2 sits 0.69 m from the bottom wall
     assert not ReloPushPlanner(PlannerConfig(**_OLD)).plan(scenario, 30.0).success
-    # every other pass (deep backtracking, parking) without the searched pushes fails too
-    assert not ReloPushPlanner(PlannerConfig(push_search=False)).plan(scenario, 30.0).success
-    result = _valid_plan(ReloPushPlanner(PlannerConfig()), scenario)
+    # deep backtracking and parking without the searched pushes fail too (the relocated
+    # pushes are switched off: they deliver b2 as well, with a face change)
+    alone = {"push_search": False, "relocation_search": False}
+    assert not ReloPushPlanner(PlannerConfig(**alone)).plan(scenario, 30.0).success
+    result = _valid_plan(ReloPushPlanner(PlannerConfig(relocation_search=False)), scenario)
     assert len(result.delivery_order) == 3
+    assert len(_valid_plan(ReloPushPlanner(PlannerConfig()), scenario).delivery_order) == 3
 
 
 def test_deep_backtracking_finds_another_delivery_order() -> None:
@@ -238,7 +242,8 @@ def test_deep_backtracking_finds_another_delivery_order() -> None:
 
 def test_later_passes_run_only_after_a_dead_end() -> None:
     planner = ReloPushPlanner(PlannerConfig())
-    assert planner.passes() == [SearchPass(), SearchPass(park=True), SearchPass(backtracks=20),
+    assert planner.passes() == [SearchPass(), SearchPass(park=True),
+                                SearchPass(park=True, relocate=True), SearchPass(backtracks=20),
                                 SearchPass(park=True, push=True),
                                 SearchPass(park=True, merged=True),
                                 SearchPass(park=True, push=True, relocate=True)]
