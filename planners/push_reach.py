@@ -7,8 +7,10 @@ push is kept when the car + box footprint is free at its start, its end and the
 ``samples - 1`` poses between (spaced ``step / samples``). A push on a face the car does not
 already hold also needs the car alone free ``standoff`` behind the face: that is where the
 planner's approach ends, before its straight push-in. Reached states are kept once per cell
-of ``(x, y, yaw mod 90 deg, face held)``; the search runs layer by layer until a pose is
-accepted or no new cell is reached, so it is exhaustive on that lattice.
+of ``(x, y, yaw mod 90 deg, face held)``; the search expands reached states until a pose is
+accepted or no new cell is reached, so it is exhaustive on that lattice. It expands them
+layer by layer (breadth first), or, given a point to head for, ``batch`` at a time nearest
+that point first.
 
 Two users:
 
@@ -18,8 +20,9 @@ Two users:
   over-approximates where the planner can take the box; a goal it never comes near is out of
   the planner's reach on that lattice. Two states in one cell count as one (the usual Hybrid
   A* pruning), so the proof holds for the search lattice;
-- the planner's last resort (``planners.relopush.last_resort``) runs it in the live world and
-  accepts a pose from which a free Dubins push reaches an arrival.
+- the planner's last resort (``planners.relopush.last_resort``) runs it in the live world,
+  nearest the goal first, and accepts a pose from which a free Dubins push reaches an
+  arrival.
 """
 
 from __future__ import annotations
