@@ -70,14 +70,25 @@ def _face_open(x0: float, y0: float, h0: float, held: bool, standoff: float,
 
 
 @njit(cache=True)
-def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, shape: np.ndarray,
-                  lattice: np.ndarray, kappas: np.ndarray, samples: int,
+def _is_closed(closed: np.ndarray, box: np.ndarray, face: int, cell: float, yaw_cell: float,
+               shape: np.ndarray) -> bool:
+    """Whether opening ``face`` from box pose ``box`` is closed."""
+    idx = cell_of(box[0], box[1], box[2], face, cell, yaw_cell, shape)
+    return idx >= 0 and closed[idx]
+
+
+@njit(cache=True)
+def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, closed: np.ndarray,
+                  shape: np.ndarray, lattice: np.ndarray, kappas: np.ndarray, samples: int,
                   push_rects: np.ndarray, push_radii: np.ndarray, car_rects: np.ndarray,
                   car_radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
                   bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One layer: ``(boxes, parent rows, push indices, held faces)`` of the new cells.
 
-    ``lattice`` is ``(off, step, standoff, cell, yaw_cell)`` [m, m, m, m, rad].
+    ``lattice`` is ``(off, step, standoff, cell, yaw_cell)`` [m, m, m, m, rad]. ``closed``
+    is indexed like ``seen`` with the face to open in place of the face held: a face the car
+    does not hold may not be opened from a box pose whose cell is closed for it (empty: none
+    closed).
     """
     off, step, standoff, cell, yaw_cell = lattice[0], lattice[1], lattice[2], lattice[3], \
         lattice[4]
@@ -93,6 +104,9 @@ def expand_kernel(boxes: np.ndarray, held: np.ndarray, seen: np.ndarray, shape: 
             h0 = boxes[i, 2] + QUARTER * f
             x0, y0 = boxes[i, 0] - off * math.cos(h0), boxes[i, 1] - off * math.sin(h0)
             opened = -1  # the face test runs once, and only if a push reaches a new cell
+            if closed.size and f != held[i] and _is_closed(closed, boxes[i], f, cell,
+                                                           yaw_cell, shape):
+                continue
             for c in range(n_c):
                 x, y, h = arc_end(x0, y0, h0, kappas[c], step)
                 bx, by = x + off * math.cos(h), y + off * math.sin(h)

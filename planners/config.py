@@ -82,6 +82,9 @@ class PlannerConfig:
             the reached poses nearest the goal first, ``PushReachConfig.batch`` at a time.
         relocation_shots: Per expansion, the new box poses nearest the goal that try the
             final Dubins push to an arrival.
+        relocation_retries: When the approach to one of a relocation's face changes, or its
+            push, fails in the live world, the search runs again with that face closed at
+            that box pose, at most this many times per delivery.
         goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
             (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
             env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
@@ -129,6 +132,7 @@ class PlannerConfig:
     relocation_search: bool = True
     relocation_cells: int = 300_000
     relocation_shots: int = 128
+    relocation_retries: int = 3
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
@@ -152,6 +156,9 @@ class PlannerConfig:
         if min(self.relocation_cells, self.relocation_shots) < 1:
             raise ValueError(f"PlannerConfig.relocation_cells and relocation_shots must be "
                              f">= 1, got {self.relocation_cells}, {self.relocation_shots}")
+        if self.relocation_retries < 0:
+            raise ValueError(f"PlannerConfig.relocation_retries must be >= 0, "
+                             f"got {self.relocation_retries}")
         if self.push_search_expansions < 1:
             raise ValueError(f"PlannerConfig.push_search_expansions must be >= 1, "
                              f"got {self.push_search_expansions}")

@@ -43,6 +43,8 @@ QUARTER = K.QUARTER
 NO_FACE = K.NO_FACE
 #: Which of ``(N, 3)`` box poses are accepted as arrived.
 Accept = Callable[[FloatArray], NDArray[np.bool_]]
+#: Where a push opens a face: box ``x`` [m], ``y`` [m], canonical yaw [rad], face 0-3.
+Opening = tuple[float, float, float, int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,6 +104,44 @@ def canonical(poses: FloatArray) -> FloatArray:
     return out
 
 
+def opening(car: FloatArray, off: float) -> Opening:
+    """Where a push whose first rear-axle pose is ``car`` (3,) opens its face.
+
+    ``off`` [m] is the rear axle -> box centre distance with the box at the bumper.
+    """
+    x, y, h = (float(v) for v in car)
+    box = canonical(np.array([[x + off * math.cos(h), y + off * math.sin(h), h]]))
+    face = int(round((h - box[0, 2]) / QUARTER)) % 4
+    return (float(box[0, 0]), float(box[0, 1]), float(box[0, 2]), face)
+
+
+def closed_mask(cars: FloatArray, off: float, closed: tuple[Opening, ...],
+                config: PushReachConfig) -> NDArray[np.bool_]:
+    """Which pushes starting at rear-axle poses ``cars`` (M, 3) open a closed face.
+
+    The same test as the search's: the box pose in the cell of a closed opening, same face.
+    """
+    out = np.zeros(len(cars), dtype=bool)
+    if not closed:
+        return out
+    h = cars[:, 2]
+    box = canonical(np.column_stack([cars[:, 0] + off * np.cos(h), cars[:, 1] + off * np.sin(h),
+                                     h]))
+    face = np.round((h - box[:, 2]) / QUARTER).astype(np.int64) % 4
+    mine = _cells(box, face, config)
+    shut = _cells(np.array([c[:3] for c in closed]), np.array([c[3] for c in closed]), config)
+    return (mine[:, None, :] == shut[None, :, :]).all(axis=2).any(axis=1)
+
+
+def _cells(boxes: FloatArray, faces: NDArray[np.int64], cfg: PushReachConfig
+           ) -> NDArray[np.int64]:
+    """``(N, 4)`` integer cell coordinates (x, y, yaw bin, face) as ``K.cell_of`` bins them."""
+    yaw = np.floor((boxes[:, 2] + QUARTER / 2.0) / cfg.yaw_cell)
+    bins = math.ceil(QUARTER / cfg.yaw_cell)
+    return np.column_stack([np.floor(boxes[:, 0] / cfg.cell), np.floor(boxes[:, 1] / cfg.cell),
+                            np.clip(yaw, 0, bins - 1), faces]).astype(np.int64)
+
+
 @dataclass(frozen=True, slots=True)
 class _Layer:
     """One push deeper: box poses, their parent rows, push indices and the face each holds."""
@@ -156,7 +196,7 @@ class PushReachSearch:
 
     def run(self, start: FloatArray, world: CollisionWorld, accept: Accept,
             ignore: list[int] | None = None, check: Callable[[], None] | None = None,
-            toward: FloatArray | None = None) -> PushReach:
+            toward: FloatArray | None = None, closed: tuple[Opening, ...] = ()) -> PushReach:
         """Search from box pose ``start`` (3,), the car at no face, until ``accept`` takes one.
 
         Args:
@@ -170,9 +210,12 @@ class PushReachSearch:
                 exhaustive on the lattice (which of a cell's states is kept, so the exact
                 cell count, depends on the order); nearest first reaches an accepted pose
                 near the point after far fewer cells.
+            closed: Openings (:func:`opening`) not to use: a face the car does not hold is
+                not opened from a box pose in the same cell (where the planner found it
+                could not drive to it, say).
         """
         cfg = self.config
-        grid = _Grid.of(world, cfg)
+        grid = _Grid.of(world, cfg, closed)
         first = canonical(np.asarray(start, dtype=np.float64).reshape(1, 3))
         grid.mark(first[0], NO_FACE)
         tree = _Tree(first, toward)
@@ -200,7 +243,7 @@ class PushReachSearch:
         push_rects, push_radii, obs, bounds = world.kernel_args(self.push_fp)
         car_rects, car_radii, _, _ = world.kernel_args(self.car_fp)
         lattice = np.array([self.off, cfg.step, self.standoff, cfg.cell, cfg.yaw_cell])
-        out = K.expand_kernel(boxes, held, grid.seen, grid.shape, lattice,
+        out = K.expand_kernel(boxes, held, grid.seen, grid.closed, grid.shape, lattice,
                               np.asarray(cfg.curvatures) / self.r_push, cfg.samples,
                               push_rects, push_radii, car_rects, car_radii, obs,
                               world.skip_mask(ignore), bounds)
@@ -273,20 +316,34 @@ class _Grid:
     cfg: PushReachConfig
     shape: NDArray[np.int64]
     seen: NDArray[np.bool_]
+    closed: NDArray[np.bool_]  # like ``seen``, the face to open in place of the face held
 
     @classmethod
-    def of(cls, world: CollisionWorld, cfg: PushReachConfig) -> _Grid:
+    def of(cls, world: CollisionWorld, cfg: PushReachConfig,
+           closed: tuple[Opening, ...] = ()) -> _Grid:
         ws = world.workspace
         shape = np.array([int(ws.width / cfg.cell) + 1, int(ws.height / cfg.cell) + 1,
                           math.ceil(QUARTER / cfg.yaw_cell), NO_FACE + 1], dtype=np.int64)
-        return cls(cfg, shape, np.zeros(int(np.prod(shape)), dtype=bool))
+        size = int(np.prod(shape))
+        grid = cls(cfg, shape, np.zeros(size, dtype=bool),
+                   np.zeros(size if closed else 0, dtype=bool))
+        for x, y, yaw, face in closed:
+            idx = grid.index(np.array([x, y, yaw]), face)
+            if idx >= 0:
+                grid.closed[idx] = True
+        return grid
+
+    def index(self, box: FloatArray, held: int) -> int:
+        """The flat cell of one box state, or -1 outside the grid."""
+        return int(K.cell_of(float(box[0]), float(box[1]), float(box[2]), held, self.cfg.cell,
+                             self.cfg.yaw_cell, self.shape))
 
     def mark(self, box: FloatArray, held: int) -> None:
         """Mark the cell of one box state (the start)."""
-        idx = K.cell_of(float(box[0]), float(box[1]), float(box[2]), held, self.cfg.cell,
-                        self.cfg.yaw_cell, self.shape)
+        idx = self.index(box, held)
         if idx >= 0:
             self.seen[idx] = True
 
 
-__all__ = ["Accept", "PushReach", "PushReachConfig", "PushReachSearch", "canonical"]
+__all__ = ["Accept", "Opening", "PushReach", "PushReachConfig", "PushReachSearch", "canonical",
+           "closed_mask", "opening"]

@@ -32,14 +32,23 @@ from numpy.typing import NDArray
 from planners.config import PlannerConfig
 from planners.geometry import dubins
 from planners.geometry.collision import CollisionWorld
-from planners.plan import SegmentKind
-from planners.push_reach import PushReachConfig, PushReachSearch
+from planners.plan import FailureReason, SegmentKind
+from planners.push_reach import (
+    Opening,
+    PushReachConfig,
+    PushReachSearch,
+    closed_mask,
+    opening,
+)
 from planners.relopush.blockers import blocker_targets
-from planners.relopush.episode import EpisodeState, Mover, Option, same_pose
-from planners.relopush.push_poses import axle_behind, box_ahead, vertex_poses
+from planners.relopush.episode import EpisodeState, MotionFailed, Mover, Option, same_pose
+from planners.relopush.push_poses import axle_behind, box_ahead, delivered_mask, vertex_poses
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 
 FloatArray = NDArray[np.float64]
+#: A relocation: the pushes (rear-axle samples each) and the final Dubins delivery path
+#: (None when the last pushes put the box on its goal).
+Relocation = tuple[tuple[FloatArray, ...], FloatArray | None]
 
 
 def push_searcher(config: PlannerConfig) -> HybridAStar:
@@ -88,29 +97,38 @@ def deliver_along(mover: Mover, state: EpisodeState, *, box: int, path: FloatArr
     """Approach ``box`` and push it along the rear-axle ``path``; marks it delivered."""
     mover.approach(state, box, path[0])
     mover.push(state, box, SegmentKind.DELIVER, path)
+    _delivered(mover, state, box)
+
+
+def _delivered(mover: Mover, state: EpisodeState, box: int) -> None:
     state.delivered[box] = True
     state.order.append(mover.scenario.boxes[box].name)
 
 
 def relocated_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
                      boxes: list[int]) -> Iterator[Option]:
-    """Deliveries of ``boxes`` after face-changing pushes (see the module doc), one per box.
-
-    Each search is memoised per plan by box layout and box: restarts and backtracks come back
-    to the same layouts, and a search that finds nothing runs to its cell cap.
-    """
+    """Deliveries of ``boxes`` after face-changing pushes (see the module doc), one per box."""
     for n in boxes:
-        key = (state.boxes.tobytes(), n)
-        if key not in mover.relocations:
-            mover.relocations[key] = _relocation(mover, state, goal_sides, n)
-        found = mover.relocations[key]
-        if found is not None:
-            yield partial(deliver_relocated, mover, box=n, pushes=found[0], final=found[1])
+        if _relocation(mover, state, goal_sides, n, ()) is not None:
+            yield partial(deliver_relocated, mover, goal_sides=goal_sides, box=n)
 
 
-def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int
-                ) -> tuple[tuple[FloatArray, ...], FloatArray] | None:
-    """The pushes and the final Dubins delivery of box ``n``, or None if none is found."""
+def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int,
+                closed: tuple[Opening, ...]) -> Relocation | None:
+    """The pushes and final Dubins delivery of box ``n``, or None if none is found.
+
+    The final delivery is None where the pushes themselves put the box on its goal.
+    Memoised per plan by box layout, box and ``closed``: restarts and backtracks come back to
+    the same layouts, and a search that finds nothing runs to its cell cap.
+    """
+    key = (state.boxes.tobytes(), n, closed)
+    if key not in mover.relocations:
+        mover.relocations[key] = _search(mover, state, goal_sides, n, closed)
+    return mover.relocations[key]
+
+
+def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int,
+            closed: tuple[Opening, ...]) -> Relocation | None:
     cfg, lattice = mover.config, PushReachConfig()
     search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp, mover.car_fp,
                              cfg.standoff, replace(lattice, max_cells=cfg.relocation_cells,
@@ -118,21 +136,46 @@ def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: in
                                                                      / cfg.sample_step)))
     world = mover.world(state.boxes)
     arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
-    res = search.run(state.boxes[n], world, partial(_shots_free, mover, world, n, arrivals),
-                     ignore=[n], check=mover.check_time,
-                     toward=box_ahead(arrivals[:1], mover.offset)[0])
+    goal = mover.scenario.goal_poses()[n]
+    res = search.run(state.boxes[n], world,
+                     partial(_accept, mover, world, n, arrivals, closed, goal), ignore=[n],
+                     check=mover.check_time, toward=box_ahead(arrivals[:1], mover.offset)[0],
+                     closed=closed)
     if not res.reached or res.box is None:
         return None
-    q0, q1, _ = _shots(mover, world, n, arrivals, res.box[None])
+    if _on_goal(mover, goal, res.box[None])[0]:
+        return (res.pushes, None) if res.pushes else None
+    q0, q1, _ = _shots(mover, world, n, arrivals, closed, res.box[None])
     return res.pushes, dubins.path(q0[0], q1[0], cfg.r_push, cfg.sample_step)
 
 
+def _on_goal(mover: Mover, goal: FloatArray, boxes: FloatArray) -> NDArray[np.bool_]:
+    """Which box poses the pushes themselves deliver.
+
+    Within the goal tolerance less ``fit_safety`` (the margin a fitted arrival keeps too) and
+    half the yaw tolerance.
+    """
+    cfg = mover.config
+    return delivered_mask(boxes, np.broadcast_to(goal, boxes.shape),
+                          cfg.goal_tolerance - cfg.fit_safety, cfg.yaw_tolerance / 2.0)
+
+
+def _accept(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
+            closed: tuple[Opening, ...], goal: FloatArray, boxes: FloatArray
+            ) -> NDArray[np.bool_]:
+    """Box poses on the goal, or else those with a free final Dubins push (``_shots``)."""
+    hit = _on_goal(mover, goal, boxes)
+    return hit if hit.any() else _shots_free(mover, world, n, arrivals, closed, boxes)
+
+
 def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
-           boxes: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+           closed: tuple[Opening, ...], boxes: FloatArray
+           ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """The free Dubins pushes (starts, ends, box rows) from free-standoff sides to arrivals.
 
     Only the ``relocation_shots`` boxes nearest the goal are tried: each try costs a whole
-    edge check, and a layer holds up to tens of thousands of poses.
+    edge check, and a layer holds up to tens of thousands of poses. A side whose opening is
+    ``closed`` is not tried.
     """
     cfg = mover.config
     goal = box_ahead(arrivals[:1], mover.offset)[0]
@@ -140,6 +183,7 @@ def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
     near = np.sort(np.argsort(dist, kind="stable")[:cfg.relocation_shots])
     q0 = axle_behind(vertex_poses(boxes[near]), mover.offset)
     stand = world.trusted_poses_free(axle_behind(q0, cfg.standoff), mover.car_fp, [n])
+    stand &= ~closed_mask(q0, mover.offset, closed, PushReachConfig())
     a, b = np.repeat(q0[stand], 4, axis=0), np.tile(arrivals, (int(stand.sum()), 1))
     free = dubins.edges_free_trusted(a, b, cfg.r_push, cfg.sample_step, world, mover.push_fp,
                                      np.full((len(a), 1), n, dtype=np.int64))[0]
@@ -148,19 +192,62 @@ def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
 
 
 def _shots_free(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
-                boxes: FloatArray) -> NDArray[np.bool_]:
+                closed: tuple[Opening, ...], boxes: FloatArray) -> NDArray[np.bool_]:
     out = np.zeros(len(boxes), dtype=bool)
-    out[_shots(mover, world, n, arrivals, boxes)[2]] = True
+    out[_shots(mover, world, n, arrivals, closed, boxes)[2]] = True
     return out
 
 
-def deliver_relocated(mover: Mover, state: EpisodeState, *, box: int,
-                      pushes: tuple[FloatArray, ...], final: FloatArray) -> None:
-    """Push ``box`` along ``pushes`` (one prerelocation per face), then deliver it on ``final``."""
-    for run in _runs(pushes):
-        mover.approach(state, box, run[0])
-        mover.push(state, box, SegmentKind.PRERELOCATE, run)
-    deliver_along(mover, state, box=box, path=final)
+def deliver_relocated(mover: Mover, state: EpisodeState, *, goal_sides: FloatArray,
+                      box: int) -> None:
+    """Push ``box`` along its relocation (one prerelocation per face), then deliver it.
+
+    When the approach to a run or to the final push, or the push itself, fails in the live
+    world (the search checks only the standoff pose and samples of each push), the search
+    runs again with that opening closed, at most ``relocation_retries`` times.
+    """
+    closed: tuple[Opening, ...] = ()
+    err = MotionFailed(FailureReason.NO_SOLUTION, f"no relocation of box {box}")
+    for _ in range(mover.config.relocation_retries + 1):
+        found = _relocation(mover, state, goal_sides, box, closed)
+        if found is None:
+            break
+        trial = state.copy()
+        try:
+            _drive(mover, trial, box, found)
+        except _RunFailed as e:
+            closed, err = closed + (e.opening,), e.cause
+            continue
+        state.__dict__.update(trial.__dict__)
+        return
+    raise err
+
+
+class _RunFailed(Exception):  # noqa: N818 - a control-flow signal
+    def __init__(self, opening: Opening, cause: MotionFailed) -> None:
+        super().__init__(cause.detail)
+        self.opening, self.cause = opening, cause
+
+
+def _drive(mover: Mover, state: EpisodeState, box: int, found: Relocation) -> None:
+    """Each run of pushes (the last one delivers when there is no final push), the final."""
+    pushes, final = found
+    runs = _runs(pushes)
+    for k, run in enumerate(runs):
+        kind = SegmentKind.DELIVER if final is None and k == len(runs) - 1 \
+            else SegmentKind.PRERELOCATE
+        try:
+            mover.approach(state, box, run[0])
+            mover.push(state, box, kind, run)
+        except MotionFailed as e:
+            raise _RunFailed(opening(run[0], mover.offset), e) from e
+    if final is None:
+        _delivered(mover, state, box)
+        return
+    try:
+        deliver_along(mover, state, box=box, path=final)
+    except MotionFailed as e:
+        raise _RunFailed(opening(final[0], mover.offset), e) from e
 
 
 def _runs(pushes: tuple[FloatArray, ...]) -> list[FloatArray]:

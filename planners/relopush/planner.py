@@ -97,7 +97,8 @@ class ReloPushPlanner(GraphPlanner):
         """Last resorts of a round (``planners.relopush.last_resort``).
 
         Searched pushes for the boxes without a graph delivery (``routed`` have one), then
-        (``relocate``) relocated pushes for every remaining box, those first, then parking.
+        (``relocate``) relocated pushes for every remaining box, those first, except the
+        priority boxes (offered already when the round opened), then parking.
         """
         cfg = self.config
         remaining = [int(b) for b in np.flatnonzero(~state.delivered)]
@@ -107,7 +108,9 @@ class ReloPushPlanner(GraphPlanner):
                                        self._push_search)
         if self._pass.relocate:  # also for boxes whose graph entries all failed
             rest = [b for b in remaining if b in routed]
-            yield from relocated_pushes(mover, state, self._goal_sides, todo + rest)
+            opened = set(self._priority)  # offered when the round opened (``options``)
+            yield from relocated_pushes(mover, state, self._goal_sides,
+                                        [b for b in todo + rest if b not in opened])
         if self._pass.park and state.parks < cfg.max_parks:
             yield from parkings(mover, state)
 
