@@ -10,7 +10,15 @@ import pytest
 from planners.certificate import near_goal
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.push_reach import NO_FACE, QUARTER, PushReachConfig, PushReachSearch, canonical
+from planners.push_reach import (
+    NO_FACE,
+    QUARTER,
+    PushReachConfig,
+    PushReachSearch,
+    canonical,
+    closed_mask,
+    opening,
+)
 from planners.relopush.push_poses import axle_behind, box_ahead, contact_offset
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
 
@@ -131,6 +139,27 @@ def test_nearest_first_exhausts_about_as_many_cells_as_breadth_first(batch: int)
     near = search.run(start, _room(), never, toward=np.array([3.0, 1.0]))
     assert wide.exhausted and near.exhausted
     assert abs(near.cells - wide.cells) <= 0.05 * wide.cells
+
+
+def _face_changes(pushes: tuple[np.ndarray, ...]) -> np.ndarray:
+    """``(K, 3)`` rear-axle poses where a path opens a face after the first (face changes)."""
+    starts = [p[0] for prev, p in zip(pushes, pushes[1:], strict=False)
+              if not np.allclose(prev[-1], p[0])]
+    return np.array(starts).reshape(-1, 3)
+
+
+def test_a_closed_opening_is_never_used_and_closed_mask_agrees() -> None:
+    search, world = _search(PushReachConfig(batch=64)), _room()
+    start, goal = np.array([2.43, 4.63, 0.0]), np.array([1.95, 3.82, 0.0])
+    accept = partial(near_goal, goal=goal, tolerance=0.05, yaw_tolerance=np.radians(10))
+    first = search.run(start, world, accept, toward=goal)
+    changes = _face_changes(first.pushes)
+    assert first.reached and len(changes) >= 1
+    shut = (opening(changes[0], OFF),)
+    assert closed_mask(changes, OFF, shut, search.config)[0]
+    again = search.run(start, world, accept, toward=goal, closed=shut)
+    assert again.reached  # another way round, which never opens the closed face there
+    assert not closed_mask(_face_changes(again.pushes), OFF, shut, search.config).any()
 
 
 def test_a_box_in_a_corner_exhausts_its_cells() -> None:
