@@ -75,7 +75,8 @@ class PlannerConfig:
         relocation_search: With ``retry_orders``, two passes where every remaining box
             gets face-changing pushes from the box-pose search (``planners.push_reach``,
             ``last_resort``) after a round's other options, the stuck boxes' first in each
-            round after a restart: one with parking right after the parking pass, and (with
+            round after a restart: one with parking right after the plain pass (in place
+            of the pass with parking alone, which it contains), and (with
             ``push_search``) a last one after the merged rounds that also has the searched
             pushes (an improvement, issue 9 item 4).
         relocation_cells: Cell cap of one such search (deterministic). The search expands
@@ -132,7 +133,7 @@ class PlannerConfig:
     relocation_search: bool = True
     relocation_cells: int = 300_000
     relocation_shots: int = 128
-    relocation_retries: int = 3
+    relocation_retries: int = 1
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02

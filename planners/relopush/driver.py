@@ -6,8 +6,9 @@ motions cannot be built is crossed out on its own; a round with no workable opti
 end. With ``retry_orders`` a dead end backtracks to an earlier round's next option (at most
 N + 1 times per attempt) and restarts with the stuck boxes first (at most N restarts). When
 all attempts fail, later passes search further, each only after the ones before have
-failed, so none changes a plan that an earlier pass finds: parking, relocated pushes with
-parking (``relocation_search``: face-changing pushes from the box-pose search), a deep pass
+failed, so none changes a plan that an earlier pass finds: relocated pushes with parking
+(``relocation_search``: face-changing pushes from the box-pose search; parking alone
+without it), a deep pass
 (``deep_backtracks`` times the backtracking allowance), searched pushes with parking
 (``last_resort``), merged rounds with parking (``merged_rounds``: the subclass offers all its
 entries of a round in one priority order), then searched and relocated pushes with parking
@@ -146,18 +147,18 @@ class GraphPlanner:
     def passes(self) -> list[SearchPass]:
         """The search passes in order (each runs only after the ones before dead-ended).
 
-        Plain; with parking (as before issue 9 item 4, so its plans are kept exactly);
-        relocated pushes and parking; deep backtracking; searched pushes and parking; merged
-        rounds and parking; searched and relocated pushes and parking.
+        Plain; relocated pushes and parking (parking alone without ``relocation_search``);
+        deep backtracking; searched pushes and parking; merged rounds and parking; searched
+        and relocated pushes and parking.
         """
         cfg = self.config
         out = [SearchPass()]
         if not cfg.use_retry_orders:
             return out
-        if cfg.max_parks > 0:
-            out.append(SearchPass(park=True))
         if cfg.relocation_search:  # cheap: relocated pushes without the Hybrid A* pushes
             out.append(SearchPass(park=cfg.max_parks > 0, relocate=True))
+        elif cfg.max_parks > 0:
+            out.append(SearchPass(park=True))
         if cfg.deep_backtracks > 1:
             out.append(SearchPass(backtracks=cfg.deep_backtracks))
         if cfg.push_search:

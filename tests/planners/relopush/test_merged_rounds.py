@@ -37,7 +37,7 @@ def _scenario() -> Scenario:
 def test_the_merged_pass_runs_before_the_relocation_pass_and_can_be_switched_off() -> None:
     assert ReloPushPlanner(PlannerConfig()).passes()[-2] == SearchPass(park=True, merged=True)
     without = ReloPushPlanner(PlannerConfig(merged_rounds=False)).passes()
-    assert all(not p.merged for p in without) and len(without) == 6
+    assert all(not p.merged for p in without) and len(without) == 5
     assert ReloPushPlanner(PlannerConfig(paper_mode=True)).passes() == [SearchPass()]
 
 

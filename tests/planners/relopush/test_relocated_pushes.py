@@ -35,9 +35,9 @@ def test_without_relocation_search_the_same_box_fails() -> None:
 
 
 def test_relocated_pushes_come_in_two_passes_only_when_switched_on() -> None:
-    """One cheap pass right after parking, one last pass with the searched pushes too."""
+    """One cheap pass in place of the parking pass, one last pass with the searched pushes."""
     on = ReloPushPlanner(PlannerConfig()).passes()
     off = ReloPushPlanner(PlannerConfig(relocation_search=False)).passes()
-    assert [p.relocate for p in on] == [False, False, True] + [False] * (len(on) - 4) + [True]
-    assert on[2] == SearchPass(park=True, relocate=True)
-    assert on[-1].push and [p for p in on if not p.relocate] == off
+    assert [p.relocate for p in on] == [False, True] + [False] * (len(on) - 3) + [True]
+    assert on[1] == SearchPass(park=True, relocate=True) and off[1] == SearchPass(park=True)
+    assert on[-1].push and [p for p in on if not p.relocate] == [off[0]] + off[2:]

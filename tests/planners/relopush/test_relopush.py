@@ -189,10 +189,12 @@ def test_parking_a_box_solves_a_dead_end() -> None:
     scenario = parse_line(_PARK_LINE)
     stuck = ReloPushPlanner(PlannerConfig(max_parks=0, **_OLD)).plan(scenario)
     assert not stuck.success
-    result = ReloPushPlanner(PlannerConfig()).plan(scenario)
+    # the parking pass alone (with relocated pushes the pass in its place may relocate instead)
+    result = ReloPushPlanner(PlannerConfig(relocation_search=False)).plan(scenario)
     assert result.success
     assert validate_plan(scenario, result).ok
     assert result.metrics.n_blocker_removals >= 1
+    assert _valid_plan(ReloPushPlanner(PlannerConfig()), scenario).delivery_order
 
 
 # random layouts (relopush_gym.layouts via scripts.planner_sweep random --seed 9) that every
@@ -242,8 +244,8 @@ def test_deep_backtracking_finds_another_delivery_order() -> None:
 
 def test_later_passes_run_only_after_a_dead_end() -> None:
     planner = ReloPushPlanner(PlannerConfig())
-    assert planner.passes() == [SearchPass(), SearchPass(park=True),
-                                SearchPass(park=True, relocate=True), SearchPass(backtracks=20),
+    assert planner.passes() == [SearchPass(), SearchPass(park=True, relocate=True),
+                                SearchPass(backtracks=20),
                                 SearchPass(park=True, push=True),
                                 SearchPass(park=True, merged=True),
                                 SearchPass(park=True, push=True, relocate=True)]
