@@ -41,3 +41,64 @@ def test_relocated_pushes_come_in_two_passes_only_when_switched_on() -> None:
     assert [p.relocate for p in on] == [False, True] + [False] * (len(on) - 3) + [True]
     assert on[1] == SearchPass(park=True, relocate=True) and off[1] == SearchPass(park=True)
     assert on[-1].push and [p for p in on if not p.relocate] == [off[0]] + off[2:]
+
+
+def _line(text: str) -> Scenario:
+    from relopush_gym.instances import parse_line
+
+    return fit_goals(parse_line(text))
+
+
+# seed-9 random_9 #28 (scripts.planner_sweep random --seed 9): a relocation whose face change
+# the car cannot drive to (Hybrid A* finds no path) has to be searched again without it
+_RETRY = (
+        "mo:b1,0.6900328309805066,1.297452027245086,0.0,4;b2,3.2695143185284867,4.04086640047"
+        "4547,0.0,4;b3,1.5358393422350471,4.832941401753393,0.0,4;b4,1.5772870604793119,2.080"
+        "827660821176,0.0,4;b5,3.242988659625325,2.3510285888942817,0.0,4;b6,2.11063972791534"
+        ",4.638538170208297,0.0,4;b7,2.068522623303603,2.69938740900575,0.0,4;b8,0.6152381792"
+        "40419,1.902569512945988,0.0,4;b9,2.33662842683628,1.014194520143879,0.0,4!robot:1.41"
+        "63967346695192,1.5784737592141342,-0.6215244761829593!goal:d1,0.7726431879412415,2.1"
+        "84844196255855,0.0,4;d2,2.5640135345192308,2.2272064055657466,0.0,4;d3,0.61281834869"
+        "2721,4.471441485048988,0.0,4;d4,0.42626763216013974,1.682371438926094,0.0,4;d5,1.694"
+        "9787222709762,0.8010914878090851,0.0,4;d6,3.572168605897192,0.40064731701806994,0.0,"
+        "4;d7,2.6878819721202944,1.4911390405182994,0.0,4;d8,1.1259344808729534,1.14060364773"
+        "45416,0.0,4;d9,0.5530523035103958,1.1953208538950926,0.0,4!assign:b1,d1;b2,d2;b3,d3;"
+        "b4,d4;b5,d5;b6,d6;b7,d7;b8,d8;b9,d9")
+# seed-21 random_3 #28: the search's pushes put b1 on its goal themselves
+_DIRECT = (
+        "mo:b1,3.4943668918717785,0.9923964330241113,0.0,4;b2,3.5819073244293445,4.0877927733"
+        "42531,0.0,4;b3,3.3898902742371138,2.939811367573375,0.0,4!robot:0.892489525708407,1."
+        "9457647568582157,1.239257645470376!goal:d1,2.38653289257402,2.192239897665599,0.0,4;"
+        "d2,0.7495143308191612,1.7620271636987224,0.0,4;d3,0.3636241959141715,4.2369447328437"
+        "58,0.0,4!assign:b1,d1;b2,d2;b3,d3")
+
+
+def test_a_relocation_the_car_cannot_drive_is_searched_again_without_that_face() -> None:
+    scenario = _line(_RETRY)
+    assert not ReloPushPlanner(PlannerConfig(relocation_retries=0)).plan(scenario, 60.0).success
+    plan = ReloPushPlanner(PlannerConfig()).plan(scenario, 60.0)
+    assert isinstance(plan, Plan)
+    report = validate_plan(scenario, plan)
+    assert report.ok, report.problems[:3]
+
+
+def test_pushes_that_put_the_box_on_its_goal_deliver_it(monkeypatch) -> None:
+    from planners.relopush import last_resort
+
+    finals: list[bool] = []
+    drive = last_resort._drive
+
+    def spy(mover, state, box, found):  # type: ignore[no-untyped-def]
+        drive(mover, state, box, found)
+        finals.append(found[1] is None)
+
+    monkeypatch.setattr(last_resort, "_drive", spy)
+    scenario = _line(_DIRECT)
+    plan = ReloPushPlanner(PlannerConfig()).plan(scenario, 30.0)
+    assert isinstance(plan, Plan) and finals == [True]  # no final Dubins push
+    assert plan.segments[-1].kind is SegmentKind.DELIVER
+    report = validate_plan(scenario, plan)
+    assert report.ok, report.problems[:3]
+    cfg = PlannerConfig()
+    errors = report.final_box_poses[:, :2] - scenario.goal_poses()[:, :2]
+    assert np.all(np.hypot(errors[:, 0], errors[:, 1]) <= cfg.goal_tolerance - cfg.fit_safety)
