@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners import _push_reach_kernel as K
+from planners._push_reach_state import Grid, Layer, Tree
 from planners.geometry.collision import CollisionWorld, Footprint
 
 FloatArray = NDArray[np.float64]
@@ -142,16 +143,6 @@ def _cells(boxes: FloatArray, faces: NDArray[np.int64], cfg: PushReachConfig
                             np.clip(yaw, 0, bins - 1), faces]).astype(np.int64)
 
 
-@dataclass(frozen=True, slots=True)
-class _Layer:
-    """One push deeper: box poses, their parent rows, push indices and the face each holds."""
-
-    boxes: FloatArray
-    parent: NDArray[np.int64]
-    push: NDArray[np.int64]
-    held: NDArray[np.int64]
-
-
 class PushReachSearch:
     """The search for one car and box (see the module doc).
 
@@ -215,10 +206,10 @@ class PushReachSearch:
                 could not drive to it, say).
         """
         cfg = self.config
-        grid = _Grid.of(world, cfg, closed)
+        grid = Grid.of(world, cfg, closed)
         first = canonical(np.asarray(start, dtype=np.float64).reshape(1, 3))
         grid.mark(first[0], NO_FACE)
-        tree = _Tree(first, toward)
+        tree = Tree(first, toward)
         if accept(first)[0]:
             return PushReach(True, False, 1, 0, (), first[0].copy())
         steps = 0
@@ -236,8 +227,8 @@ class PushReachSearch:
                 return self._found(tree, int(new[hit[0]]), steps)
         return PushReach(False, True, tree.n, steps)
 
-    def _expand(self, boxes: FloatArray, held: NDArray[np.int64], grid: _Grid,
-                world: CollisionWorld, ignore: list[int] | None) -> _Layer:
+    def _expand(self, boxes: FloatArray, held: NDArray[np.int64], grid: Grid,
+                world: CollisionWorld, ignore: list[int] | None) -> Layer:
         """The new cells one push away from ``boxes`` (marked in ``grid``), in one kernel."""
         cfg = self.config
         push_rects, push_radii, obs, bounds = world.kernel_args(self.push_fp)
@@ -247,9 +238,9 @@ class PushReachSearch:
                               np.asarray(cfg.curvatures) / self.r_push, cfg.samples,
                               push_rects, push_radii, car_rects, car_radii, obs,
                               world.skip_mask(ignore), bounds)
-        return _Layer(*out)
+        return Layer(*out)
 
-    def _found(self, tree: _Tree, row: int, steps: int) -> PushReach:
+    def _found(self, tree: Tree, row: int, steps: int) -> PushReach:
         """The pushes from the start to reached state ``row``."""
         box, out = tree.boxes[row].copy(), []
         while tree.parent[row] >= 0:
@@ -257,92 +248,6 @@ class PushReachSearch:
             out.append(self.pushes(parent[None])[0][0, tree.push[row]])
             row = int(tree.parent[row])
         return PushReach(True, False, tree.n, steps, tuple(out[::-1]), box)
-
-
-class _Tree:
-    """Every reached state (box pose, face held, parent row, push index), and the open rows.
-
-    Arrays grow by doubling; ``open`` holds the rows not expanded yet, ``key`` their order
-    (distance to ``toward`` [m], or nothing for breadth first).
-    """
-
-    def __init__(self, first: FloatArray, toward: FloatArray | None) -> None:
-        self.toward = None if toward is None else np.asarray(toward, dtype=np.float64)[:2]
-        self.n = 1
-        self.boxes = np.zeros((1024, 3))
-        self.boxes[0] = first[0]
-        self.held = np.full(1024, NO_FACE, np.int64)
-        self.parent = np.full(1024, -1, np.int64)
-        self.push = np.zeros(1024, np.int64)
-        self.open = np.zeros(1, np.int64)
-        self.key = self._key(first)
-
-    def _key(self, boxes: FloatArray) -> FloatArray:
-        if self.toward is None:
-            return np.zeros(len(boxes))
-        return np.hypot(boxes[:, 0] - self.toward[0], boxes[:, 1] - self.toward[1])
-
-    def pick(self, k: int) -> NDArray[np.int64]:
-        """Take the ``k`` open rows of lowest key out of ``open`` (all of them if fewer)."""
-        if k >= self.open.size:
-            rows, self.open, self.key = self.open, self.open[:0], self.key[:0]
-            return rows
-        part = np.argpartition(self.key, k)
-        take, keep = np.sort(part[:k]), part[k:]
-        rows = self.open[take]
-        self.open, self.key = self.open[keep], self.key[keep]
-        return rows
-
-    def add(self, layer: _Layer, rows: NDArray[np.int64]) -> NDArray[np.int64]:
-        """Append ``layer`` (parents index ``rows``); returns the new rows, now open."""
-        m = len(layer.boxes)
-        while self.n + m > len(self.boxes):
-            for name in ("boxes", "held", "parent", "push"):
-                a = getattr(self, name)
-                setattr(self, name, np.concatenate([a, np.zeros_like(a)]))
-        new = np.arange(self.n, self.n + m, dtype=np.int64)
-        self.boxes[new], self.held[new] = layer.boxes, layer.held
-        self.parent[new], self.push[new] = rows[layer.parent], layer.push
-        self.n += m
-        self.open = np.concatenate([self.open, new])
-        self.key = np.concatenate([self.key, self._key(layer.boxes)])
-        return new
-
-
-@dataclass(frozen=True, slots=True)
-class _Grid:
-    """The reached cells of ``(x, y, yaw mod 90 deg, face held)``, flat."""
-
-    cfg: PushReachConfig
-    shape: NDArray[np.int64]
-    seen: NDArray[np.bool_]
-    closed: NDArray[np.bool_]  # like ``seen``, the face to open in place of the face held
-
-    @classmethod
-    def of(cls, world: CollisionWorld, cfg: PushReachConfig,
-           closed: tuple[Opening, ...] = ()) -> _Grid:
-        ws = world.workspace
-        shape = np.array([int(ws.width / cfg.cell) + 1, int(ws.height / cfg.cell) + 1,
-                          math.ceil(QUARTER / cfg.yaw_cell), NO_FACE + 1], dtype=np.int64)
-        size = int(np.prod(shape))
-        grid = cls(cfg, shape, np.zeros(size, dtype=bool),
-                   np.zeros(size if closed else 0, dtype=bool))
-        for x, y, yaw, face in closed:
-            idx = grid.index(np.array([x, y, yaw]), face)
-            if idx >= 0:
-                grid.closed[idx] = True
-        return grid
-
-    def index(self, box: FloatArray, held: int) -> int:
-        """The flat cell of one box state, or -1 outside the grid."""
-        return int(K.cell_of(float(box[0]), float(box[1]), float(box[2]), held, self.cfg.cell,
-                             self.cfg.yaw_cell, self.shape))
-
-    def mark(self, box: FloatArray, held: int) -> None:
-        """Mark the cell of one box state (the start)."""
-        idx = self.index(box, held)
-        if idx >= 0:
-            self.seen[idx] = True
 
 
 __all__ = ["Accept", "Opening", "PushReach", "PushReachConfig", "PushReachSearch", "canonical",

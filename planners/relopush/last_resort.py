@@ -1,4 +1,4 @@
-"""Last resorts of a dead-end round: searched pushes and parking (improvements, issue 9).
+"""Last resorts of a dead-end round: searched, relocated and parking pushes (issue 9).
 
 They are offered only after the plain search (graph deliveries, backtracking, restarts) has
 failed, so they add solutions but never change a plan found without them.
@@ -10,10 +10,13 @@ failed, so they add solutions but never change a plan found without them.
   search finds the multi-turn routes around obstacles that a box next to a wall needs.
 - *Relocated pushes.* A box that still has no delivery gets the exhaustive box-pose search
   of ``planners.push_reach`` in the live world: pushes on any face, any number of face
-  changes (each with a free standoff), until a pose is reached from which a free Dubins push
-  reaches one of its goal's arrivals. Each run of pushes on one face becomes an approach and a
+  changes (each with a free standoff), nearest the goal first, until a pose is reached from
+  which a free Dubins push reaches one of its goal's arrivals, or the pushes put the box on
+  its goal themselves. Each run of pushes on one face becomes an approach and a
   prerelocation, the last push the delivery. It finds the routes that need the box turned
   round first, as a box near a wall with its goal behind it (``relocation_cells`` caps it).
+  When the car cannot drive to one of its face changes, the search runs again with that face
+  closed there (``relocation_retries``).
 - *Parking.* One remaining box is pushed straight to one of its ``park_targets`` nearest
   targets that keep ``blocker_clearance`` from the other boxes and from every remaining goal;
   the search goes on from there (the box stays undelivered).

@@ -71,9 +71,9 @@ def test_one_kernel_layer_matches_a_numpy_reference() -> None:
     boxes = canonical(np.column_stack([rng.uniform(0.4, 3.6, 60), rng.uniform(0.4, 4.8, 60),
                                        rng.uniform(-np.pi, np.pi, 60)]))
     held = rng.integers(0, NO_FACE + 1, 60)
-    from planners.push_reach import _Grid
+    from planners._push_reach_state import Grid
 
-    grid = _Grid.of(world, search.config)
+    grid = Grid.of(world, search.config)
     got = search._expand(boxes, held, grid, world, None)
     car, ends = search.pushes(boxes)
     n_c = len(search.config.curvatures)
