@@ -133,7 +133,7 @@ class PlannerConfig:
     relocation_search: bool = True
     relocation_cells: int = 300_000
     relocation_shots: int = 128
-    relocation_retries: int = 1
+    relocation_retries: int = 3
     goal_tolerance: float = DEFAULT_TOLERANCE.position
     yaw_tolerance: float = DEFAULT_TOLERANCE.yaw
     fit_safety: float = 0.02
