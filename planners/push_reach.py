@@ -88,6 +88,7 @@ class PushReach:
 
     ``pushes`` are the rear-axle samples ``(samples + 1, 3)`` of each push from the start to
     the accepted pose ``box`` (empty when the start itself is accepted or nothing is).
+    ``layers`` counts the kernel calls: the depth in pushes when the search ran breadth first.
     """
 
     reached: bool
@@ -110,10 +111,16 @@ def opening(car: FloatArray, off: float) -> Opening:
 
     ``off`` [m] is the rear axle -> box centre distance with the box at the bumper.
     """
-    x, y, h = (float(v) for v in car)
-    box = canonical(np.array([[x + off * math.cos(h), y + off * math.sin(h), h]]))
-    face = int(round((h - box[0, 2]) / QUARTER)) % 4
-    return (float(box[0, 0]), float(box[0, 1]), float(box[0, 2]), face)
+    box, face = _opened(np.asarray(car, dtype=np.float64).reshape(1, 3), off)
+    return (float(box[0, 0]), float(box[0, 1]), float(box[0, 2]), int(face[0]))
+
+
+def _opened(cars: FloatArray, off: float) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The box poses (canonical yaw) ahead of rear-axle poses ``cars`` (M, 3), and the faces."""
+    h = cars[:, 2]
+    box = canonical(np.column_stack([cars[:, 0] + off * np.cos(h), cars[:, 1] + off * np.sin(h),
+                                     h]))
+    return box, np.round((h - box[:, 2]) / QUARTER).astype(np.int64) % 4
 
 
 def closed_mask(cars: FloatArray, off: float, closed: tuple[Opening, ...],
@@ -125,11 +132,7 @@ def closed_mask(cars: FloatArray, off: float, closed: tuple[Opening, ...],
     out = np.zeros(len(cars), dtype=bool)
     if not closed:
         return out
-    h = cars[:, 2]
-    box = canonical(np.column_stack([cars[:, 0] + off * np.cos(h), cars[:, 1] + off * np.sin(h),
-                                     h]))
-    face = np.round((h - box[:, 2]) / QUARTER).astype(np.int64) % 4
-    mine = _cells(box, face, config)
+    mine = _cells(*_opened(cars, off), config)
     shut = _cells(np.array([c[:3] for c in closed]), np.array([c[3] for c in closed]), config)
     return (mine[:, None, :] == shut[None, :, :]).all(axis=2).any(axis=1)
 
