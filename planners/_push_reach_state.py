@@ -17,10 +17,11 @@ from planners import _push_reach_kernel as K
 
 if TYPE_CHECKING:
     from planners.geometry.collision import CollisionWorld
-    from planners.push_reach import Opening, PushReachConfig
 
 FloatArray = NDArray[np.float64]
 NO_FACE, QUARTER = K.NO_FACE, K.QUARTER
+#: Where a push opens a face: box ``x`` [m], ``y`` [m], canonical yaw [rad], face 0-3.
+Opening = tuple[float, float, float, int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,19 +88,20 @@ class Tree:
 class Grid:
     """The reached cells of ``(x, y, yaw mod 90 deg, face held)``, flat."""
 
-    cfg: PushReachConfig
+    cell: float  # [m]
+    yaw_cell: float  # [rad]
     shape: NDArray[np.int64]
     seen: NDArray[np.bool_]
     closed: NDArray[np.bool_]  # like ``seen``, the face to open in place of the face held
 
     @classmethod
-    def of(cls, world: CollisionWorld, cfg: PushReachConfig,
+    def of(cls, world: CollisionWorld, cell: float, yaw_cell: float,
            closed: tuple[Opening, ...] = ()) -> Grid:
         ws = world.workspace
-        shape = np.array([int(ws.width / cfg.cell) + 1, int(ws.height / cfg.cell) + 1,
-                          math.ceil(QUARTER / cfg.yaw_cell), NO_FACE + 1], dtype=np.int64)
+        shape = np.array([int(ws.width / cell) + 1, int(ws.height / cell) + 1,
+                          math.ceil(QUARTER / yaw_cell), NO_FACE + 1], dtype=np.int64)
         size = int(np.prod(shape))
-        grid = cls(cfg, shape, np.zeros(size, dtype=bool),
+        grid = cls(cell, yaw_cell, shape, np.zeros(size, dtype=bool),
                    np.zeros(size if closed else 0, dtype=bool))
         for x, y, yaw, face in closed:
             idx = grid.index(np.array([x, y, yaw]), face)
@@ -109,8 +111,8 @@ class Grid:
 
     def index(self, box: FloatArray, held: int) -> int:
         """The flat cell of one box state, or -1 outside the grid."""
-        return int(K.cell_of(float(box[0]), float(box[1]), float(box[2]), held, self.cfg.cell,
-                             self.cfg.yaw_cell, self.shape))
+        return int(K.cell_of(float(box[0]), float(box[1]), float(box[2]), held, self.cell,
+                             self.yaw_cell, self.shape))
 
     def mark(self, box: FloatArray, held: int) -> None:
         """Mark the cell of one box state (the start)."""

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planners import _push_reach_kernel as K
-from planners._push_reach_state import Grid, Layer, Tree
+from planners._push_reach_state import Grid, Layer, Opening, Tree
 from planners.geometry.collision import CollisionWorld, Footprint
 
 FloatArray = NDArray[np.float64]
@@ -44,8 +44,6 @@ QUARTER = K.QUARTER
 NO_FACE = K.NO_FACE
 #: Which of ``(N, 3)`` box poses are accepted as arrived.
 Accept = Callable[[FloatArray], NDArray[np.bool_]]
-#: Where a push opens a face: box ``x`` [m], ``y`` [m], canonical yaw [rad], face 0-3.
-Opening = tuple[float, float, float, int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -209,7 +207,7 @@ class PushReachSearch:
                 could not drive to it, say).
         """
         cfg = self.config
-        grid = Grid.of(world, cfg, closed)
+        grid = Grid.of(world, cfg.cell, cfg.yaw_cell, closed)
         first = canonical(np.asarray(start, dtype=np.float64).reshape(1, 3))
         grid.mark(first[0], NO_FACE)
         tree = Tree(first, toward)

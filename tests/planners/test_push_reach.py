@@ -73,7 +73,7 @@ def test_one_kernel_layer_matches_a_numpy_reference() -> None:
     held = rng.integers(0, NO_FACE + 1, 60)
     from planners._push_reach_state import Grid
 
-    grid = Grid.of(world, search.config)
+    grid = Grid.of(world, search.config.cell, search.config.yaw_cell)
     got = search._expand(boxes, held, grid, world, None)
     car, ends = search.pushes(boxes)
     n_c = len(search.config.curvatures)
