@@ -121,9 +121,10 @@ class Mover:
         self.car_fp, self.push_fp = _footprints(scenario.car, scenario.box_spec)
         self.reach = reach or reach_search(config)
         self._memo: dict[tuple[bytes, bytes, bytes, int, tuple], HybridAStarResult] = {}
-        #: Per-plan results of the relocation searches (``last_resort``), by layout, box and
-        #: closed openings.
-        self.relocations: dict[tuple[bytes, int, tuple[tuple[float, float, float, int], ...]],
+        #: Per-plan results of the relocation searches (``last_resort``), by layout, box,
+        #: closed openings and box treated as absent.
+        self.relocations: dict[tuple[bytes, int, tuple[tuple[float, float, float, int], ...],
+                                     int | None],
                                tuple[tuple[FloatArray, ...], FloatArray | None] | None] = {}
         self._worlds: dict[bytes, CollisionWorld] = {}
 

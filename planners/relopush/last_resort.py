@@ -116,22 +116,44 @@ def relocated_pushes(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
             yield partial(deliver_relocated, mover, goal_sides=goal_sides, box=n)
 
 
+def clearing_parkings(mover: Mover, state: EpisodeState, goal_sides: FloatArray,
+                      boxes: list[int]) -> Iterator[Option]:
+    """Parkings of the box that keeps each of ``boxes`` from any relocation.
+
+    For a box with no relocation, the other remaining boxes are tried nearest first: the
+    first one without which it would have a relocation gets its parking pushes.
+    """
+    for n in boxes:
+        if _relocation(mover, state, goal_sides, n, ()) is not None:
+            continue
+        rest = np.flatnonzero(~state.delivered)
+        rest = rest[rest != n]
+        d = np.hypot(*(state.boxes[rest, :2] - state.boxes[n, :2]).T)
+        for b in rest[np.argsort(d, kind="stable")].tolist():
+            if _relocation(mover, state, goal_sides, n, (), without=b) is not None:
+                yield from parkings(mover, state, [b])
+                break
+
+
 def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int,
-                closed: tuple[Opening, ...]) -> Relocation | None:
+                closed: tuple[Opening, ...], without: int | None = None) -> Relocation | None:
     """The pushes and final Dubins delivery of box ``n``, or None if none is found.
 
     The final delivery is None where the pushes themselves put the box on its goal.
-    Memoised per plan by box layout, box and ``closed``: restarts and backtracks come back to
-    the same layouts, and a search that finds nothing runs to its cell cap.
+    ``without``: a box treated as absent (``clearing_parkings``). Memoised per plan by box
+    layout, box, ``closed`` and ``without``: restarts and backtracks come back to the same
+    layouts, and a search that finds nothing runs to its cell cap.
     """
-    key = (state.boxes.tobytes(), n, closed)
+    key = (state.boxes.tobytes(), n, closed, without)
     if key not in mover.relocations:
-        mover.relocations[key] = _search(mover, state, goal_sides, n, closed)
+        ignore = [n] if without is None else [n, without]
+        mover.relocations[key] = _search(mover, state, goal_sides, ignore, closed)
     return mover.relocations[key]
 
 
-def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int,
+def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, ignore: list[int],
             closed: tuple[Opening, ...]) -> Relocation | None:
+    n = ignore[0]
     cfg, lattice = mover.config, PushReachConfig()
     search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp, mover.car_fp,
                              cfg.standoff, replace(lattice, max_cells=cfg.relocation_cells,
@@ -141,14 +163,14 @@ def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int,
     arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
     goal = mover.scenario.goal_poses()[n]
     res = search.run(state.boxes[n], world,
-                     partial(_accept, mover, world, n, arrivals, closed, goal), ignore=[n],
-                     check=mover.check_time, toward=box_ahead(arrivals[:1], mover.offset)[0],
-                     closed=closed)
+                     partial(_accept, mover, world, ignore, arrivals, closed, goal),
+                     ignore=ignore, check=mover.check_time,
+                     toward=box_ahead(arrivals[:1], mover.offset)[0], closed=closed)
     if not res.reached or res.box is None:
         return None
     if _on_goal(mover, goal, res.box[None])[0]:
         return (res.pushes, None) if res.pushes else None
-    q0, q1, _ = _shots(mover, world, n, arrivals, closed, res.box[None])
+    q0, q1, _ = _shots(mover, world, ignore, arrivals, closed, res.box[None])
     return res.pushes, dubins.path(q0[0], q1[0], cfg.r_push, cfg.sample_step)
 
 
@@ -163,15 +185,15 @@ def _on_goal(mover: Mover, goal: FloatArray, boxes: FloatArray) -> NDArray[np.bo
                           cfg.goal_tolerance - cfg.fit_safety, cfg.yaw_tolerance / 2.0)
 
 
-def _accept(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
+def _accept(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: FloatArray,
             closed: tuple[Opening, ...], goal: FloatArray, boxes: FloatArray
             ) -> NDArray[np.bool_]:
     """Box poses on the goal, or else those with a free final Dubins push (``_shots``)."""
     hit = _on_goal(mover, goal, boxes)
-    return hit if hit.any() else _shots_free(mover, world, n, arrivals, closed, boxes)
+    return hit if hit.any() else _shots_free(mover, world, ignore, arrivals, closed, boxes)
 
 
-def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
+def _shots(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: FloatArray,
            closed: tuple[Opening, ...], boxes: FloatArray
            ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """The free Dubins pushes (starts, ends, box rows) from free-standoff sides to arrivals.
@@ -185,19 +207,20 @@ def _shots(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
     dist = np.hypot(boxes[:, 0] - goal[0], boxes[:, 1] - goal[1])
     near = np.sort(np.argsort(dist, kind="stable")[:cfg.relocation_shots])
     q0 = axle_behind(vertex_poses(boxes[near]), mover.offset)
-    stand = world.trusted_poses_free(axle_behind(q0, cfg.standoff), mover.car_fp, [n])
+    stand = world.trusted_poses_free(axle_behind(q0, cfg.standoff), mover.car_fp, ignore)
     stand &= ~closed_mask(q0, mover.offset, closed, PushReachConfig())
     a, b = np.repeat(q0[stand], 4, axis=0), np.tile(arrivals, (int(stand.sum()), 1))
+    skip = np.tile(np.asarray(ignore, dtype=np.int64), (len(a), 1))
     free = dubins.edges_free_trusted(a, b, cfg.r_push, cfg.sample_step, world, mover.push_fp,
-                                     np.full((len(a), 1), n, dtype=np.int64))[0]
+                                     skip)[0]
     rows = np.repeat(np.repeat(near, 4)[stand], 4)
     return a[free], b[free], rows[free]
 
 
-def _shots_free(mover: Mover, world: CollisionWorld, n: int, arrivals: FloatArray,
+def _shots_free(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: FloatArray,
                 closed: tuple[Opening, ...], boxes: FloatArray) -> NDArray[np.bool_]:
     out = np.zeros(len(boxes), dtype=bool)
-    out[_shots(mover, world, n, arrivals, closed, boxes)[2]] = True
+    out[_shots(mover, world, ignore, arrivals, closed, boxes)[2]] = True
     return out
 
 
@@ -264,11 +287,12 @@ def _runs(pushes: tuple[FloatArray, ...]) -> list[FloatArray]:
     return [np.concatenate(r) for r in runs]
 
 
-def parkings(mover: Mover, state: EpisodeState) -> Iterator[Option]:
-    """Every remaining box's ``park_targets`` nearest parking pushes (see the module doc)."""
+def parkings(mover: Mover, state: EpisodeState, boxes: list[int] | None = None
+             ) -> Iterator[Option]:
+    """Each remaining box's (or each of ``boxes``') ``park_targets`` nearest parking pushes."""
     cfg, sc = mover.config, mover.scenario
     keep_clear = sc.goal_poses()[~state.delivered, :2]
-    for b in np.flatnonzero(~state.delivered):
+    for b in np.flatnonzero(~state.delivered) if boxes is None else boxes:
         targets = blocker_targets(state.boxes, int(b), keep_clear, sc.workspace,
                                   sc.box_spec.size, cfg.blocker_clearance, cfg.blocker_step,
                                   cfg.wall_margin, cfg.blocker_spread)
@@ -282,5 +306,6 @@ def park(mover: Mover, state: EpisodeState, *, box: int, heading: float, dist: f
     state.parks += 1
 
 
-__all__ = ["deliver_along", "deliver_relocated", "park", "parkings", "push_searcher",
+__all__ = ["clearing_parkings", "deliver_along", "deliver_relocated", "park", "parkings",
+           "push_searcher",
            "relocated_pushes", "searched_pushes"]

@@ -24,7 +24,12 @@ from planners.plan import FailureReason, SegmentKind
 from planners.relopush.blockers import blocker_targets, path_blockers
 from planners.relopush.driver import GraphPlanner, Option, scenario_problem
 from planners.relopush.episode import EpisodeState, MotionFailed, Mover
-from planners.relopush.last_resort import parkings, relocated_pushes, searched_pushes
+from planners.relopush.last_resort import (
+    clearing_parkings,
+    parkings,
+    relocated_pushes,
+    searched_pushes,
+)
 from planners.relopush.prerelocation import PreRelocator
 from planners.relopush.push_graph import EdgeMotion, PushGraph, Repair, build_graph
 from planners.relopush.push_poses import axle_behind, box_ahead, straight_poses
@@ -73,6 +78,8 @@ class ReloPushPlanner(GraphPlanner):
         if self._pass.relocate:  # the stuck boxes' relocated pushes come first here
             stuck = [b for b in self._priority if not state.delivered[b]]
             yield from relocated_pushes(mover, state, self._goal_sides, stuck)
+            if self._pass.park and state.parks < self.config.max_parks:
+                yield from clearing_parkings(mover, state, self._goal_sides, stuck)
         tried: dict[tuple[int, ...], PushGraph] = {}
         kinds = (False, True)[: 2 if self.config.use_extended_prereloc else 1]
         rounds = (self._merged_round(mover, state, kinds) if self._pass.merged
