@@ -102,3 +102,36 @@ def test_pushes_that_put_the_box_on_its_goal_deliver_it(monkeypatch) -> None:
     cfg = PlannerConfig()
     errors = report.final_box_poses[:, :2] - scenario.goal_poses()[:, :2]
     assert np.all(np.hypot(errors[:, 0], errors[:, 1]) <= cfg.goal_tolerance - cfg.fit_safety)
+
+
+# seed-57 random_9 #21: b5 (top right) has no relocation while b6 sits on its way
+_BLOCKED = (
+    "mo:b1,3.5582662244780416,2.0932701238285647,0.0,4;b2,0.6415854106720693,2.4241684400"
+    "22873,0.0,4;b3,1.5789590237262994,1.9352358045263789,0.0,4;b4,2.983657054024559,2.00"
+    "5043344169111,0.0,4;b5,3.59440099480727,4.45602628647953,0.0,4;b6,2.8561172695571506"
+    ",4.661623877615091,0.0,4;b7,3.6437480462652814,1.026592086904241,0.0,4;b8,1.60130507"
+    "56298801,4.408106608364043,0.0,4;b9,3.2324352149976123,3.085202395665354,0.0,4!robot"
+    ":2.364223282549151,2.6318455835924794,1.6259288860729324!goal:d1,0.9717186993560392,"
+    "0.761827102107669,0.0,4;d2,2.0512420679977517,0.9390135198801103,0.0,4;d3,2.48449983"
+    "6872487,4.286206567994146,0.0,4;d4,0.37012331988844654,1.7169223791183081,0.0,4;d5,0"
+    ".3915440088213023,4.483228515753461,0.0,4;d6,1.5891918950569126,4.069993178216791,0."
+    "0,4;d7,0.8175110702731994,3.945683983406637,0.0,4;d8,2.375706629527572,4.80998173962"
+    "781,0.0,4;d9,3.2442495554296484,4.359487499522785,0.0,4!assign:b1,d1;b2,d2;b3,d3;b4,"
+    "d4;b5,d5;b6,d6;b7,d7;b8,d8;b9,d9")
+
+
+def test_a_box_without_a_relocation_gets_its_blocker_parked_first() -> None:
+    import time
+
+    from planners.relopush.episode import Mover
+    from planners.relopush.last_resort import _relocation, clearing_parkings
+
+    scenario = _line(_BLOCKED)
+    planner = ReloPushPlanner(PlannerConfig())
+    state = planner._setup(scenario)
+    mover = Mover(scenario, planner.config, time.perf_counter() + 60.0)
+    sides = planner._goal_sides
+    assert _relocation(mover, state, sides, 4, ()) is None
+    assert _relocation(mover, state, sides, 4, (), without=5) is not None
+    options = list(clearing_parkings(mover, state, sides, [4]))
+    assert options and {o.keywords["box"] for o in options} == {5}  # b6, the nearest
