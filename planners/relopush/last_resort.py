@@ -16,7 +16,8 @@ failed, so they add solutions but never change a plan found without them.
   prerelocation, the last push the delivery. It finds the routes that need the box turned
   round first, as a box near a wall with its goal behind it (``relocation_cells`` caps it).
   When the car cannot drive to one of its face changes, the search runs again with that face
-  closed there (``relocation_retries``).
+  closed there (``relocation_retries``). A stuck box with no relocation at all gets the
+  parkings of the nearest box without which it would have one (*clearing parkings*).
 - *Parking.* One remaining box is pushed straight to one of its ``park_targets`` nearest
   targets that keep ``blocker_clearance`` from the other boxes and from every remaining goal;
   the search goes on from there (the box stays undelivered).

@@ -73,7 +73,8 @@ class ReloPushPlanner(GraphPlanner):
         With ``extended_prereloc``, once the paper's graph is exhausted the round rebuilds the
         graph with the extended prerelocation repair and offers its untried paths. In the
         merged pass both graphs' entries and the direct edges come in one order instead. In
-        the relocation pass the stuck boxes' relocated pushes come first.
+        the relocation passes the stuck boxes' relocated pushes come first, then the parkings
+        of a box that blocks every relocation of one of them.
         """
         if self._pass.relocate:  # the stuck boxes' relocated pushes come first here
             stuck = [b for b in self._priority if not state.delivered[b]]
