@@ -1,7 +1,7 @@
 """Child process of test_car_ros.py: SIGINT while the runner drives MushrRos1Car.
 
-A fake mocap feeds poses; the runner drives a constant-action policy; a timer raises SIGINT
-in the main thread after 1 s. Prints one JSON line: the time from the signal to the first
+A fake mocap feeds poses; the runner drives a constant-action policy; a timer sends SIGINT
+to the main thread after 1 s. Prints one JSON line: the time from the signal to the first
 zero on input/safety, and the latched fault.
 """
 
@@ -59,8 +59,12 @@ def main() -> None:
     car.wait_ready(10.0)
     source = CarStateSource(car, scenario, 0.1, GoalTolerance(0.1, 0.26))
     sent_at: list[float] = []
+    # Ctrl-C reaches the main thread; raise_signal() from the timer thread would leave the
+    # main thread asleep until its next control tick (up to one 0.1 s period late)
+    main = threading.main_thread().ident
+    assert main is not None
     threading.Timer(1.0, lambda: (sent_at.append(time.monotonic()),
-                                  signal.raise_signal(signal.SIGINT))).start()
+                                  signal.pthread_kill(main, signal.SIGINT))).start()
     interrupted = False
     try:
         run_on_car(car, source, Constant(), Observer(EnvConfig(), scenario.goal_poses()), 30.0)
