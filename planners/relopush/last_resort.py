@@ -26,7 +26,7 @@ failed, so they add solutions but never change a plan found without them.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 from functools import partial
 
@@ -53,6 +53,8 @@ FloatArray = NDArray[np.float64]
 #: A relocation: the pushes (rear-axle samples each) and the final Dubins delivery path
 #: (None when the last pushes put the box on its goal).
 Relocation = tuple[tuple[FloatArray, ...], FloatArray | None]
+#: ``_shots`` bound to one search: box poses -> (starts, ends, box rows) of the free pushes.
+Shots = Callable[[FloatArray], tuple[FloatArray, FloatArray, NDArray[np.intp]]]
 
 
 def push_searcher(config: PlannerConfig) -> HybridAStar:
@@ -147,14 +149,13 @@ def _relocation(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: in
     """
     key = (state.boxes.tobytes(), n, closed, without)
     if key not in mover.relocations:
-        ignore = [n] if without is None else [n, without]
-        mover.relocations[key] = _search(mover, state, goal_sides, ignore, closed)
+        mover.relocations[key] = _search(mover, state, goal_sides, n, closed, without)
     return mover.relocations[key]
 
 
-def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, ignore: list[int],
-            closed: tuple[Opening, ...]) -> Relocation | None:
-    n = ignore[0]
+def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, n: int,
+            closed: tuple[Opening, ...], without: int | None) -> Relocation | None:
+    ignore = [n] if without is None else [n, without]
     cfg, lattice = mover.config, PushReachConfig()
     search = PushReachSearch(mover.offset, cfg.r_push, mover.push_fp, mover.car_fp,
                              cfg.standoff, replace(lattice, max_cells=cfg.relocation_cells,
@@ -163,15 +164,15 @@ def _search(mover: Mover, state: EpisodeState, goal_sides: FloatArray, ignore: l
     world = mover.world(state.boxes)
     arrivals = axle_behind(goal_sides[4 * n: 4 * n + 4], mover.offset)
     goal = mover.scenario.goal_poses()[n]
-    res = search.run(state.boxes[n], world,
-                     partial(_accept, mover, world, ignore, arrivals, closed, goal),
+    shots = partial(_shots, mover, world, ignore, arrivals, closed, search.config)
+    res = search.run(state.boxes[n], world, partial(_accept, mover, goal, shots),
                      ignore=ignore, check=mover.check_time,
                      toward=box_ahead(arrivals[:1], mover.offset)[0], closed=closed)
     if not res.reached or res.box is None:
         return None
     if _on_goal(mover, goal, res.box[None])[0]:
         return (res.pushes, None) if res.pushes else None
-    q0, q1, _ = _shots(mover, world, ignore, arrivals, closed, res.box[None])
+    q0, q1, _ = shots(res.box[None])
     return res.pushes, dubins.path(q0[0], q1[0], cfg.r_push, cfg.sample_step)
 
 
@@ -186,22 +187,24 @@ def _on_goal(mover: Mover, goal: FloatArray, boxes: FloatArray) -> NDArray[np.bo
                           cfg.goal_tolerance - cfg.fit_safety, cfg.yaw_tolerance / 2.0)
 
 
-def _accept(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: FloatArray,
-            closed: tuple[Opening, ...], goal: FloatArray, boxes: FloatArray
+def _accept(mover: Mover, goal: FloatArray, shots: Shots, boxes: FloatArray
             ) -> NDArray[np.bool_]:
     """Box poses on the goal, or else those with a free final Dubins push (``_shots``)."""
     hit = _on_goal(mover, goal, boxes)
-    return hit if hit.any() else _shots_free(mover, world, ignore, arrivals, closed, boxes)
+    if hit.any():
+        return hit
+    hit[shots(boxes)[2]] = True
+    return hit
 
 
 def _shots(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: FloatArray,
-           closed: tuple[Opening, ...], boxes: FloatArray
+           closed: tuple[Opening, ...], lattice: PushReachConfig, boxes: FloatArray
            ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """The free Dubins pushes (starts, ends, box rows) from free-standoff sides to arrivals.
 
     Only the ``relocation_shots`` boxes nearest the goal are tried: each try costs a whole
     edge check, and a layer holds up to tens of thousands of poses. A side whose opening is
-    ``closed`` is not tried.
+    ``closed`` (in the cells of the search's ``lattice``) is not tried.
     """
     cfg = mover.config
     goal = box_ahead(arrivals[:1], mover.offset)[0]
@@ -209,20 +212,13 @@ def _shots(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: Flo
     near = np.sort(np.argsort(dist, kind="stable")[:cfg.relocation_shots])
     q0 = axle_behind(vertex_poses(boxes[near]), mover.offset)
     stand = world.trusted_poses_free(axle_behind(q0, cfg.standoff), mover.car_fp, ignore)
-    stand &= ~closed_mask(q0, mover.offset, closed, PushReachConfig())
+    stand &= ~closed_mask(q0, mover.offset, closed, lattice)
     a, b = np.repeat(q0[stand], 4, axis=0), np.tile(arrivals, (int(stand.sum()), 1))
     skip = np.tile(np.asarray(ignore, dtype=np.int64), (len(a), 1))
     free = dubins.edges_free_trusted(a, b, cfg.r_push, cfg.sample_step, world, mover.push_fp,
                                      skip)[0]
     rows = np.repeat(np.repeat(near, 4)[stand], 4)
     return a[free], b[free], rows[free]
-
-
-def _shots_free(mover: Mover, world: CollisionWorld, ignore: list[int], arrivals: FloatArray,
-                closed: tuple[Opening, ...], boxes: FloatArray) -> NDArray[np.bool_]:
-    out = np.zeros(len(boxes), dtype=bool)
-    out[_shots(mover, world, ignore, arrivals, closed, boxes)[2]] = True
-    return out
 
 
 def deliver_relocated(mover: Mover, state: EpisodeState, *, goal_sides: FloatArray,
