@@ -2,7 +2,10 @@
 
 ``expert`` (the ReloPush planner-as-policy), ``random`` (uniform actions), ``ppo:PATH``,
 ``sac:PATH``, ``tqc:PATH`` (SB3 / sb3-contrib zips, with their ``.json`` metadata and
-``.vecnormalize.pkl`` statistics beside them, see :mod:`agents.rl.artifacts`). Other kinds
+``.vecnormalize.pkl`` statistics beside them, see :mod:`agents.rl.artifacts`), and
+``bcppo:PATH`` for PPO fine-tuned from a behaviour-cloning policy. The kind states the
+training origin (metadata ``origin``): ``ppo:`` refuses a BC-fine-tuned model and
+``bcppo:`` one trained from scratch, so a fine-tuned model never passes as from-scratch RL. Other kinds
 register a loader with :func:`register_policy` (e.g. ``bc:`` / ``dagger:`` from
 ``agents.imitation``)::
 
@@ -86,17 +89,26 @@ class RandomPolicy:
 
 
 class SB3Policy:
-    """An SB3 model and its saved observation normalisation (frozen)."""
+    """An SB3 model, its saved observation normalisation (frozen) and its stop deadband.
 
-    def __init__(self, model: Any, normalization: Any = None) -> None:
-        self.model, self.normalization = model, normalization
+    ``stop_below`` > 0: speed commands ``|a0| < stop_below`` are sent as exactly 0, as the
+    model was trained (``agents.rl.actions``; its ``.json`` records the value).
+    """
+
+    def __init__(self, model: Any, normalization: Any = None, stop_below: float = 0.0) -> None:
+        self.model, self.normalization, self.stop_below = model, normalization, stop_below
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """The model's action for the normalised observation (deterministic by default)."""
         if self.normalization is not None:
             observation = self.normalization.normalize_obs(observation)
-        return self.model.predict(observation, state, episode_start, deterministic)
+        action, state = self.model.predict(observation, state, episode_start, deterministic)
+        if self.stop_below > 0.0:
+            from agents.rl.actions import stop_action
+
+            action = stop_action(action, self.stop_below)
+        return action, state
 
 
 @dataclass(frozen=True)
@@ -179,22 +191,46 @@ class _SB3Loader:
             with open(files.normalization, "rb") as f:
                 norm = pickle.load(f)  # noqa: S301 (the run's own statistics)
             norm.training = False
-        return SB3Policy(model, norm)
+        return SB3Policy(model, norm, float(self.meta.get("stop_below", 0.0)))
 
 
-def _sb3(algo: str) -> Callable[[str | None], PolicyLoader]:
+def _model_path(kind: str, arg: str | None) -> Path:
+    """The zip of ``kind:arg``; a missing file names its ``bc``-prefixed twin if one exists."""
+    if not arg:
+        raise PolicySpecError(f"policy '{kind}:' needs a model path, e.g. "
+                              f"{kind}:agents/zoo/{kind}_ReloPush-Reach-v0.zip")
+    path = Path(arg)
+    if path.suffix != ".zip":
+        path = path.with_name(path.name + ".zip")
+    if not path.is_file():
+        twin = path.with_name("bc" + path.name)
+        hint = (f" ({twin} is the BC-fine-tuned model: bc{kind}:{twin})" if twin.is_file()
+                else "")
+        raise PolicySpecError(f"policy {kind}:{arg}: model file not found: {path}{hint}")
+    return path
+
+
+#: The kind that names each training origin (the other kinds refuse such a model).
+_KIND_OF_ORIGIN = {"demonstrations": "bc", "bc-finetune": "bcppo"}
+
+
+def _sb3(algo: str, kind: str | None = None,
+         origins: tuple[str, ...] = ("scratch", "finetune")) -> Callable[[str | None],
+                                                                   PolicyLoader]:
+    """Loader of ``kind:PATH`` (default ``algo``) for models of the given training origins."""
+    name = kind or algo
+
     def load(arg: str | None) -> PolicyLoader:
-        from agents.rl.artifacts import PolicyFiles
+        from agents.rl.artifacts import PolicyFiles, training_origin
 
-        if not arg:
-            raise PolicySpecError(f"policy '{algo}:' needs a model path, e.g. "
-                                  f"{algo}:agents/zoo/{algo}_ReloPush-Push1-v0.zip")
-        path = Path(arg)
-        if path.suffix != ".zip":
-            path = path.with_name(path.name + ".zip")
-        if not path.is_file():
-            raise PolicySpecError(f"policy {algo}:{arg}: model file not found: {path}")
-        return _SB3Loader(f"{algo}:{arg}", algo, path, PolicyFiles(path).read_meta())
+        path = _model_path(name, arg)
+        meta = PolicyFiles(path).read_meta()
+        origin = training_origin(meta)
+        if origin not in origins:
+            right = _KIND_OF_ORIGIN.get(origin, algo)
+            raise PolicySpecError(f"policy {name}:{arg}: the model's training origin is "
+                                  f"{origin!r}; name it {right}:{arg}")
+        return _SB3Loader(f"{name}:{arg}", algo, path, meta)
     return load
 
 
@@ -208,7 +244,7 @@ def _plain(kind: str, loader: PolicyLoader) -> Callable[[str | None], PolicyLoad
 
 def _imitation(kind: str) -> Callable[[str | None], PolicyLoader]:
     """``bc:PATH`` / ``dagger:PATH``: a policy from ``relopush imitate``, saved as a PPO zip."""
-    ppo = _sb3("ppo")
+    ppo = _sb3("ppo", kind, ("demonstrations",))
 
     def load(arg: str | None) -> PolicyLoader:
         loader = ppo(arg)
@@ -221,6 +257,7 @@ _KINDS: dict[str, Callable[[str | None], PolicyLoader]] = {
     "expert": _plain("expert", _ExpertLoader()),
     "random": _plain("random", _RandomLoader()),
     "ppo": _sb3("ppo"), "sac": _sb3("sac"), "tqc": _sb3("tqc"),
+    "bcppo": _sb3("ppo", "bcppo", ("bc-finetune",)),
     "bc": _imitation("bc"), "dagger": _imitation("dagger"),
 }
 

@@ -74,6 +74,13 @@ class EnvConfig:
         wall_penalty: Dense reward subtracted while the car touches a wall (not in goal modes).
         success_bonus: Dense reward on the step that solves the scenario.
         discount: The discount factor the shaping assumes (``gamma`` of the learner).
+        precision_weight: Reach, dense: depth of the precision potential
+            ``-precision_weight * (1 - k)``, ``k = exp(-pos / precision_scale - yaw /
+            precision_yaw_scale)`` (bounded, steep near the target; 0: off, the default).
+        precision_scale: Reach: the kernel's position scale [m].
+        precision_yaw_scale: Reach: the kernel's heading scale [rad].
+        rest_weight: Reach, dense: the rest potential ``-rest_weight * k * min(|v| /
+            max_speed, 1)``, which pays for slowing down near the target (0: off).
         render_scale: Pixels per metre of ``render()`` frames.
         pixel_scale: Pixels per metre of ``"pixels"`` observations (the resolution).
         pixel_crop: Side [m] of a square window centred on the car; 0 shows the whole room.
@@ -118,6 +125,10 @@ class EnvConfig:
     wall_penalty: float = 0.1
     success_bonus: float = 50.0
     discount: float = 0.99
+    precision_weight: float = 0.0
+    precision_scale: float = 0.1
+    precision_yaw_scale: float = 0.35
+    rest_weight: float = 0.0
     render_scale: float = 100.0
     pixel_scale: float = 24.0
     pixel_crop: float = 0.0
@@ -171,9 +182,10 @@ class EnvConfig:
                     "rest_speed", "rest_yaw_rate", "workspace_width", "workspace_height",
                     "goal_distance_min", "goal_distance_max", "max_speed", "max_steer",
                     "floor_friction", "bumper_friction", "render_scale", "pixel_scale",
-                    "discount")
+                    "discount", "precision_scale", "precision_yaw_scale")
         non_negative = ("jitter", "distance_weight", "progress_weight", "yaw_weight",
-                        "approach_weight", "wall_penalty", "success_bonus", "pixel_crop")
+                        "approach_weight", "wall_penalty", "success_bonus", "pixel_crop",
+                        "precision_weight", "rest_weight")
         require_finite(self, positive, error=ConfigError)
         require_finite(self, non_negative, strict=False, error=ConfigError)
         if self.discount > 1.0:

@@ -16,7 +16,10 @@ its rear axle is within ``position_tolerance`` of the target, its heading within
 Rewards mirror the push env: sparse ``reward_goals`` (-1 until arrived); dense goal modes
 ``reward_distance`` and ``reward_success``; dense other modes ``reward_approach`` (potential
 ``-approach_weight * (distance + yaw_weight * heading error)``, discounted difference),
-``reward_success`` and ``reward_wall``.
+``reward_success`` and ``reward_wall``; with ``precision_weight`` / ``rest_weight`` above 0
+also ``reward_precision`` and ``reward_rest``, discounted differences of the potentials
+:func:`precision_potentials` (bounded, 0 at the target; off by default, so the default env's
+episodes are unchanged).
 """
 
 from __future__ import annotations
@@ -64,6 +67,33 @@ def reach_terms(achieved: np.ndarray, desired: np.ndarray, cfg: EnvConfig
     if cfg.goal_mode:
         terms = {"reward_distance": -cfg.distance_weight * (pos + cfg.yaw_weight * yaw), **terms}
     return terms
+
+
+def precision_potentials(pos: float, yaw: float, speed: float, cfg: EnvConfig
+                         ) -> dict[str, float]:
+    """The optional Reach potentials near the target (each in ``[-weight, 0]``).
+
+    ``k = exp(-pos / precision_scale - yaw / precision_yaw_scale)`` is 1 at the target and
+    falls off within a few scales: ``Phi_precision = -precision_weight * (1 - k)`` adds a
+    steep pull where the approach potential is flat in comparison, and ``Phi_rest =
+    -rest_weight * k * min(|speed| / max_speed, 1)`` pays for slowing down near the target.
+    Only the enabled terms (weight > 0) are returned.
+
+    Args:
+        pos: Rear-axle distance from the target [m].
+        yaw: Heading error [rad].
+        speed: Car speed [m/s].
+        cfg: Weights and scales.
+    """
+    if cfg.precision_weight <= 0.0 and cfg.rest_weight <= 0.0:
+        return {}
+    k = math.exp(-pos / cfg.precision_scale - yaw / cfg.precision_yaw_scale)
+    out = {}
+    if cfg.precision_weight > 0.0:
+        out["reward_precision"] = -cfg.precision_weight * (1.0 - k)
+    if cfg.rest_weight > 0.0:
+        out["reward_rest"] = -cfg.rest_weight * k * min(abs(speed) / cfg.max_speed, 1.0)
+    return out
 
 
 class ReloPushReachEnv(ReloPushEnv):
@@ -121,6 +151,7 @@ class ReloPushReachEnv(ReloPushEnv):
                                            self.box_spec)
         self._target_feat = pose_goal(self._target, 1.0)
         self._phi = (0.0, 0.0)  # the approach potential, restarted with every episode
+        self._extra_phi: dict[str, float] = {}  # the precision potentials, likewise
         robot = (float(start[0]), float(start[1]), float(start[2]))
         return Scenario((), (), (), robot, self.workspace, self.car, self.box_spec)
 
@@ -138,6 +169,7 @@ class ReloPushReachEnv(ReloPushEnv):
         success = bool(done)
         if cfg.reward_type == "dense" and not cfg.goal_mode:
             terms["reward_approach"] = self._approach(state, success, first)
+            terms.update(self._precision(state, float(err), float(yaw), success, first))
             terms["reward_wall"] = -cfg.wall_penalty if contacts.car_wall else 0.0
         info = {"is_success": success, "target_position_error": float(err),
                 "target_yaw_error": float(yaw), "car_wall_contact": contacts.car_wall,
@@ -151,6 +183,15 @@ class ReloPushReachEnv(ReloPushEnv):
         phi = 0.0 if success else -cfg.approach_weight * d
         prev, self._phi = self._phi[1], (0.0, phi)
         return 0.0 if first else cfg.discount * phi - prev
+
+    def _precision(self, state: WorldState, pos: float, yaw: float, success: bool,
+                   first: bool) -> dict[str, float]:
+        """``discount * Phi(s') - Phi(s)`` of each enabled precision potential (0 on success)."""
+        phis = precision_potentials(pos, yaw, float(state.speed), self.config)
+        gamma, prev = self.config.discount, self._extra_phi
+        self._extra_phi = {k: 0.0 if success else v for k, v in phis.items()}
+        return {k: 0.0 if first else gamma * v - prev.get(k, 0.0)
+                for k, v in self._extra_phi.items()}
 
     def _ego(self, state: WorldState) -> np.ndarray:
         x, y, yaw = state.robot.tolist()

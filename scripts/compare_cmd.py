@@ -7,8 +7,14 @@ Example::
 Each argument is a run directory of ``relopush train`` (its ``eval.jsonl`` from
 ``relopush eval --policy ppo:RUN/best.zip --out RUN/eval.jsonl`` gives the table row, its
 ``learning.jsonl`` the curve) or a JSONL file of ``relopush eval`` records (the expert).
-One section per env id, in the order the arguments first name them. The page and its PNGs
-(``<out stem>/<env id>.png``) are generated: never edit them by hand.
+One section per env id, in the order the arguments first name them, with one table per
+training origin (expert and baselines, RL from scratch, imitation, RL fine-tuned from
+imitation). The page and its PNGs (``<out stem>/<env id>.png``) are generated: never edit
+them by hand.
+
+``--keep-records docs/records`` first copies each source's small records there
+(:mod:`agents.rl.records`) and builds the page from the copies, so that the page's own
+command (``relopush compare docs/records/... --out ...``) regenerates it without ``runs/``.
 """
 
 from __future__ import annotations
@@ -35,6 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="Markdown page to write")
     parser.add_argument("--title", default="Agents against the ReloPush expert",
                         help="page title")
+    parser.add_argument("--keep-records", type=Path, default=None,
+                        help="copy each source's records into this folder (e.g. docs/records) "
+                             "and build the page from the copies")
 
 
 def _pm(pair: tuple[float, float], fmt: str, scale: float = 1.0, seeds: int = 1) -> str:
@@ -52,6 +61,22 @@ def _row(r: MethodRow) -> str:
             f" | {_pm(r.contact_losses, '.2f', seeds=r.n_seeds)}"
             f" | {_pm(r.episode_return, '.1f', seeds=r.n_seeds)}"
             f" | {_pm(r.final_box_error_m, '.3f', seeds=r.n_seeds)} | {steps} | {wall} |")
+
+
+#: Table sections of each scenario, by training origin, in page order.
+SECTIONS = (("reference", "Expert and baselines"), ("scratch", "RL from scratch"),
+            ("demonstrations", "Imitation (from demonstrations)"),
+            ("bc-finetune", "RL fine-tuned from imitation"), ("finetune", "RL fine-tuned"))
+
+
+def _sections(rows: list[MethodRow]) -> list[str]:
+    """One table per training origin present in ``rows``."""
+    out: list[str] = []
+    for origin, title in SECTIONS:
+        part = [r for r in rows if r.origin == origin]
+        if part:
+            out += [f"### {title}", "", HEADER] + [_row(r) for r in part] + [""]
+    return out
 
 
 def plot_curves(env_id: str, sources: list[Source], expert: float | None, path: Path) -> None:
@@ -101,7 +126,7 @@ def _page(args: argparse.Namespace, sources: list[Source]) -> str:
              "Training steps and wall-clock: the run's last checkpoint. How the runs were "
              "made, their budgets and caveats: docs/rl.md.", ""]
     for env_id in envs:
-        lines += [f"## {env_id}", "", HEADER] + [_row(r) for r in by_env.get(env_id, [])] + [""]
+        lines += [f"## {env_id}", ""] + _sections(by_env.get(env_id, []))
         curves = [s for s in sources if s.env_id == env_id and s.curve is not None]
         if curves:
             expert = next((r.success[0] for r in by_env.get(env_id, [])
@@ -116,6 +141,11 @@ def _page(args: argparse.Namespace, sources: list[Source]) -> str:
 def main(args: argparse.Namespace) -> int:
     """Read every source, write the page and its figures."""
     try:
+        if args.keep_records is not None:
+            from agents.rl.records import keep_records
+
+            args.runs = [keep_records(p, args.keep_records) for p in args.runs]
+            args.keep_records = None
         sources = [s for p in args.runs for s in load_source(p)]
     except (ValueError, OSError, KeyError) as e:
         print(f"relopush compare: {e}", file=sys.stderr)

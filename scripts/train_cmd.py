@@ -53,8 +53,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --init: env steps during which only the critic learns")
     parser.add_argument("--out", type=Path, default=None, help="run directory")
     parser.add_argument("--curriculum", default=None,
-                        help="'default' (Reach -> Push1 -> Push2 -> m2 -> m3) or a JSON stage "
-                             "file; --env names the hyperparameter entry; see docs/rl.md")
+                        help="'default' (Reach -> Push1 -> Push2 -> m2 -> m3), "
+                             "'reach-precision' (Reach, coarse -> default success test) or a "
+                             "JSON stage file; --env names the hyperparameter entry; see "
+                             "docs/rl.md")
+    parser.add_argument("--stop-below", type=float, default=0.0,
+                        help="send speed commands |a0| below this as an exact stop, in "
+                             "training and when the saved policy acts (0: off)")
     parser.add_argument("--resume", type=Path, default=None,
                         help="continue the run in this directory (other arguments but "
                              "--timesteps are taken from its run.json)")
@@ -97,7 +102,7 @@ def _config(args: argparse.Namespace) -> Any:
                       checkpoint_freq=args.checkpoint_freq, threads=args.threads,
                       progress_bar=not args.no_progress, label=args.label,
                       init=None if args.init is None else str(args.init),
-                      critic_warmup=args.critic_warmup)
+                      critic_warmup=args.critic_warmup, stop_below=args.stop_below)
     if args.init is not None and not args.init.is_file():
         raise ValueError(f"--init {args.init}: no such model file")
     load_hyperparams(cfg.algo, cfg.env_id, cfg.config)
@@ -111,11 +116,19 @@ def _config(args: argparse.Namespace) -> Any:
 
 
 def _curriculum(args: argparse.Namespace) -> int:
-    from agents.rl.curriculum import DEFAULT_STAGES, Stage, load_stages, train_curriculum
+    from agents.rl.curriculum import (
+        DEFAULT_STAGES,
+        REACH_PRECISION,
+        Stage,
+        load_stages,
+        train_curriculum,
+    )
 
     stages: tuple[Stage, ...]
     if args.curriculum == "default":
         stages, threshold, window = DEFAULT_STAGES, 0.8, 100
+    elif args.curriculum == "reach-precision":
+        stages, threshold, window = REACH_PRECISION, 0.8, 100
     else:
         stages, threshold, window = load_stages(args.curriculum)
     for stage in stages:
@@ -124,7 +137,7 @@ def _curriculum(args: argparse.Namespace) -> int:
     report = train_curriculum(cfg, stages, threshold, window)
     for r in report["results"]:
         print(f"stage {r['stage']} {r['env_id']}: steps {r['start']}..{r['end']}, "
-              f"{'promoted' if r['promoted'] else 'not promoted (curriculum stops)'}")
+              f"{'promoted' if r['promoted'] else 'not promoted'}")
     return 0
 
 

@@ -39,6 +39,24 @@ def read_json(path: Path) -> Any:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+#: Where a policy's training started: ``scratch`` (fresh network, no demonstrations),
+#: ``demonstrations`` (behaviour cloning / DAgger), ``bc-finetune`` (RL from a BC or DAgger
+#: policy), ``finetune`` (RL from another RL model).
+ORIGINS = ("scratch", "demonstrations", "bc-finetune", "finetune")
+
+
+def training_origin(meta: dict[str, Any]) -> str:
+    """The ``origin`` of a policy's metadata (older files: inferred from ``algo``/``init``)."""
+    if meta.get("origin") in ORIGINS:
+        return str(meta["origin"])
+    if meta.get("algo") in ("bc", "dagger"):
+        return "demonstrations"
+    init = meta.get("init")
+    if isinstance(init, dict):
+        return "bc-finetune" if init.get("algo") in ("bc", "dagger") else "finetune"
+    return "scratch"
+
+
 @dataclass(frozen=True)
 class PolicyFiles:
     """The files of one saved policy, from the path of its ``.zip``."""

@@ -5,6 +5,14 @@ padded to the same width so one network serves all of them (:class:`PadItems`): 
 6 features, then ``max_items`` slots of the widest per-item feature block plus a presence
 flag (Reach's target fills slot 0; absent boxes are zeros with flag 0).
 
+A *precision* curriculum has one env id and one observation layout in every stage and
+differs only in env kwargs (e.g.
+the success test: ``position_tolerance``, ``yaw_tolerance``, ``rest_speed``, see
+:data:`REACH_PRECISION`): then nothing is padded, each stage's kwargs go on top of the
+entry's, and the training evaluations always run the entry's own kwargs (the target test),
+so ``learning.jsonl`` is the curve that counts. A stage with ``gated=False`` (the last one of
+a precision curriculum) trains its whole budget.
+
 Promotion rule (documented in docs/rl.md): a stage is passed when at least ``threshold`` of
 the last ``window`` training episodes *of that stage* succeeded (Monitor ``is_success``,
 SB3's ``ep_success_buffer``; default 80 % of 100). A stage that spends ``max_timesteps``
@@ -24,12 +32,13 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecNormalize
 
-from agents.rl.artifacts import write_json
+from agents.rl.actions import Chain, stop_wrapper
+from agents.rl.artifacts import PolicyFiles, write_json
 from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
 from agents.rl.train import TrainConfig, _json_hp, _learn, _setup, build_model, resolve
 
-__all__ = ["DEFAULT_STAGES", "PadItems", "Stage", "item_layout", "load_stages", "promote",
+__all__ = ["DEFAULT_STAGES", "REACH_PRECISION", "PadItems", "Stage", "item_layout", "load_stages", "promote",
            "train_curriculum"]
 
 log = logging.getLogger(__name__)
@@ -40,11 +49,13 @@ _ITEM_WIDTH = {"ego": 13, "state": 8}
 
 @dataclass(frozen=True)
 class Stage:
-    """One stage: an env, its kwargs and the most env steps it may take."""
+    """One stage: an env, its kwargs, the most env steps it may take, and whether the
+    promotion rule ends it (``gated``; otherwise it trains all ``max_timesteps``)."""
 
     env_id: str
     max_timesteps: int
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    gated: bool = True
 
 
 DEFAULT_STAGES = (
@@ -53,6 +64,17 @@ DEFAULT_STAGES = (
     Stage("ReloPush-Push2-v0", 3_000_000, {"obs_mode": "ego"}),
     Stage("ReloPush-m2-v0", 3_000_000, {"obs_mode": "ego", "max_episode_steps": 3000}),
     Stage("ReloPush-m3-v0", 3_000_000, {"obs_mode": "ego", "max_episode_steps": 3000}),
+)
+
+
+#: Reach from coarse to the default success test (0.3 m / 45 deg moving, 0.15 m / 25 deg
+#: moving, then the env's own 5 cm / 10 deg at rest), advanced by the promotion rule.
+REACH_PRECISION = (
+    Stage("ReloPush-Reach-v0", 400_000, {"position_tolerance": 0.3, "yaw_tolerance": 0.785,
+                                          "rest_speed": 10.0}),
+    Stage("ReloPush-Reach-v0", 400_000, {"position_tolerance": 0.15, "yaw_tolerance": 0.436,
+                                          "rest_speed": 10.0}),
+    Stage("ReloPush-Reach-v0", 2_000_000, {}, gated=False),
 )
 
 
@@ -122,8 +144,8 @@ def _layouts(stages: tuple[Stage, ...]) -> list[tuple[int, int]]:
 def load_stages(path: str | Path) -> tuple[tuple[Stage, ...], float, int]:
     """Stages, threshold and window from a JSON file.
 
-    Format: ``{"stages": [{"env_id", "max_timesteps", "env_kwargs"}], "threshold": 0.8,
-    "window": 100}``.
+    Format: ``{"stages": [{"env_id", "max_timesteps", "env_kwargs", "gated"}], "threshold":
+    0.8, "window": 100}`` (``env_kwargs`` and ``gated`` optional).
 
     Raises:
         ValueError: Unreadable file or a stage without ``env_id``/``max_timesteps``.
@@ -131,12 +153,24 @@ def load_stages(path: str | Path) -> tuple[tuple[Stage, ...], float, int]:
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
         stages = tuple(Stage(str(s["env_id"]), int(s["max_timesteps"]),
-                             dict(s.get("env_kwargs", {}))) for s in data["stages"])
+                             dict(s.get("env_kwargs", {})), bool(s.get("gated", True)))
+                       for s in data["stages"])
     except (OSError, KeyError, TypeError, json.JSONDecodeError) as e:
         raise ValueError(f"curriculum file {path}: {e!r}") from None
     if not stages:
         raise ValueError(f"curriculum file {path}: no stages")
     return stages, float(data.get("threshold", 0.8)), int(data.get("window", 100))
+
+
+def _stage_envs(cfg: TrainConfig, hp: Any, stage: Stage, i: int, run: Path,
+                wrapper: Any, same_env: bool) -> tuple[Any, Any]:
+    """Training and evaluation VecEnvs of stage ``i`` (not yet normalised)."""
+    kwargs = hp.env_kwargs | stage.env_kwargs if same_env else stage.env_kwargs
+    venv = make_vec_env(stage.env_id, hp.n_envs, cfg.seed + 1000 * i, kwargs, cfg.vec,
+                        run / "monitor" / f"stage{i}", None, wrapper=wrapper)
+    eval_env = make_vec_env(stage.env_id, 1, cfg.seed + 50_000 + i,
+                            hp.env_kwargs if same_env else kwargs, wrapper=wrapper)
+    return venv, eval_env
 
 
 def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGES,
@@ -145,35 +179,34 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
 
     The hyperparameters are those of ``cfg.env_id`` (the target); each stage swaps the
     model's env (same ``n_envs``) and carries the observation normalisation over.
-    ``curriculum.json`` records each stage's steps and whether it was promoted.
+    ``curriculum.json`` records each stage's steps and whether it was promoted; the final
+    ``model.json`` records the curriculum too. ``cfg.timesteps`` (if set) caps the total:
+    the curriculum ends there, in whatever stage it is.
     """
     import relopush_gym  # noqa: F401
 
     run = Path(cfg.out)
     run.mkdir(parents=True, exist_ok=True)
     hp = resolve(cfg)
+    spec = {"stages": [asdict(s) for s in stages], "threshold": threshold, "window": window}
     write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp),
-                                  "curriculum": {"stages": [asdict(s) for s in stages],
-                                                 "threshold": threshold, "window": window}})
+                                  "curriculum": spec})
     layouts = _layouts(stages)
+    same_env = len({s.env_id for s in stages}) == 1 and len(set(layouts)) == 1
     max_items = max(n for n, _ in layouts)
     width = max(w for _, w in layouts)
     _setup(cfg)
-    report: dict[str, Any] = {"threshold": threshold, "window": window,
-                              "stages": [asdict(s) for s in stages], "results": []}
+    report: dict[str, Any] = spec | {"results": []}
     model, clock, previous = None, RunClock(), None
     for i, (stage, (n, w)) in enumerate(zip(stages, layouts, strict=True)):
-        venv = make_vec_env(stage.env_id, hp.n_envs, cfg.seed + 1000 * i, stage.env_kwargs,
-                            cfg.vec, run / "monitor" / f"stage{i}", None,
-                            wrapper=_Padding(n, w, max_items, width))
+        pad = None if same_env else _Padding(n, w, max_items, width)
+        wrapper = Chain((pad, stop_wrapper(cfg.stop_below)))
+        venv, eval_env = _stage_envs(cfg, hp, stage, i, run, wrapper, same_env)
         if hp.normalize is not None:
             venv = VecNormalize(venv, **hp.normalize)
             if previous is not None:
                 venv.obs_rms, venv.ret_rms = previous.obs_rms, previous.ret_rms
             previous = venv
-        eval_env = make_vec_env(stage.env_id, 1, cfg.seed + 50_000 + i, stage.env_kwargs,
-                                wrapper=_Padding(n, w, max_items, width))
-        if hp.normalize is not None:
             eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
         if model is None:
             model = build_model(cfg, hp, venv, run)
@@ -182,15 +215,20 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
         model.ep_success_buffer = collections.deque(maxlen=window)  # this stage's episodes
         gate = PromotionCallback(lambda b: promote(b, threshold, window))
         start = model.num_timesteps
+        end = start + stage.max_timesteps
+        end = end if cfg.timesteps is None else min(end, cfg.timesteps)
         stage_cfg = replace(cfg, env_id=stage.env_id, env_kwargs=stage.env_kwargs)
-        _learn(model, stage_cfg, hp, run, clock, eval_env, start + stage.max_timesteps,
-               [gate], stage=f"{i}:{stage.env_id}")
+        _learn(model, stage_cfg, hp, run, clock, eval_env, end,
+               [gate] if stage.gated else [], stage=f"{i}:{stage.env_id}")
         result = {"stage": i, "env_id": stage.env_id, "start": start,
                   "end": int(model.num_timesteps), "promoted": gate.promoted_at is not None,
                   "wall_s": clock.elapsed()}
         report["results"].append(result)
         write_json(run / "curriculum.json", report)
         log.info("stage %s", json.dumps(result))
-        if gate.promoted_at is None:
+        if (stage.gated and gate.promoted_at is None) or (
+                cfg.timesteps is not None and model.num_timesteps >= cfg.timesteps):
             break
+    meta = PolicyFiles(run / "model.zip")
+    write_json(meta.meta, meta.read_meta() | {"curriculum": report})
     return report

@@ -3,7 +3,10 @@
 A source is a training run directory (``run.json``, ``learning.jsonl``, ``eval.jsonl``;
 see :mod:`agents.rl.artifacts`) or a JSONL file of evaluation records (e.g. the expert's,
 from ``relopush eval``). Records are grouped by env id and method; each source counts as
-one seed of its method, and headline figures are mean +- std over seeds.
+one seed of its method, and headline figures are mean +- std over seeds. Every source has a
+training origin (``reference`` for the expert and random policies, else
+:data:`agents.rl.artifacts.ORIGINS`), so that the page keeps RL from scratch, imitation and
+fine-tuned RL apart.
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ class Source:
         timesteps: Training env steps (0 without training).
         wall_s: Training wall-clock [s].
         path: Where it was read from.
+        origin: ``reference``, ``scratch``, ``demonstrations``, ``bc-finetune`` or
+            ``finetune``.
     """
 
     label: str
@@ -50,6 +55,7 @@ class Source:
     timesteps: int
     wall_s: float
     path: str
+    origin: str = "scratch"
 
 
 def _jsonl(path: Path) -> list[dict[str, Any]]:
@@ -59,20 +65,35 @@ def _jsonl(path: Path) -> list[dict[str, Any]]:
         return [json.loads(line) for line in f if line.strip()]
 
 
-def _label_of_policy(spec: str) -> str:
-    """The method of a records file's policy spec: ``ppo`` for ``ppo:PATH``.
+def _policy_of_spec(spec: str) -> tuple[str, str]:
+    """Method and training origin of a records file's policy spec (``ppo:PATH`` -> ``ppo``).
 
     ``bc+ppo`` when the model's metadata (the JSON beside a shipped zip) names the BC or
-    DAgger policy it started from (``init``): a fine-tuned model must not be counted as a
-    seed of the from-scratch method.
+    DAgger policy it started from (``init``) or the spec is ``bcppo:``: a fine-tuned model
+    must not be counted as a seed of the from-scratch method.
     """
-    from agents.rl.artifacts import PolicyFiles  # SB3 only where a model path is given
+    from agents.rl.artifacts import PolicyFiles, training_origin
 
-    algo, _, path = spec.partition(":")
-    init = PolicyFiles(Path(path)).read_meta().get("init") if path else None
+    kind, _, path = spec.partition(":")
+    if not path:
+        return kind, "reference" if kind in ("expert", "random") else "scratch"
+    meta = PolicyFiles(Path(path)).read_meta()
+    origin = "bc-finetune" if kind == "bcppo" else training_origin(meta)
+    algo = "ppo" if kind == "bcppo" else kind
+    init = meta.get("init")
     if isinstance(init, dict) and init.get("algo"):
-        return f"{init['algo']}+{algo}"
-    return algo
+        return f"{init['algo']}+{algo}", origin
+    return ("bc+ppo" if kind == "bcppo" else algo), origin
+
+
+def _run_origin(path: Path, run: dict[str, Any]) -> str:
+    """A run's origin: its ``model.json`` ``origin``, else ``bc-finetune`` with ``--init``."""
+    from agents.rl.artifacts import read_json
+
+    meta = path / "model.json"
+    if meta.is_file() and "origin" in read_json(meta):
+        return str(read_json(meta)["origin"])
+    return "bc-finetune" if run.get("init") else "scratch"
 
 
 def _curve(rows: list[dict[str, Any]]) -> Curve | None:
@@ -92,6 +113,9 @@ def _run_sources(path: Path) -> list[Source]:
     rows = _jsonl(path / "learning.jsonl")
     records = _jsonl(path / "eval.jsonl")
     state_path = path / "checkpoints" / "latest.state.json"
+    if not state_path.is_file():  # a kept record (docs/records/<run>/) has it at the top
+        state_path = path / "state.json"
+    origin = _run_origin(path, run)
     state = json.loads(state_path.read_text(encoding="utf-8")) if state_path.is_file() else {}
     envs = dict.fromkeys([str(run["env_id"])] + [str(r.get("env_id") or run["env_id"])
                                                  for r in rows + records])
@@ -99,7 +123,7 @@ def _run_sources(path: Path) -> list[Source]:
                    tuple(r for r in records if (r.get("env_id") or run["env_id"]) == env_id),
                    _curve([r for r in rows if (r.get("env_id") or run["env_id"]) == env_id]),
                    int(state.get("num_timesteps", 0)), float(state.get("wall_s", 0.0)),
-                   str(path))
+                   str(path), origin)
             for env_id in envs]
 
 
@@ -122,11 +146,12 @@ def load_source(path: str | Path) -> list[Source]:
     if not records:
         raise ValueError(f"{p}: no run directory and no evaluation records")
     envs = {r.get("env_id", "") for r in records}
-    policies = {_label_of_policy(spec)  # each distinct spec once: it may read a file
+    policies = {_policy_of_spec(spec)  # each distinct spec once: it may read a file
                 for spec in {r.get("policy", "expert") for r in records}}
     if len(envs) != 1 or len(policies) != 1:
         raise ValueError(f"{p}: mixes env ids {sorted(envs)} or policies {sorted(policies)}")
-    return [Source(policies.pop(), envs.pop(), tuple(records), None, 0, 0.0, str(p))]
+    label, origin = policies.pop()
+    return [Source(label, envs.pop(), tuple(records), None, 0, 0.0, str(p), origin)]
 
 
 @dataclass(frozen=True)
@@ -145,6 +170,7 @@ class MethodRow:
         final_box_error_m: (mean, std) largest final box position error per episode [m].
         train_steps: Mean training env steps per seed.
         train_wall_s: Mean training wall-clock per seed [s].
+        origin: The sources' training origin (:attr:`Source.origin`).
     """
 
     env_id: str
@@ -158,6 +184,7 @@ class MethodRow:
     final_box_error_m: tuple[float, float]
     train_steps: float
     train_wall_s: float
+    origin: str = "scratch"
 
 
 def _seed_means(sources: list[Source], value: Any, only_success: bool = False
@@ -195,5 +222,5 @@ def method_rows(sources: list[Source]) -> list[MethodRow]:
             _seed_means(group, lambda r: r.get("episode_return")),
             _seed_means(group, _max_error),
             float(np.mean([s.timesteps for s in group])),
-            float(np.mean([s.wall_s for s in group]))))
+            float(np.mean([s.wall_s for s in group])), group[0].origin))
     return rows

@@ -21,6 +21,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from agents.rl.actions import stop_wrapper
 from agents.rl.algos import ALGO_NAMES, algo_class, is_off_policy, replay_buffer_class
 from agents.rl.artifacts import PolicyFiles, read_json, save_policy, write_json
 from agents.rl.callbacks import CheckpointCallback, LearningCurveCallback, RunClock
@@ -28,7 +29,8 @@ from agents.rl.envs import VEC_KINDS, load_normalization, make_vec_env
 from agents.rl.hyperparams import Hyperparams, load_hyperparams
 from agents.rl.warmstart import CriticWarmup, init_env_kwargs, warm_started_ppo
 
-__all__ = ["EVAL_SEED_OFFSET", "TrainConfig", "TrainResult", "goal_obs_mode", "resume", "train"]
+__all__ = ["EVAL_SEED_OFFSET", "TrainConfig", "TrainResult", "goal_obs_mode", "origin", "resume",
+           "train"]
 
 log = logging.getLogger(__name__)
 
@@ -63,6 +65,8 @@ class TrainConfig:
             model) instead of a fresh one (PPO only); its ``.json`` env kwargs apply.
         critic_warmup: Env steps during which only the value function learns (with
             ``init``; :class:`~agents.rl.warmstart.CriticWarmup`).
+        stop_below: Speed commands ``|a0| <`` this are sent as an exact stop, in training
+            and whenever the saved policy acts (:mod:`agents.rl.actions`; 0: off).
     """
 
     algo: str
@@ -83,6 +87,7 @@ class TrainConfig:
     label: str = ""
     init: str | None = None
     critic_warmup: int = 0
+    stop_below: float = 0.0
 
     def __post_init__(self) -> None:
         if self.algo not in ALGO_NAMES:
@@ -102,6 +107,8 @@ class TrainConfig:
         if self.critic_warmup < 0 or (self.critic_warmup and self.init is None):
             raise ValueError(f"critic_warmup must be >= 0 and needs --init, got "
                              f"{self.critic_warmup}")
+        if not 0.0 <= self.stop_below < 1.0:
+            raise ValueError(f"stop_below must be in [0, 1), got {self.stop_below}")
 
 
 @dataclass(frozen=True)
@@ -158,9 +165,21 @@ def _check_her_start(env_id: str, hp: Hyperparams) -> None:
                          "starts; raise learning_starts, or lower n_envs or max_episode_steps")
 
 
+def origin(cfg: TrainConfig) -> str:
+    """Where a run's policy comes from: ``scratch``, or ``bc-finetune`` (started from a
+    behaviour-cloning / DAgger policy) or ``finetune`` (started from another RL model)."""
+    if cfg.init is None:
+        return "scratch"
+    start = PolicyFiles(Path(cfg.init)).read_meta().get("algo")
+    return "bc-finetune" if start in ("bc", "dagger") else "finetune"
+
+
 def _meta(cfg: TrainConfig, hp: Hyperparams) -> dict[str, Any]:
-    return {"algo": cfg.algo, "env_id": cfg.env_id, "env_kwargs": hp.env_kwargs,
-            "her": cfg.her, "seed": cfg.seed}
+    meta = {"algo": cfg.algo, "env_id": cfg.env_id, "env_kwargs": hp.env_kwargs,
+            "her": cfg.her, "seed": cfg.seed, "origin": origin(cfg)}
+    if cfg.stop_below > 0.0:
+        meta["stop_below"] = cfg.stop_below
+    return meta
 
 
 def _json_hp(hp: Hyperparams) -> dict[str, Any]:
@@ -178,9 +197,12 @@ def _envs(cfg: TrainConfig, hp: Hyperparams, run: Path, seed: int,
     truncates its file).
     """
     norm = None if norm_path is not None else hp.normalize
+    stop = stop_wrapper(cfg.stop_below)
     train_env = make_vec_env(cfg.env_id, hp.n_envs, seed, hp.env_kwargs, cfg.vec,
-                             run / "monitor" / session if session else run / "monitor", norm)
-    eval_env = make_vec_env(cfg.env_id, 1, cfg.seed + EVAL_SEED_OFFSET, hp.env_kwargs)
+                             run / "monitor" / session if session else run / "monitor", norm,
+                             wrapper=stop)
+    eval_env = make_vec_env(cfg.env_id, 1, cfg.seed + EVAL_SEED_OFFSET, hp.env_kwargs,
+                            wrapper=stop)
     if norm_path is not None:
         train_env = load_normalization(norm_path, train_env, training=True)
     if isinstance(train_env, VecNormalize):

@@ -20,11 +20,14 @@ MODELS = sorted(ZOO.glob("*.zip"))
 def test_shipped_model_loads_and_acts(path) -> None:
     files = PolicyFiles(path)
     meta = files.read_meta()
-    algo, env_id = path.stem.split("_", 1)
-    assert meta["algo"] == algo and meta["env_id"] == env_id
+    kind, env_id = path.stem.split("_", 1)
+    # the file name says how it was trained: bcppo_ is PPO fine-tuned from BC, ppo_ from scratch
+    assert meta["algo"] == ("ppo" if kind == "bcppo" else kind) and meta["env_id"] == env_id
+    assert meta.get("origin", "scratch" if kind in ("ppo", "sac", "tqc") else None) == {
+        "bcppo": "bc-finetune", "bc": None, "dagger": None}.get(kind, "scratch")
     if env_id not in gym.registry:
         pytest.skip(f"{env_id} is not registered on this branch yet")
-    loader = parse_policy(f"{algo}:{path}")
+    loader = parse_policy(f"{kind}:{path}")
     env = gym.make(env_id, **loader.env_kwargs)
     policy = loader.build(env, BuildContext())
     obs, _ = env.reset(seed=100_000)
