@@ -5,8 +5,8 @@
 ``.vecnormalize.pkl`` statistics beside them, see :mod:`agents.rl.artifacts`), and
 ``bcppo:PATH`` for PPO fine-tuned from a behaviour-cloning policy. The kind states the
 training origin (metadata ``origin``): ``ppo:`` refuses a BC-fine-tuned model and
-``bcppo:`` one trained from scratch, so a fine-tuned model never passes as from-scratch RL. Other kinds
-register a loader with :func:`register_policy` (e.g. ``bc:`` / ``dagger:`` from
+``bcppo:`` one trained from scratch, so a fine-tuned model never passes as from-scratch
+RL. Other kinds register a loader with :func:`register_policy` (e.g. ``bc:`` / ``dagger:`` from
 ``agents.imitation``)::
 
     register_policy("bc", lambda arg: MyLoader(arg))

@@ -36,6 +36,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "rl-bench": ("rl_bench_cmd", "measure RL throughput: VecEnv kinds, torch threads, env share"),
     "compare": ("compare_cmd", "tables and learning curves of runs against the expert"),
     "train": ("train_cmd", "train PPO/SAC/TQC (+HER) with zoo hyperparameters, checkpoints"),
+    "tune": ("tune_cmd", "Optuna study of PPO hyperparameters (median pruner, resumable)"),
 }
 EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
 

@@ -52,6 +52,7 @@ class StopWrapper:
     below: float
 
     def __call__(self, env: gym.Env) -> gym.Env:
+        """``env`` in a :class:`StopBelow`."""
         return StopBelow(env, self.below)
 
 
@@ -62,6 +63,7 @@ class Chain:
     wrappers: tuple[Callable[[gym.Env], gym.Env] | None, ...]
 
     def __call__(self, env: gym.Env) -> gym.Env:
+        """``env`` in every wrapper."""
         for wrap in self.wrappers:
             if wrap is not None:
                 env = wrap(env)

@@ -38,7 +38,8 @@ from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
 from agents.rl.train import TrainConfig, _json_hp, _learn, _setup, build_model, resolve
 
-__all__ = ["DEFAULT_STAGES", "REACH_PRECISION", "PadItems", "Stage", "item_layout", "load_stages", "promote",
+__all__ = ["DEFAULT_STAGES", "REACH_PRECISION", "PadItems", "Stage", "item_layout",
+           "load_stages", "promote",
            "train_curriculum"]
 
 log = logging.getLogger(__name__)
@@ -49,8 +50,11 @@ _ITEM_WIDTH = {"ego": 13, "state": 8}
 
 @dataclass(frozen=True)
 class Stage:
-    """One stage: an env, its kwargs, the most env steps it may take, and whether the
-    promotion rule ends it (``gated``; otherwise it trains all ``max_timesteps``)."""
+    """One stage: an env, its kwargs, its most env steps, and whether the rule ends it.
+
+    ``gated=False``: the promotion rule is not checked and the stage trains all
+    ``max_timesteps``.
+    """
 
     env_id: str
     max_timesteps: int

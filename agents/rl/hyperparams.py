@@ -18,7 +18,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ["HyperparamError", "Hyperparams", "default_config_path", "load_hyperparams"]
+__all__ = ["HyperparamError", "Hyperparams", "default_config_path", "load_hyperparams",
+           "raw_entry"]
 
 #: Keys the zoo handles itself (not constructor arguments).
 _ZOO_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "policy", "env_wrapper",
@@ -114,6 +115,11 @@ def _entry(path: Path, env_id: str) -> dict[str, Any]:
         raise HyperparamError(f"{path}: no entry for {env_id} (and no 'default'); "
                               f"has {', '.join(sorted(table))}")
     return dict(entry)
+
+
+def raw_entry(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The entry of ``env_id`` (or ``default``) as written in the YAML (anchors merged)."""
+    return _entry(Path(path) if path is not None else default_config_path(algo), env_id)
 
 
 def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> Hyperparams:

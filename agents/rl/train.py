@@ -166,8 +166,11 @@ def _check_her_start(env_id: str, hp: Hyperparams) -> None:
 
 
 def origin(cfg: TrainConfig) -> str:
-    """Where a run's policy comes from: ``scratch``, or ``bc-finetune`` (started from a
-    behaviour-cloning / DAgger policy) or ``finetune`` (started from another RL model)."""
+    """Where a run's policy comes from (its metadata's ``origin``).
+
+    ``scratch``, ``bc-finetune`` (started from a behaviour-cloning / DAgger policy) or
+    ``finetune`` (started from another RL model).
+    """
     if cfg.init is None:
         return "scratch"
     start = PolicyFiles(Path(cfg.init)).read_meta().get("algo")
@@ -260,8 +263,11 @@ def build_model(cfg: TrainConfig, hp: Hyperparams, env: VecEnv, run: Path) -> Ba
                                 tensorboard_log=str(run / "tb"), verbose=0, **hp.algo_kwargs)
 
 
-def train(cfg: TrainConfig) -> TrainResult:
+def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> TrainResult:
     """Train from scratch into ``cfg.out`` (which must not hold a run yet).
+
+    ``callbacks`` run after the run's own (checkpoints, evaluations), e.g. a tuning trial's
+    pruning check.
 
     Raises:
         FileExistsError: ``cfg.out`` already has a ``run.json`` (use :func:`resume`).
@@ -280,7 +286,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         train_env.close()
         eval_env.close()
         raise
-    return _learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps)
+    return _learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps,
+                  callbacks)
 
 
 def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
