@@ -54,9 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=None, help="run directory")
     parser.add_argument("--curriculum", default=None,
                         help="'default' (Reach -> Push1 -> Push2 -> m2 -> m3), "
-                             "'reach-precision' (Reach, coarse -> default success test) or a "
-                             "JSON stage file; --env names the hyperparameter entry; see "
-                             "docs/rl.md")
+                             "'precision' (--env from a coarse to its default success test; "
+                             "'reach-precision' is Reach's) or a JSON stage file; --env names "
+                             "the hyperparameter entry; see docs/rl.md")
     parser.add_argument("--stop-below", type=float, default=0.0,
                         help="send speed commands |a0| below this as an exact stop, in "
                              "training and when the saved policy acts (0: off)")
@@ -121,6 +121,7 @@ def _curriculum(args: argparse.Namespace) -> int:
         REACH_PRECISION,
         Stage,
         load_stages,
+        precision_stages,
         train_curriculum,
     )
 
@@ -129,6 +130,10 @@ def _curriculum(args: argparse.Namespace) -> int:
         stages, threshold, window = DEFAULT_STAGES, 0.8, 100
     elif args.curriculum == "reach-precision":
         stages, threshold, window = REACH_PRECISION, 0.8, 100
+    elif args.curriculum == "precision":
+        if args.env is None:
+            return _fail("--curriculum precision needs --env")
+        stages, threshold, window = precision_stages(args.env), 0.8, 100
     else:
         stages, threshold, window = load_stages(args.curriculum)
     for stage in stages:

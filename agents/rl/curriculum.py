@@ -38,8 +38,8 @@ from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
 from agents.rl.train import TrainConfig, _json_hp, _learn, _setup, build_model, resolve
 
-__all__ = ["DEFAULT_STAGES", "REACH_PRECISION", "PadItems", "Stage", "item_layout",
-           "load_stages", "promote",
+__all__ = ["DEFAULT_STAGES", "PRECISION_TESTS", "REACH_PRECISION", "PadItems", "Stage",
+           "item_layout", "load_stages", "precision_stages", "promote",
            "train_curriculum"]
 
 log = logging.getLogger(__name__)
@@ -71,15 +71,31 @@ DEFAULT_STAGES = (
 )
 
 
-#: Reach from coarse to the default success test (0.3 m / 45 deg moving, 0.15 m / 25 deg
-#: moving, then the env's own 5 cm / 10 deg at rest), advanced by the promotion rule.
-REACH_PRECISION = (
-    Stage("ReloPush-Reach-v0", 400_000, {"position_tolerance": 0.3, "yaw_tolerance": 0.785,
-                                          "rest_speed": 10.0}),
-    Stage("ReloPush-Reach-v0", 400_000, {"position_tolerance": 0.15, "yaw_tolerance": 0.436,
-                                          "rest_speed": 10.0}),
-    Stage("ReloPush-Reach-v0", 2_000_000, {}, gated=False),
+#: The success tests of a precision curriculum, coarse to the env's own: 0.3 m / 45 deg and
+#: 0.15 m / 25 deg with the rest test off (``rest_speed`` 10 m/s; boxes also
+#: ``rest_yaw_rate`` 100 rad/s), then the default 5 cm / 10 deg at rest (no kwargs).
+PRECISION_TESTS: tuple[dict[str, float], ...] = (
+    {"position_tolerance": 0.3, "yaw_tolerance": 0.785, "rest_speed": 10.0},
+    {"position_tolerance": 0.15, "yaw_tolerance": 0.436, "rest_speed": 10.0},
+    {},
 )
+
+
+def precision_stages(env_id: str, stage_budget: int = 400_000,
+                     final_budget: int = 5_000_000) -> tuple[Stage, ...]:
+    """The precision curriculum of ``env_id``: :data:`PRECISION_TESTS`, the last ungated.
+
+    The coarse stages end by the promotion rule (or after ``stage_budget`` steps, which
+    ends the curriculum); the last, at the env's own test, trains ``final_budget`` steps
+    (``relopush train --timesteps`` caps the total).
+    """
+    box_rest = {} if "Reach" in env_id else {"rest_yaw_rate": 100.0}
+    coarse = tuple(Stage(env_id, stage_budget, test | box_rest) for test in PRECISION_TESTS[:-1])
+    return (*coarse, Stage(env_id, final_budget, dict(PRECISION_TESTS[-1]), gated=False))
+
+
+#: Reach from coarse to the default success test (``--curriculum reach-precision``).
+REACH_PRECISION = precision_stages("ReloPush-Reach-v0", 400_000, 2_000_000)
 
 
 def promote(successes: list[bool], threshold: float = 0.8, window: int = 100) -> bool:
