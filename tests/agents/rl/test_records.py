@@ -6,7 +6,7 @@ import json
 import shutil
 from pathlib import Path
 
-from agents.rl.records import keep_records, progress_rows
+from agents.rl.records import progress_rows
 from scripts.cli import main
 
 HERE = Path(__file__).parent
