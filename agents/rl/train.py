@@ -321,5 +321,41 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
     if ckpt.replay_buffer.is_file() and hasattr(model, "load_replay_buffer"):
         model.load_replay_buffer(str(ckpt.replay_buffer))
     log.info("resuming %s at %d steps", run, model.num_timesteps)
-    return _learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
-                  cfg.timesteps or hp.n_timesteps)
+    stage = _final_stage(run, cfg)
+    result = _learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
+                    cfg.timesteps or hp.n_timesteps, stage=stage)
+    if stage:
+        _extend_curriculum(run, result)
+    return result
+
+
+def _final_stage(run: Path, cfg: TrainConfig) -> str:
+    """The stage label a resumed curriculum continues ("" for a plain run).
+
+    Only the last stage of a curriculum on ``cfg.env_id`` at the entry's own kwargs can be
+    continued (that is what a plain resume trains: a precision curriculum's final stage).
+
+    Raises:
+        ValueError: The run is a curriculum that stopped in any other stage.
+    """
+    if "curriculum" not in read_json(run / "run.json"):
+        return ""
+    report = read_json(run / "curriculum.json")
+    last = report["results"][-1]
+    spec = report["stages"][last["stage"]]
+    if last["stage"] != len(report["stages"]) - 1 or spec["env_id"] != cfg.env_id \
+            or spec["env_kwargs"]:
+        raise ValueError(f"{run}: a curriculum resumes only in its last stage at the entry's "
+                         f"own env kwargs (it stopped in stage {last['stage']})")
+    return f"{last['stage']}:{spec['env_id']}"
+
+
+def _extend_curriculum(run: Path, result: TrainResult) -> None:
+    """The resumed steps belong to the last stage: ``curriculum.json`` and ``model.json``."""
+    report = read_json(run / "curriculum.json")
+    last = report["results"][-1]
+    last |= {"end": result.num_timesteps, "wall_s": result.wall_s,
+             "resumed_from": last.get("resumed_from", []) + [last["end"]]}
+    write_json(run / "curriculum.json", report)
+    files = PolicyFiles(result.model_path)
+    write_json(files.meta, files.read_meta() | {"curriculum": report})

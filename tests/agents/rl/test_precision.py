@@ -13,7 +13,7 @@ import relopush_gym  # noqa: F401
 from agents.policies import PolicySpecError, SB3Policy, parse_policy
 from agents.rl.actions import StopBelow, stop_action
 from agents.rl.curriculum import Stage, train_curriculum
-from agents.rl.train import TrainConfig
+from agents.rl.train import TrainConfig, resume
 
 HERE = Path(__file__).parent
 
@@ -66,6 +66,16 @@ def test_precision_curriculum_trains_one_unpadded_model_and_records_it(tmp_path)
     assert obs.shape == (10,)  # not padded: one env id in every stage
     rows = [json.loads(x) for x in (run / "learning.jsonl").read_text().splitlines()]
     assert rows and {r["stage"].split(":")[0] for r in rows} <= {"0", "1"}
+    # a resumed session continues the last stage (the target test) and says so
+    resumed = resume(run, 640)
+    assert resumed.num_timesteps >= 640
+    report = json.loads((run / "curriculum.json").read_text())
+    assert report["results"][-1]["end"] == resumed.num_timesteps
+    assert report["results"][-1]["resumed_from"] == [last["end"]]
+    meta = json.loads((run / "model.json").read_text())
+    assert meta["curriculum"] == report and meta["stop_below"] == 0.1
+    rows = [json.loads(x) for x in (run / "learning.jsonl").read_text().splitlines()]
+    assert rows[-1]["stage"] == "1:ReloPush-Reach-v0"
 
 
 def _fake_model(path: Path, meta: dict) -> Path:
