@@ -19,10 +19,17 @@ default: &ppo-defaults
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-0.5)"
 
+# Reach from scratch (docs/rl.md): hand-set, not from a study; train it with
+# `--curriculum reach-precision --stop-below 0.1`. [64, 64] networks and 512-step minibatches
+# (the defaults' [256, 256] cost updates without a measured gain here); the env kwargs add the
+# precision and rest potentials and a heading weight of 0.5 m per rad.
 ReloPush-Reach-v0:
   <<: *ppo-defaults
-  n_timesteps: !!float 5e5
-  env_kwargs: {obs_mode: ego, discount: 1.0}
+  n_timesteps: !!float 2.5e6
+  batch_size: 512
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5)"
+  env_kwargs: {obs_mode: ego, discount: 1.0, yaw_weight: 0.5, precision_weight: 5.0,
+               rest_weight: 2.0}
 
 ReloPush-Push1-v0:
   <<: *ppo-defaults
