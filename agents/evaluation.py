@@ -142,7 +142,7 @@ class EvalSpec:
 def _options(spec: EvalSpec, k: int) -> dict[str, Any] | None:
     if spec.instances is None:
         return None
-    from relopush_gym.instances import load_instances
+    from relopush_gym.tasks.instances import load_instances
 
     scenarios = load_instances(spec.instances)
     if k >= len(scenarios):

@@ -111,7 +111,7 @@ class _ExpertLoader:
         from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
         from agents.expert.config import expert_for_env
         from planners import make_planner
-        from relopush_gym.state_source import EnvStateSource
+        from relopush_gym.envs.state_source import EnvStateSource
 
         cfg = expert_for_env(ctx.expert if ctx.expert is not None else ExpertConfig(), env)
         if hasattr(env.unwrapped, "target"):  # Reach: no box, a car pose to park at
@@ -126,7 +126,7 @@ class _ExpertLoader:
 def _reach_planner(env: Any, ctx: BuildContext) -> Any:
     """Hybrid A* to the Reach env's target pose (read at every plan call)."""
     from agents.expert.planning import TargetPlanner
-    from planners.reach import ReachPlanner
+    from planners.reach_planner import ReachPlanner
 
     unwrapped = env.unwrapped
     return TargetPlanner(ReachPlanner(ctx.planner_config), lambda: unwrapped.target)

@@ -5,7 +5,7 @@ empty room (walls only), which no planner can fix. The test of one box:
 
 1. ReloPush plans the box alone (every pass, relocated pushes included); success means
    feasible.
-2. The exhaustive box-pose search of ``planners.push_reach`` runs from the box in the empty
+2. The exhaustive box-pose search of ``planners.push_reach.search`` runs from the box in the empty
    room: forward pushes on any of the 4 faces, any number of face changes (each with the
    car's standoff pose free, where the planner's approach ends), arcs at 1, 1/2 and 0 times
    the largest pushing curvature, with no check of the drive to the standoff pose or between
@@ -32,7 +32,7 @@ from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.push_reach import PushReach, PushReachConfig, PushReachSearch
 from planners.relopush.push_poses import contact_offset, delivered_mask
-from relopush_gym.scenario import Scenario
+from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 
@@ -66,7 +66,7 @@ class Certifier:
 
     Args:
         config: The planner's settings (its radius, margins and tolerances are the proof's).
-        lattice: The box-pose search lattice (``planners.push_reach``).
+        lattice: The box-pose search lattice (``planners.push_reach.search``).
     """
 
     def __init__(self, config: PlannerConfig | None = None,

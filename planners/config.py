@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
-from relopush_gym.state_source import DEFAULT_TOLERANCE
+from relopush_gym.envs.state_source import DEFAULT_TOLERANCE
 from relopush_gym.validation import require_finite
 
 if TYPE_CHECKING:  # hybrid_astar imports numba kernels; keep this module cheap to import
@@ -73,7 +73,7 @@ class PlannerConfig:
             a blocker that cannot be placed, was tried only after every other box's paper
             entries (an improvement, issue 9 item 4).
         relocation_search: With ``retry_orders``, two passes where every remaining box
-            gets face-changing pushes from the box-pose search (``planners.push_reach``,
+            gets face-changing pushes from the box-pose search (``planners.push_reach.search``,
             ``last_resort``) after a round's other options, the stuck boxes' first in each
             round after a restart: one with parking right after the plain pass (in place
             of the pass with parking alone, which it contains), and (with
@@ -87,7 +87,7 @@ class PlannerConfig:
             push, fails in the live world, the search runs again with that face closed at
             that box pose, at most this many times per delivery.
         goal_tolerance: Position tolerance [m] of a delivered box. Defaults to the env's
-            (``relopush_gym.state_source.DEFAULT_TOLERANCE``); the expert passes the running
+            (``relopush_gym.envs.state_source.DEFAULT_TOLERANCE``); the expert passes the running
             env's ``StateSource.goal_tolerance`` (``agents.expert.execution_planner``).
         yaw_tolerance: Yaw tolerance [rad] of a delivered box, modulo 90 degrees (likewise).
         fit_safety: A goal arrival may shift by up to ``goal_tolerance - fit_safety`` [m] so

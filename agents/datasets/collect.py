@@ -27,7 +27,7 @@ from agents.datasets.shards import DatasetLayout, ShardWriter, merge_shards
 from agents.evaluation import run_episode
 from agents.expert import ExpertConfig, ReloPushExpert, execution_planner
 from agents.expert.config import expert_for_env
-from relopush_gym.state_source import EnvStateSource
+from relopush_gym.envs.state_source import EnvStateSource
 
 __all__ = ["CollectSpec", "collect", "collect_episode", "merge"]
 
@@ -89,7 +89,7 @@ class CollectSpec:
 
 @functools.lru_cache(maxsize=4)
 def _instance_lines(path: str) -> tuple[str, ...]:
-    from relopush_gym.instances import dump_line, load_instances
+    from relopush_gym.tasks.instances import dump_line, load_instances
 
     return tuple(dump_line(s) for s in load_instances(path))
 
@@ -98,7 +98,7 @@ def instance_options(instances: str | None, k: int) -> tuple[dict[str, Any] | No
     """Reset options and instance line for episode ``k`` (line ``k`` of the file)."""
     if instances is None:
         return None, ""
-    from relopush_gym.instances import parse_line
+    from relopush_gym.tasks.instances import parse_line
 
     lines = _instance_lines(instances)
     if k >= len(lines):
@@ -110,7 +110,7 @@ def instance_options(instances: str | None, k: int) -> tuple[dict[str, Any] | No
 def episode_record(spec: CollectSpec, k: int, env: gym.Env, line: str,
                    metrics: dict[str, Any], ended_by: str) -> dict[str, Any]:
     """The per-episode metadata (JSON-able; flattened for HDF5 when stored)."""
-    from relopush_gym.instances import dump_line
+    from relopush_gym.tasks.instances import dump_line
 
     return {"episode_index": k, "seed": spec.seed + k, "env_id": spec.env_id,
             "env_kwargs": json.dumps(dict(spec.env_kwargs)), "source": "expert",

@@ -25,7 +25,7 @@ def replay_observations(dataset: minari.MinariDataset, index: int) -> Any:
         The observations of the replay, stacked like the stored ones (``T + 1`` entries).
     """
     from agents.datasets.recorder import stack
-    from relopush_gym.instances import parse_line
+    from relopush_gym.tasks.instances import parse_line
 
     md = episode_metadata(dataset, index)
     episode = dataset[index]

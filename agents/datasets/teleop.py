@@ -1,6 +1,6 @@
 """Human demonstrations: drive the car from the keyboard or a joystick, record to Minari.
 
-The env runs in ``human`` render mode (a pygame window, drawn by ``relopush_gym.render``);
+The env runs in ``human`` render mode (a pygame window, drawn by ``relopush_gym.rendering.render``);
 this module reads the input events of that window. Keys: arrow keys or WASD (up/W forward,
 down/S reverse, left/A and right/D steer), space stops, Escape or closing the window ends
 the session, Enter ends the episode. A joystick, when pygame finds one, drives with its

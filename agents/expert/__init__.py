@@ -4,7 +4,7 @@ Owns the policy facade (``policy.ReloPushExpert``, one controller per env index)
 loop of one env (``controller``), its settings and counters (``config``), how it gets plans
 (``planning``), the pure-pursuit path tracker (``tracker``), the pure execution helpers
 (``execution``) and the state sources it reads the world from (``sources``; the protocol is
-``relopush_gym.state_source``). Public names are imported lazily.
+``relopush_gym.envs.state_source``). Public names are imported lazily.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ must sit on the bumper, ``car.front + size / 2`` ahead of the rear axle, and fol
 box path. When it leaves the bumper (a contact loss), drifts from the plan, a box that is not
 being pushed gets moved, or a delivered box misses its goal, the controller backs off and
 re-plans from the current world state with ``scenario.with_state(robot, boxes)``. It reads
-the world only through a :class:`~relopush_gym.state_source.StateSource`, so the same loop
+the world only through a :class:`~relopush_gym.envs.state_source.StateSource`, so the same loop
 drives the simulator and the real car.
 """
 
@@ -33,9 +33,9 @@ from agents.expert.planning import Planner
 from agents.expert.tracker import PathTracker, TrackerConfig
 from agents.expert.watch import BoxWatch, push_departure
 from planners.plan import FailureReason, Plan, PlanFailure, Segment
-from relopush_gym.scenario import Scenario
-from relopush_gym.state import DriveCommand, WorldState
-from relopush_gym.state_source import StateSource
+from relopush_gym.envs.state_source import StateSource
+from relopush_gym.sim.state import DriveCommand, WorldState
+from relopush_gym.tasks.scenario import Scenario
 
 logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from agents.expert.tracker import run_slices
 from planners.plan import Segment, SegmentKind
+from relopush_gym.envs.state_source import GoalTolerance
 from relopush_gym.geometry import (
     offset_poses,
     outside_depth,
@@ -22,11 +23,10 @@ from relopush_gym.geometry import (
     to_local,
     yaw_error_mod,
 )
-from relopush_gym.scenario import Scenario, robot_corners
+from relopush_gym.sim.state import DriveCommand
+from relopush_gym.sim.vehicle import bicycle_step
 from relopush_gym.specs import CarSpec
-from relopush_gym.state import DriveCommand
-from relopush_gym.state_source import GoalTolerance
-from relopush_gym.vehicle import bicycle_step
+from relopush_gym.tasks.scenario import Scenario, robot_corners
 
 FloatArray = NDArray[np.float64]
 

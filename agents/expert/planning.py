@@ -16,11 +16,11 @@ from numpy.typing import NDArray
 
 from agents.expert.config import ExpertConfig
 from planners.plan import Plan, PlanFailure
-from relopush_gym.scenario import Scenario
-from relopush_gym.state_source import GoalTolerance
+from relopush_gym.envs.state_source import GoalTolerance
+from relopush_gym.tasks.scenario import Scenario
 
 if TYPE_CHECKING:  # the planner pulls in numba kernels: imported where it is built
-    from planners.reach import ReachPlanner
+    from planners.reach_planner import ReachPlanner
 
 
 class Planner(Protocol):

@@ -3,7 +3,7 @@
 :class:`ReloPushExpert` runs wherever an SB3 model does (``evaluate_policy``, demonstration
 collection, the hardware runner) and never parses observations: each env index has an
 :class:`~agents.expert.controller.ExpertController` that reads the world through a
-:class:`~relopush_gym.state_source.StateSource` (the env in this process, a VecEnv worker, or
+:class:`~relopush_gym.envs.state_source.StateSource` (the env in this process, a VecEnv worker, or
 the real car's motion capture).
 """
 
@@ -18,7 +18,7 @@ from agents.expert.controller import ExpertController
 from agents.expert.planning import Planner, execution_planner
 from agents.expert.sources import is_vec_env, sources_for
 from planners.plan import Plan, Segment
-from relopush_gym.state_source import StateSource
+from relopush_gym.envs.state_source import StateSource
 
 __all__ = ["ReloPushExpert"]
 

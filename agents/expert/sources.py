@@ -10,10 +10,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from relopush_gym.scenario import Scenario
+from relopush_gym.envs.state_source import EnvStateSource, GoalTolerance, StateSource
+from relopush_gym.sim.state import WorldState
 from relopush_gym.specs import CarSpec
-from relopush_gym.state import WorldState
-from relopush_gym.state_source import EnvStateSource, GoalTolerance, StateSource
+from relopush_gym.tasks.scenario import Scenario
 
 
 def is_vec_env(env: Any) -> bool:

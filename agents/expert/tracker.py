@@ -21,8 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from relopush_gym.geometry import as_poses, wrap_to_pi
+from relopush_gym.sim.state import DriveCommand
 from relopush_gym.specs import CarSpec
-from relopush_gym.state import DriveCommand
 from relopush_gym.validation import require_finite
 
 FloatArray = NDArray[np.float64]

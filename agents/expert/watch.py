@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from agents.expert.config import ExpertConfig
 from agents.expert.execution import Run, box_in_car_frame, drift_from_path
 from relopush_gym.geometry import yaw_error_mod
-from relopush_gym.state import WorldState
+from relopush_gym.sim.state import WorldState
 
 logger = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]

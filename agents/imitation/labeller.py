@@ -30,9 +30,9 @@ from agents.expert.config import ExpertConfig
 from agents.expert.controller import ExpertController
 from agents.expert.planning import Planner, execution_planner
 from planners.plan import Plan, PlanFailure
+from relopush_gym.envs.state_source import EnvStateSource
 from relopush_gym.geometry import wrap_to_pi
-from relopush_gym.scenario import Scenario
-from relopush_gym.state_source import EnvStateSource
+from relopush_gym.tasks.scenario import Scenario
 
 __all__ = ["CountingPlanner", "ExpertLabeller", "LabelCost"]
 

@@ -33,7 +33,7 @@ from agents.expert.config import ExpertConfig, expert_for_env
 from agents.expert.controller import ExpertController
 from agents.expert.planning import execution_planner
 from agents.imitation.labeller import CountingPlanner, LabelCost
-from relopush_gym.state_source import EnvStateSource
+from relopush_gym.envs.state_source import EnvStateSource
 
 __all__ = ["Takeover", "TakeoverConfig", "takeover_rollouts"]
 

@@ -21,7 +21,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import VecEnv
 
-from relopush_gym.config import EnvConfig
+from relopush_gym.envs.config import EnvConfig
 
 __all__ = ["CriticWarmup", "init_env_kwargs", "warm_started_ppo"]
 

@@ -1,6 +1,6 @@
 """The built-in task kinds: ``plan`` (bench), ``episode`` (eval) and ``echo`` (smoke tests).
 
-``plan`` wraps :func:`planners.benchmark.plan_job`; ``episode`` wraps the evaluation's
+``plan`` wraps :func:`agents.runner.plan_jobs.plan_job`; ``episode`` wraps the evaluation's
 per-episode function ``agents.evaluation.run_job(spec, k)``, so ``relopush eval`` and the
 runner measure exactly the same thing.
 """
@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 def plan_warm_up() -> None:
     """Compile the numba kernels once per worker (untimed; not in any planning time)."""
-    from planners.benchmark import warm_up
+    from agents.runner.plan_jobs import warm_up
 
     warm_up()
 
@@ -40,7 +40,7 @@ def plan_jobs(instances: list[InstanceRef], planners: list[str], limit: int | No
 
 def plan_task(job: Job) -> dict[str, Any]:
     """Plan one instance line, validate the plan, certify a failure, return the record."""
-    from planners.benchmark import BenchJob, certify_failure, plan_job, record
+    from agents.runner.plan_jobs import BenchJob, certify_failure, plan_job, record
     from planners.plan import Plan
 
     if job.instance is None:

@@ -39,7 +39,7 @@ def instance_ref(name: str) -> InstanceRef:
         FileNotFoundError: No such file (and not a bundled name).
         ValueError: The file is not a regular file, does not parse, or holds no instance.
     """
-    from relopush_gym.instances import PAPER_FILES, load_instances, paper_instance_path
+    from relopush_gym.tasks.instances import PAPER_FILES, load_instances, paper_instance_path
 
     path = paper_instance_path(name) if name in PAPER_FILES else Path(name)
     if not path.exists():

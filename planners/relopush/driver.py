@@ -39,7 +39,7 @@ from planners.relopush.last_resort import push_searcher
 from planners.relopush.push_graph import PushGraph
 from planners.relopush.push_poses import delivered_mask, fit_arrivals, vertex_poses
 from relopush_gym.geometry import square_corners
-from relopush_gym.scenario import Scenario
+from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

@@ -30,8 +30,8 @@ from planners.search.hybrid_astar import (
     SearchStatus,
 )
 from relopush_gym.geometry import to_local
-from relopush_gym.scenario import Scenario
 from relopush_gym.specs import BoxSpec, CarSpec
+from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

@@ -9,7 +9,7 @@ failed, so they add solutions but never change a plan found without them.
   ``push_search_expansions``. The graph's Dubins edges only go via other boxes' sides; a
   search finds the multi-turn routes around obstacles that a box next to a wall needs.
 - *Relocated pushes.* A box that still has no delivery gets the exhaustive box-pose search
-  of ``planners.push_reach`` in the live world: pushes on any face, any number of face
+  of ``planners.push_reach.search`` in the live world: pushes on any face, any number of face
   changes (each with a free standoff), nearest the goal first, until a pose is reached from
   which a free Dubins push reaches one of its goal's arrivals, or the pushes put the box on
   its goal themselves. Each run of pushes on one face becomes an approach and a

@@ -33,7 +33,7 @@ from planners.relopush.last_resort import (
 from planners.relopush.prerelocation import PreRelocator
 from planners.relopush.push_graph import EdgeMotion, PushGraph, Repair, build_graph
 from planners.relopush.push_poses import axle_behind, box_ahead, straight_poses
-from relopush_gym.scenario import Scenario
+from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

@@ -19,7 +19,7 @@ from agents.evaluation import (
     run_episode,
 )
 from agents.summary import summarize
-from relopush_gym.instances import paper_instance_path
+from relopush_gym.tasks.instances import paper_instance_path
 
 
 def test_run_episode_measures_a_successful_m3_episode() -> None:

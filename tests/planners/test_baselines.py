@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from agents.runner.plan_jobs import load_scenarios
 from planners import FailureReason, MPPlanner, NPRPlanner, Plan, make_planner
-from planners.benchmark import load_scenarios
 from planners.plan import SegmentKind
 from planners.validate import validate_plan
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 
 @pytest.mark.parametrize("cls", [NPRPlanner, MPPlanner])

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.benchmark import load_scenarios
+from agents.runner.plan_jobs import load_scenarios
 from planners.certificate import Certifier, FailureClass, alone
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 
 def _corner() -> Scenario:

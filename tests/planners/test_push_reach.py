@@ -10,7 +10,7 @@ import pytest
 from planners.certificate import near_goal
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
-from planners.push_reach import (
+from planners.push_reach.search import (
     NO_FACE,
     QUARTER,
     PushReachConfig,
@@ -71,7 +71,7 @@ def test_one_kernel_layer_matches_a_numpy_reference() -> None:
     boxes = canonical(np.column_stack([rng.uniform(0.4, 3.6, 60), rng.uniform(0.4, 4.8, 60),
                                        rng.uniform(-np.pi, np.pi, 60)]))
     held = rng.integers(0, NO_FACE + 1, 60)
-    from planners._push_reach_state import Grid
+    from planners.push_reach._state import Grid
 
     grid = Grid.of(world, search.config.cell, search.config.yaw_cell)
     got = search._expand(boxes, held, grid, world, None)

@@ -19,7 +19,7 @@ from planners.validate import (
     fill_in,
     validate_plan,
 )
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 REACH = 0.375  # car front 0.30 + half the 0.15 m box: where the held box's centre is
 
@@ -175,7 +175,7 @@ def test_jump_sideways_and_goal_are_rejected() -> None:
 
 
 def test_goal_tolerance_is_the_envs_and_config_is_refused() -> None:
-    from relopush_gym.config import EnvConfig
+    from relopush_gym.envs.config import EnvConfig
 
     tol, cfg = env_goal_tolerance(), EnvConfig()
     assert (tol.position, tol.yaw) == (cfg.position_tolerance, cfg.yaw_tolerance)
@@ -189,10 +189,10 @@ def test_goal_tolerance_is_the_envs_and_config_is_refused() -> None:
 
 def test_validator_imports_no_planner_helpers() -> None:
     """The validator uses the plan type and its own geometry, nothing the planners use."""
-    allowed = {"validate.py": {"planners.plan", "planners.validate_geometry"},
-               "validate_geometry.py": set()}
+    allowed = {"replay.py": {"planners.plan", "planners.validate.geometry"},
+               "geometry.py": set(), "__init__.py": {"planners.validate.replay"}}
     for name, expected in allowed.items():
-        src = Path(__file__).parents[2] / "planners" / name
+        src = Path(__file__).parents[2] / "planners" / "validate" / name
         mods = {n.module for n in ast.walk(ast.parse(src.read_text()))
                 if isinstance(n, ast.ImportFrom) and n.module}
         assert {m for m in mods if m.startswith("planners")} == expected, name

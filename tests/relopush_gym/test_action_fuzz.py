@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
 import relopush_gym  # noqa: F401
-from relopush_gym.state import InvalidActionError, validate_action
+from relopush_gym.sim.state import InvalidActionError, validate_action
 
 BAD_ACTIONS = [
     np.array([np.nan, 0.0], dtype=np.float32),

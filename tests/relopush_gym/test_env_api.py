@@ -10,10 +10,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import relopush_gym
-from relopush_gym.config import ConfigError
-from relopush_gym.instances import load_instances, paper_instance_path
-from relopush_gym.scenario import Placement, Scenario
-from relopush_gym.state import DriveCommand
+from relopush_gym.envs.config import ConfigError
+from relopush_gym.sim.state import DriveCommand
+from relopush_gym.tasks.instances import load_instances, paper_instance_path
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 PAPER_IDS = sorted(relopush_gym.EPISODE_STEPS)
 IDS = PAPER_IDS + sorted(relopush_gym.TASK_IDS)
@@ -64,7 +64,7 @@ def test_pixel_variants_pass_both_checkers(env_id: str, kwargs: dict) -> None:
 def test_registered_episode_limits_are_generous() -> None:
     for env_id in PAPER_IDS:
         assert gym.spec(env_id).max_episode_steps >= 3 * 2750  # 3x the paper's 275 s at 10 Hz
-        assert gym.spec(env_id).entry_point == "relopush_gym.env:ReloPushEnv"
+        assert gym.spec(env_id).entry_point == "relopush_gym.envs.registration:make_relopush_env"
 
 
 def test_random_env_takes_a_box_count() -> None:

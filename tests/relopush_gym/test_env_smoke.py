@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import relopush_gym
-from relopush_gym.state import DriveCommand, WorldState
+from relopush_gym.sim.state import DriveCommand, WorldState
 
 
 @pytest.mark.parametrize("env_id", sorted(relopush_gym.EPISODE_STEPS))

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from relopush_gym.friction import (
+from relopush_gym.sim.friction import (
     REST_SPEED,
     SQUARE_TORQUE_ARM,
     BoxMaterials,
@@ -15,10 +15,10 @@ from relopush_gym.friction import (
     limit_split,
     uniform_square_wrench,
 )
-from relopush_gym.physics import PushWorld
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.sim.physics import PushWorld
+from relopush_gym.sim.state import DriveCommand
 from relopush_gym.specs import BoxSpec
-from relopush_gym.state import DriveCommand
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 F_MAX, SIZE = 1.0, 0.15
 ARM = SQUARE_TORQUE_ARM * SIZE

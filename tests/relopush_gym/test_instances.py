@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from relopush_gym.instances import (
+from relopush_gym.tasks.instances import (
     PAPER_FILES,
     dump_instances,
     dump_line,
@@ -15,7 +15,7 @@ from relopush_gym.instances import (
     paper_instance_path,
     parse_line,
 )
-from relopush_gym.scenario import ScenarioError
+from relopush_gym.tasks.scenario import ScenarioError
 
 
 @pytest.mark.parametrize("name", sorted(PAPER_FILES))

@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from relopush_gym.instances import load_instances, paper_instance_path
-from relopush_gym.layouts import (
+from relopush_gym.sim.monitor import penetration
+from relopush_gym.sim.state import WorldState
+from relopush_gym.tasks.instances import load_instances, paper_instance_path
+from relopush_gym.tasks.layouts import (
     NOMINAL,
     RandomLayoutParams,
     ScenarioGenerationError,
     nominal_scenario,
     random_scenario,
 )
-from relopush_gym.monitor import penetration
-from relopush_gym.scenario import Placement, Scenario, ScenarioError
-from relopush_gym.state import WorldState
+from relopush_gym.tasks.scenario import Placement, Scenario, ScenarioError
 
 
 @pytest.mark.parametrize("name", sorted(NOMINAL))

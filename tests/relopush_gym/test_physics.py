@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from relopush_gym.monitor import penetration
-from relopush_gym.physics import PhysicsDivergence, PushWorld
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.sim.monitor import penetration
+from relopush_gym.sim.physics import PhysicsDivergence, PushWorld
+from relopush_gym.sim.state import DriveCommand
 from relopush_gym.specs import CarSpec
-from relopush_gym.state import DriveCommand
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 SUBSTEPS = 20  # 0.1 s control step at the default 5 ms physics step
 

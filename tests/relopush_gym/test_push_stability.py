@@ -2,7 +2,7 @@
 
 The pymunk world is driven directly (no planner): a box starts on (or just ahead of) the
 flat bumper and the car drives a steady arc of 2 m at 0.3 m/s. Theory:
-:mod:`relopush_gym.push_mechanics` (Lynch & Mason 1996 with the ellipsoidal limit surface).
+:mod:`relopush_gym.sim.push_mechanics` (Lynch & Mason 1996 with the ellipsoidal limit surface).
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from relopush_gym.physics import PushWorld
-from relopush_gym.push_mechanics import BumperPush, min_stable_radius, sticks
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.sim.physics import PushWorld
+from relopush_gym.sim.push_mechanics import BumperPush, min_stable_radius, sticks
+from relopush_gym.sim.state import DriveCommand
 from relopush_gym.specs import BoxSpec, CarSpec
-from relopush_gym.state import DriveCommand
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 CAR = CarSpec(max_steer=1.2)  # tight test arcs need more than the MPC's 0.45 rad
 SPEED, DISTANCE = 0.3, 2.0

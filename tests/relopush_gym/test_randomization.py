@@ -11,12 +11,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
 import relopush_gym  # noqa: F401
-from relopush_gym.config import ConfigError, EnvConfig
-from relopush_gym.physics import PhysicsParams, PushWorld
-from relopush_gym.randomization import PRESETS, VESC_DEADBAND, CommandDelay, Randomization
-from relopush_gym.scenario import Placement, Scenario
-from relopush_gym.state import DriveCommand
-from relopush_gym.state_source import EnvStateSource
+from relopush_gym.envs.config import ConfigError, EnvConfig
+from relopush_gym.envs.state_source import EnvStateSource
+from relopush_gym.sim.physics import PhysicsParams, PushWorld
+from relopush_gym.sim.randomization import PRESETS, VESC_DEADBAND, CommandDelay, Randomization
+from relopush_gym.sim.state import DriveCommand
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 OFF = {"position_noise": 0.0, "yaw_noise": 0.0, "action_latency": 0, "vesc_deadband": False,
        "noisy_state_source": False}

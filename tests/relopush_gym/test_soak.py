@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import relopush_gym
-from relopush_gym.monitor import penetration
+from relopush_gym.sim.monitor import penetration
 
 SEEDS, STEPS = 100, 1000
 

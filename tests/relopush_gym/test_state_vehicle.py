@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from relopush_gym.config import ConfigError, EnvConfig
+from relopush_gym.envs.config import ConfigError, EnvConfig
+from relopush_gym.sim.state import DriveCommand, InvalidActionError, WorldState
+from relopush_gym.sim.vehicle import approach, bicycle_step, yaw_rate
 from relopush_gym.specs import CarSpec
-from relopush_gym.state import DriveCommand, InvalidActionError, WorldState
-from relopush_gym.vehicle import approach, bicycle_step, yaw_rate
 
 
 def test_drive_command_round_trip_and_clipping() -> None:

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 import relopush_gym  # noqa: F401  (registers the ids)
-from relopush_gym.config import ConfigError
-from relopush_gym.instances import load_instances, paper_instance_path
-from relopush_gym.physics import PhysicsDivergence
-from relopush_gym.push_geometry import push_footprints, push_is_feasible
-from relopush_gym.render import Palette
-from relopush_gym.scenario import Placement, Scenario, fit_goals
+from relopush_gym.envs.config import ConfigError
+from relopush_gym.envs.state_source import EnvStateSource
+from relopush_gym.rendering.render import Palette
+from relopush_gym.sim.physics import PhysicsDivergence
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
-from relopush_gym.state_source import EnvStateSource
+from relopush_gym.tasks.instances import load_instances, paper_instance_path
+from relopush_gym.tasks.push_geometry import push_footprints, push_is_feasible
+from relopush_gym.tasks.scenario import Placement, Scenario, fit_goals
 
 ZERO = np.zeros(2, dtype=np.float32)
 
@@ -104,7 +104,7 @@ def test_fit_goals_moves_the_corner_goal_only_as_far_as_the_car_needs(
         caplog: pytest.LogCaptureFixture) -> None:
     car, box, ws = CarSpec(), BoxSpec(), Workspace()
     s = load_instances(paper_instance_path("m2"))[0]
-    with caplog.at_level(logging.INFO, logger="relopush_gym.scenario"):
+    with caplog.at_level(logging.INFO, logger="relopush_gym.tasks.scenario"):
         fitted = fit_goals(s)
     d1 = next(g for g in fitted.goals if g.name == "d1")
     assert "goal d1 moved" in caplog.text
@@ -161,7 +161,7 @@ def test_reach_succeeds_at_rest_on_the_target() -> None:
     robot = base.world_state.robot
     ahead = robot + [0.5 * np.cos(robot[2]), 0.5 * np.sin(robot[2]), 0.0]
     base._target = ahead
-    base._target_feat = relopush_gym.reach.pose_goal(ahead, 1.0)
+    base._target_feat = relopush_gym.envs.reach_env.pose_goal(ahead, 1.0)
     info = {"is_success": False}
     for _ in range(60):
         err = np.hypot(*(base.world_state.robot[:2] - ahead[:2]))
@@ -242,7 +242,7 @@ def test_pixels_give_each_pair_its_colour_and_crop_on_the_car() -> None:
 
 
 def test_crop_pads_outside_the_room_with_the_wall_colour() -> None:
-    from relopush_gym.render import crop_around
+    from relopush_gym.rendering.render import crop_around
 
     frame = np.full((10, 20, 3), 7, dtype=np.uint8)  # a 2 x 1 m room at 10 px/m
     out = crop_around(frame, np.array([0.0, 0.0]), 1.0, 10.0, 1.0, (1, 2, 3))
@@ -252,7 +252,7 @@ def test_crop_pads_outside_the_room_with_the_wall_colour() -> None:
 
 
 def test_no_pushing_pose_fits_a_too_small_room() -> None:
-    from relopush_gym.push_geometry import arrival_shift
+    from relopush_gym.tasks.push_geometry import arrival_shift
 
     shift, heading = arrival_shift(np.array([0.2, 0.2, 0.0]), CarSpec(), BoxSpec(),
                                    Workspace(0.4, 0.4), 0.02)

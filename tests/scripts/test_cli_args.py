@@ -99,7 +99,7 @@ def test_every_registered_id_is_a_valid_env_argument() -> None:
     import gymnasium as gym
 
     import relopush_gym
-    from scripts.args import env_id
+    from scripts.cli.args import env_id
 
     assert {"ReloPush-Push1-v0", "ReloPush-Reach-v0", "ReloPush-m8-v0"} <= set(relopush_gym.ENV_IDS)
     for name in relopush_gym.ENV_IDS:

@@ -1,4 +1,4 @@
-"""``scripts.compare_original`` without the C++ binary or a rosmaster: usage errors, the
+"""``scripts.experiments.compare_original`` without the C++ binary or a rosmaster: usage errors, the
 timing-line parser, the statistics, the output file and the interleaving."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from typing import Any
 
 import pytest
 
-from scripts import compare_original as C
-from scripts import compare_summary as S
-from scripts import original_cpp as O
+from scripts.experiments import compare_original as C
+from scripts.experiments import compare_summary as S
+from scripts.experiments import original_cpp as O
 
 SAMPLE = ("[ INFO] [1766535548.1]: planning...\n"
           "RELOPUSH_TIMING success=1 allplan_us=115980 wall_us=115978 proc_cpu_us=114448 "

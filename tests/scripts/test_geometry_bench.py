@@ -5,7 +5,7 @@ import re
 from planners.geometry.collision import Footprint
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig
 from relopush_gym.specs import CarSpec
-from scripts import geometry_bench as G
+from scripts.experiments import geometry_bench as G
 
 
 def test_micro_benchmarks_report_positive_figures() -> None:

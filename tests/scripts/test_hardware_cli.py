@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from agents.car.ros_msgs import ros_available
 from agents.evaluation import REQUIRED_FIELDS
-from relopush_gym.car.ros_msgs import ros_available
 from scripts.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]

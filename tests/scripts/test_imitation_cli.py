@@ -47,7 +47,7 @@ def test_imitate_names_a_missing_dataset(tmp_path: Path) -> None:
 
 
 def _imitate_args(tmp_path: Path, *extra: str) -> argparse.Namespace:
-    from scripts import imitate_cmd
+    from scripts.cli import imitate_cmd
 
     parser = argparse.ArgumentParser()
     imitate_cmd.add_arguments(parser)
@@ -56,7 +56,7 @@ def _imitate_args(tmp_path: Path, *extra: str) -> argparse.Namespace:
 
 
 def test_imitate_builds_the_takeover_settings_and_names_a_bad_one(tmp_path: Path) -> None:
-    from scripts.imitate_cmd import _spec
+    from scripts.cli.imitate_cmd import _spec
 
     dagger = _spec(_imitate_args(tmp_path, "--mixing", "takeover", "--failure-switches", "2",
                                  "--retrain")).dagger

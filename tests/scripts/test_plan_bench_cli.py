@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from planners.benchmark import RECORD_FIELDS
+from agents.runner.plan_jobs import RECORD_FIELDS
 from scripts.cli import main
 
 

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from scripts import reproduce_cmd
-from scripts.cli import main
+from scripts.cli import main, reproduce_cmd
 
 TINY = reproduce_cmd.Sizes("quick", 1, 1, 5.0, 1, 1, (2,), 1)
 

@@ -68,7 +68,8 @@ def test_steps_match_a_replay_of_the_same_seed(collected: Path,
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(collected))
     ds = minari.load_dataset(DATASET_ID)
     env = ds.recover_environment()
-    assert env.spec is not None and env.spec.entry_point == "relopush_gym.env:ReloPushEnv"
+    assert env.spec is not None
+    assert env.spec.entry_point == "relopush_gym.envs.registration:make_relopush_env"
     for i in range(3):
         np.testing.assert_array_equal(replay_observations(ds, i), ds[i].observations)
 

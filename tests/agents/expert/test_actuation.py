@@ -20,10 +20,10 @@ from agents.evaluation import run_episode
 from agents.expert.config import expert_for_env, for_actuation
 from agents.expert.execution import predict_pose
 from agents.expert.tracker import PathTracker, TrackerConfig
-from relopush_gym.instances import load_instances, paper_instance_path
-from relopush_gym.randomization import VESC_DEADBAND
+from relopush_gym.sim.randomization import VESC_DEADBAND
+from relopush_gym.sim.vehicle import bicycle_step
 from relopush_gym.specs import CarSpec
-from relopush_gym.vehicle import bicycle_step
+from relopush_gym.tasks.instances import load_instances, paper_instance_path
 
 MIN_SPEED = VESC_DEADBAND[2]
 

@@ -14,7 +14,7 @@ from agents import ExpertConfig, ReloPushExpert
 from agents.expert.execution import drift_from_path, retreat_poses, runs_of
 from planners.plan import Segment, SegmentKind
 from relopush_gym.geometry import to_world
-from relopush_gym.scenario import Placement, Scenario
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 
 def run_until_done(env: gym.Env, expert: ReloPushExpert, seed: int,
@@ -130,7 +130,7 @@ def test_expert_drives_every_env_of_a_vecenv(vec_cls: str) -> None:
 
 def test_expert_reads_a_state_source_without_an_env() -> None:
     """The hardware path: the expert drives from a StateSource, actions unbatched (2,)."""
-    from relopush_gym.state_source import EnvStateSource
+    from relopush_gym.envs.state_source import EnvStateSource
 
     env = gym.make("ReloPush-m3-v0")
     env.reset(seed=0)

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from agents.expert.tracker import PathTracker, TrackerConfig, split_runs
+from relopush_gym.sim.state import DriveCommand
 from relopush_gym.specs import CarSpec
-from relopush_gym.state import DriveCommand
 
 CAR = CarSpec()
 DT = 0.1
@@ -149,8 +149,8 @@ def test_bad_input_is_rejected() -> None:
 def test_push_arc_in_physics_keeps_the_box_on_the_bumper(left: bool) -> None:
     """Tracking a 1.55 m push arc in the pymunk world: the box stays centred on the bumper."""
     from relopush_gym.geometry import to_local
-    from relopush_gym.physics import PushWorld
-    from relopush_gym.scenario import Placement, Scenario
+    from relopush_gym.sim.physics import PushWorld
+    from relopush_gym.tasks.scenario import Placement, Scenario
 
     contact = CAR.front + 0.075
     start = np.array([1.0, 2.5, 0.0])

@@ -7,7 +7,7 @@ import numpy as np
 from agents.expert.config import ExpertConfig
 from agents.expert.execution import Run
 from agents.expert.watch import BoxWatch, push_departure
-from relopush_gym.state import WorldState
+from relopush_gym.sim.state import WorldState
 
 CFG = ExpertConfig()
 BOXES = np.array([[1.0, 1.0, 0.0], [2.0, 3.0, 0.0]])

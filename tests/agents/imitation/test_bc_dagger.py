@@ -128,7 +128,7 @@ def test_run_dagger_stores_rounds_as_a_minari_dataset(root: Path, tmp_path: Path
 
 def test_shipped_m3_policy_solves_a_paper_instance_in_physics() -> None:
     from agents.evaluation import EvalSpec, episode_record
-    from planners.benchmark import resolve_instances
+    from agents.runner.plan_jobs import resolve_instances
 
     path = Path(__file__).resolve().parents[3] / "agents" / "zoo" / "bc_ReloPush-m3-v0.zip"
     env = gym.make("ReloPush-m3-v0")

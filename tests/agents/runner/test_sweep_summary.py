@@ -13,7 +13,7 @@ import pytest
 from agents.runner import TaskUnavailable, run_jobs
 from agents.runner.summary import Stat, summarize
 from agents.runner.sweep import check_trainer, sweep_jobs
-from scripts.progress import Progress
+from scripts.cli.progress import Progress
 
 
 @pytest.fixture

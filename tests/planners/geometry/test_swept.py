@@ -13,9 +13,10 @@ from planners.geometry import dubins
 from planners.geometry._collision_kernels import rect_square_gap
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
-from planners.validate import ValidationRules, _geometry, fill_in
-from relopush_gym.scenario import Placement, Scenario
+from planners.validate import ValidationRules, fill_in
+from planners.validate.replay import _geometry
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 EPS = 0.0004
 WS = Workspace(4.0, 5.2)

@@ -11,7 +11,7 @@ from planners.relopush.driver import SearchPass
 from planners.relopush.episode import Mover
 from planners.relopush.planner import direct_edges
 from planners.validate import validate_plan
-from relopush_gym.scenario import Scenario
+from relopush_gym.tasks.scenario import Scenario
 
 # seed-9 random_5 #20: b5 lies 0.34 m from the bottom wall; at the start its only paths are
 # in the extended graph, and the cheapest one needs b4 as a blocker that cannot be placed,
@@ -28,8 +28,8 @@ _LINE = ("mo:b1,3.258529292837837,1.6285016912043866,0.0,4;b2,2.0346887545591628
 
 
 def _scenario() -> Scenario:
-    from relopush_gym.instances import parse_line
-    from relopush_gym.scenario import fit_goals
+    from relopush_gym.tasks.instances import parse_line
+    from relopush_gym.tasks.scenario import fit_goals
 
     return fit_goals(parse_line(_LINE))
 

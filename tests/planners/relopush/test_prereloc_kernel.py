@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.benchmark import load_scenarios
+from agents.runner.plan_jobs import load_scenarios
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.relopush.episode import collision_world

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.benchmark import load_scenarios
+from agents.runner.plan_jobs import load_scenarios
 from planners.config import PlannerConfig
 from planners.geometry import dubins
 from planners.geometry.collision import CollisionWorld, Footprint
@@ -16,7 +16,8 @@ from planners.relopush.push_graph import (
     round_vertices,
 )
 from planners.relopush.push_poses import axle_behind, contact_offset, vertex_poses
-from planners.validate import ValidationRules, _geometry, fill_in
+from planners.validate import ValidationRules, fill_in
+from planners.validate.replay import _geometry
 
 
 def _graph(rng: np.random.Generator, m: int) -> PushGraph:

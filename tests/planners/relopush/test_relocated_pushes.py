@@ -8,7 +8,7 @@ from planners import Plan, PlannerConfig, ReloPushPlanner
 from planners.plan import SegmentKind
 from planners.relopush.driver import SearchPass
 from planners.validate import validate_plan
-from relopush_gym.scenario import Placement, Scenario, fit_goals
+from relopush_gym.tasks.scenario import Placement, Scenario, fit_goals
 
 # seed-9 random_7 #5, box b3 alone: it sits 0.57 m below the top wall, too close for the car
 # to stand above it, and its goal lies 0.81 m lower and 0.49 m to the left. No push on one face
@@ -44,13 +44,13 @@ def test_relocated_pushes_come_in_two_passes_only_when_switched_on() -> None:
 
 
 def _line(text: str) -> Scenario:
-    from relopush_gym.instances import parse_line
+    from relopush_gym.tasks.instances import parse_line
 
     return fit_goals(parse_line(text))
 
 
-# seed-9 random_9 #28 (scripts.planner_sweep random --seed 9): a relocation whose face change
-# the car cannot drive to (Hybrid A* finds no path) has to be searched again without it
+# seed-9 random_9 #28 (scripts.experiments.planner_sweep random --seed 9): a relocation whose
+# face change the car cannot drive to (Hybrid A* finds no path) has to be searched again without it
 _RETRY = (
         "mo:b1,0.6900328309805066,1.297452027245086,0.0,4;b2,3.2695143185284867,4.04086640047"
         "4547,0.0,4;b3,1.5358393422350471,4.832941401753393,0.0,4;b4,1.5772870604793119,2.080"

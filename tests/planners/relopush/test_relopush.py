@@ -7,12 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from agents.runner.plan_jobs import load_scenarios
 from planners import FailureReason, Plan, PlanFailure, PlannerConfig, ReloPushPlanner
-from planners.benchmark import load_scenarios
 from planners.plan import SegmentKind
 from planners.relopush.driver import SearchPass
 from planners.validate import validate_plan
-from relopush_gym.scenario import Placement, Scenario, ScenarioError
+from relopush_gym.tasks.scenario import Placement, Scenario, ScenarioError
 
 WS = (4.0, 5.2)
 # the search before issue 9 item 4
@@ -173,7 +173,7 @@ def test_replan_starting_in_contact_backs_out_first(planner: ReloPushPlanner) ->
     assert again.segments[0].direction[0] == -1
 
 
-# a random layout (relopush_gym.layouts, seed [9, 3], #14) whose boxes each reach their goals
+# a random layout (relopush_gym.tasks.layouts, seed [9, 3], #14) whose boxes each reach their goals
 # alone, but every delivery order dead-ends until one box is pushed out of the way
 _PARK_LINE = ("mo:b1,2.0360651534756515,4.552141884798222,0.0,4;b2,3.0469168851573767,"
               "1.1415527536951837,0.0,4;b3,3.2012619980940915,2.009758350307891,0.0,4!robot:"
@@ -184,7 +184,7 @@ _PARK_LINE = ("mo:b1,2.0360651534756515,4.552141884798222,0.0,4;b2,3.04691688515
 
 
 def test_parking_a_box_solves_a_dead_end() -> None:
-    from relopush_gym.instances import parse_line
+    from relopush_gym.tasks.instances import parse_line
 
     scenario = parse_line(_PARK_LINE)
     stuck = ReloPushPlanner(PlannerConfig(max_parks=0, **_OLD)).plan(scenario)
@@ -197,8 +197,9 @@ def test_parking_a_box_solves_a_dead_end() -> None:
     assert _valid_plan(ReloPushPlanner(PlannerConfig()), scenario).delivery_order
 
 
-# random layouts (relopush_gym.layouts via scripts.planner_sweep random --seed 9) that every
-# box solves alone but the search without the issue-9 passes could not plan
+# random layouts (relopush_gym.tasks.layouts via scripts.experiments.planner_sweep random
+# --seed 9) that every box solves alone but the search without the last-resort passes could
+# not plan
 _PUSH_LINE = ("mo:b1,3.3627183196448285,4.421829994724394,0.0,4;b2,2.9396273919639286,"
               "0.6878541306883286,0.0,4;b3,1.5779588983803867,0.42118254341205014,0.0,4!robot:"
               "1.1866083699754482,0.8651038460602907,-1.7313224158583398!goal:d1,"
@@ -216,8 +217,8 @@ _DEEP_LINE = ("mo:b1,2.1510187883824865,2.7562908232076104,0.0,4;b2,0.8974786724
 
 
 def _line(text: str) -> Scenario:
-    from relopush_gym.instances import parse_line
-    from relopush_gym.scenario import fit_goals
+    from relopush_gym.tasks.instances import parse_line
+    from relopush_gym.tasks.scenario import fit_goals
 
     return fit_goals(parse_line(text))
 
