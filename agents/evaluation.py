@@ -6,7 +6,7 @@ execution times). :func:`run_episode` drives one episode of any policy with SB3'
 measures it with the same fields for all; :func:`episode_record` is the pure
 ``(spec, episode index) -> JSON record`` job; :func:`evaluate` runs many (episode k plays
 instance line k when an instance file is given, and resets with seed ``seed + k`` for every
-policy) and :func:`agents.summary.summarize` reduces them to the table's figures.
+policy) and :func:`agents.summary.summarize_episodes` reduces them to the table's figures.
 """
 
 from __future__ import annotations

@@ -64,7 +64,7 @@ def _spread(values: list[float]) -> tuple[float, float, float]:
     return (float(np.median(a)), float(np.percentile(a, 90)), float(a.max()))
 
 
-def summarize(metrics: list[EpisodeMetrics]) -> EvalSummary:
+def summarize_episodes(metrics: list[EpisodeMetrics]) -> EvalSummary:
     """Reduce episodes to the Table III figures (see :class:`EvalSummary`)."""
     solved = [m for m in metrics if m.planner_solved]
     ok = [m for m in metrics if m.success]

@@ -1,22 +1,19 @@
 """planners: planning only. ReloPush, its baselines NPR and MP, plans and their validation.
 
 Subpackages by concept: ``geometry`` (Dubins, Reeds-Shepp, collision, the OMPL adapter),
-``search`` (Hybrid A*), ``relopush`` (the ReloPush algorithm). At the top: ``config``
-(PlannerConfig), ``plan`` (Plan, Segment, PlanFailure), ``validate`` (validate_plan),
-``certificate`` (is a failed instance provably infeasible), ``baselines`` (NPR, MP) and
-``benchmark`` (Tables I-II runs). The public names are imported lazily (PEP 562) so
-``import planners`` stays cheap: the planner classes pull in the numba kernels only when
-first used.
-
-``planners.ReloPushExpert`` and ``planners.ExpertConfig`` are deprecated aliases of
-``agents.ReloPushExpert`` and ``agents.ExpertConfig`` (the expert is a policy, so it moved
-to ``agents.expert``); they warn and go away in the next release.
+``search`` (Hybrid A*), ``relopush`` (the ReloPush algorithm), ``push_reach`` (the
+exhaustive box-pose search behind relocated pushes and failure certificates) and
+``validate`` (the independent ``validate_plan``). At the top: ``config`` (PlannerConfig),
+``plan`` (Plan, Segment, PlanFailure), ``certificate`` (is a failed instance provably
+infeasible), ``baselines`` (NPR, MP), ``reach_planner`` (Hybrid A* to one car pose) and
+``clock`` (budgets that do not count kernel compiles). The public names are imported
+lazily (PEP 562) so ``import planners`` stays cheap: the planner classes pull in the numba
+kernels only when first used.
 """
 
 from __future__ import annotations
 
 import importlib
-import warnings
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -45,8 +42,6 @@ _EXPORTS = {
     "Certificate": "planners.certificate",
     "FailureClass": "planners.certificate",
 }
-#: Deprecated aliases (one release): name -> where it lives now.
-_MOVED = {"ReloPushExpert": "agents.expert.policy", "ExpertConfig": "agents.expert.config"}
 PLANNER_NAMES = ("relopush", "npr", "mp")
 
 __all__ = [
@@ -59,10 +54,6 @@ __all__ = [
 def __getattr__(name: str) -> Any:
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
-    if name in _MOVED:  # lazy, so planners never imports agents unless asked for an alias
-        warnings.warn(f"planners.{name} is deprecated and will be removed in the next release; "
-                      f"use agents.{name}", DeprecationWarning, stacklevel=2)
-        return getattr(importlib.import_module(_MOVED[name]), name)
     raise AttributeError(f"module 'planners' has no attribute {name!r}")
 
 

@@ -31,7 +31,8 @@ from numpy.typing import NDArray
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.push_reach import PushReach, PushReachConfig, PushReachSearch
-from planners.relopush.push_poses import contact_offset, delivered_mask
+from planners.relopush.push_poses import delivered_mask
+from relopush_gym.specs import contact_offset
 from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]

@@ -8,11 +8,10 @@ so the expert that executes push plans executes this one too.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.clock import planning_clock
 from planners.config import PlannerConfig
 from planners.geometry.collision import Footprint
 from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind, compute_metrics
@@ -45,13 +44,13 @@ class ReachPlanner:
             target: Rear-axle pose ``(x [m], y [m], yaw [rad])``.
             time_budget_s: Wall-clock cap [s] of the search.
         """
-        t0 = time.perf_counter()
+        t0 = planning_clock()
         world = collision_world(scenario, self.config, scenario.box_poses())
         start = np.asarray(scenario.robot, dtype=np.float64)
         goal = np.asarray(target, dtype=np.float64)
         res = self._search.plan(start, goal, world, Footprint.car(scenario.car),
                                 deadline=t0 + time_budget_s)
-        spent = time.perf_counter() - t0
+        spent = planning_clock() - t0
         if res.status is not SearchStatus.FOUND:
             return PlanFailure(FailureReason.APPROACH_FAILED,
                                f"Hybrid A* {res.status.name} reaching {np.round(goal, 3)}",

@@ -94,3 +94,12 @@ class Workspace:
     def contains_point(self, x: float, y: float) -> bool:
         """Whether the point ``(x, y)`` lies inside the closed rectangle."""
         return 0.0 <= x <= self.width and 0.0 <= y <= self.height
+
+
+def contact_offset(car: CarSpec, box: BoxSpec) -> float:
+    """Rear axle -> box centre distance [m] while the box touches the flat front bumper.
+
+    ``car.front + box.size / 2`` (0.375 m for the MuSHR and the 0.15 m box): the one home of
+    this fact for the physics, the env's scoring, the planners and the validator.
+    """
+    return car.front + box.size / 2.0

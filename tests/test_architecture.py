@@ -87,15 +87,6 @@ def test_no_import_cycles() -> None:
             visit(node)
 
 
-def test_the_deprecated_expert_alias_warns_and_points_to_agents() -> None:
-    import agents
-    import planners
-
-    with pytest.warns(DeprecationWarning, match="agents.ReloPushExpert"):
-        alias = planners.ReloPushExpert
-    assert alias is agents.ReloPushExpert
-
-
 def test_test_module_basenames_are_unique() -> None:
     # tests/ has no __init__.py files: pytest imports each test module by its basename, so
     # two files of one name in different folders fail collection ("import file mismatch").

@@ -21,12 +21,13 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from agents.car.interface import CarFaultError, CarInterface, Fault, send_action
 from agents.evaluation import EpisodeMetrics
+from agents.policies import Policy
 from relopush_gym.envs.config import EnvConfig
 from relopush_gym.envs.observation import BoxView, box_features, goal_features, vector_observation
 from relopush_gym.envs.reward import GoalStatus, goal_status
@@ -37,15 +38,6 @@ from relopush_gym.tasks.scenario import robot_corners
 
 logger = logging.getLogger(__name__)
 HOLD = DriveCommand(0.0, 0.0)
-
-
-class Policy(Protocol):
-    """SB3's ``predict`` (the expert and SB3 models both have it)."""
-
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:
-        """The action for ``observation``."""
-        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -272,7 +264,7 @@ def _metrics(policy: Policy, world: WorldState, status: GoalStatus, t0: float,
     )
 
 
-def make_policy(spec: str, source: StateSource, expert: Any = None, planner: Any = None,
+def car_policy(spec: str, source: StateSource, expert: Any = None, planner: Any = None,
                 env: Any = None) -> Policy:
     """Build the policy named by ``spec`` to act on ``source``.
 

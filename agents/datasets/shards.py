@@ -6,7 +6,7 @@ Layout under a Minari datasets root ``DIR`` (``MINARI_DATASETS_PATH=DIR``)::
     DIR/.shards/<dataset_id>/ep_000012/data/   episode 12 as a one-episode Minari dataset
 
 A shard is built in a temporary directory beside its final place and renamed into it
-(``os.replace`` of a directory is atomic on POSIX), so a shard either exists complete or not
+(the rename of a directory is atomic on POSIX), so a shard either exists complete or not
 at all: a kill -9 at any point loses at most the episodes being written. The merge runs
 ``minari.combine_datasets`` into a staging root and swaps the result in; the shards stay, so
 every finished episode remains readable through any interruption, and ``--resume`` skips the
@@ -32,6 +32,7 @@ from minari.dataset.minari_dataset import parse_dataset_id
 from minari.dataset.minari_storage import MinariStorage
 
 from agents.datasets.metadata import flat_metadata
+from relopush_gym.files import commit
 
 __all__ = ["DatasetLayout", "ShardWriter", "datasets_root", "merge_shards"]
 
@@ -160,7 +161,7 @@ class ShardWriter:
         storage.update_episodes([buffer])
         storage.update_episode_metadata([episode_metadata], [0])
         _fsync_tree(tmp)
-        os.replace(tmp, final)
+        commit(tmp, final)
         return final
 
 
@@ -216,8 +217,8 @@ def _swap_in(staged: Path, layout: DatasetLayout) -> None:
     if final.exists():
         trash = layout.root / _TRASH / layout.dataset_id / str(time.time_ns())
         trash.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(final, trash)
-        os.replace(staged, final)
+        commit(final, trash)
+        commit(staged, final)
         shutil.rmtree(trash, ignore_errors=True)
     else:
-        os.replace(staged, final)
+        commit(staged, final)

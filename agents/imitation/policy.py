@@ -10,7 +10,6 @@ policies are measured by exactly the same code and JSON records as the expert.
 from __future__ import annotations
 
 import functools
-import json
 import os
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
@@ -28,6 +27,7 @@ import relopush_gym  # noqa: F401  (registers the env ids)
 from agents.datasets.collect import instance_options
 from agents.evaluation import EpisodeMetrics, run_episode
 from agents.expert.config import ExecutionStats, ExpertConfig
+from relopush_gym.files import atomic_path, write_json
 
 __all__ = ["LearnedEval", "LearnedPolicy", "evaluate_learned", "load_policy", "save_policy"]
 
@@ -56,14 +56,10 @@ def save_policy(policy: ActorCriticPolicy, path: str | Path, kwargs: dict[str, A
     model = PPO(type(policy), venv, policy_kwargs=kwargs, device="cpu", n_steps=64,
                 batch_size=64, verbose=0)
     model.policy.load_state_dict(policy.state_dict())
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".zip") as tmp:
+        model.save(tmp)
     if info is not None:
-        side = path.with_suffix(".json")
-        tmp_json = side.with_name(f".{side.name}.tmp")
-        tmp_json.write_text(json.dumps(info, indent=1, default=str), encoding="utf-8")
-        os.replace(tmp_json, side)
+        write_json(path.with_suffix(".json"), info, indent=1, default=str)
     return path
 
 

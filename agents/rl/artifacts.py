@@ -16,7 +16,6 @@ id and the env kwargs it was trained with) and, if it was trained with ``VecNorm
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,14 +23,15 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from relopush_gym.files import atomic_path
+from relopush_gym.files import write_json as atomic_json
+
 __all__ = ["PolicyFiles", "read_json", "save_policy", "write_json"]
 
 
 def write_json(path: Path, data: Any) -> None:
-    """Write ``data`` as JSON atomically (tmp file + ``os.replace``)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    """Write ``data`` as sorted, indented JSON atomically (:mod:`relopush_gym.files`)."""
+    atomic_json(path, data, indent=1, sort_keys=True)
 
 
 def read_json(path: Path) -> Any:
@@ -71,9 +71,8 @@ class PolicyFiles:
 
 
 def _atomic(path: Path, save: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    save(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=path.suffix) as tmp:
+        save(tmp)
 
 
 def save_policy(model: BaseAlgorithm, venv: VecEnv | None, path: Path,

@@ -27,7 +27,14 @@ from stable_baselines3.common.vec_env import VecNormalize
 from agents.rl.artifacts import write_json
 from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
-from agents.rl.train import TrainConfig, _json_hp, _learn, _setup, build_model, resolve
+from agents.rl.train import (
+    TrainConfig,
+    build_model,
+    hyperparams_json,
+    learn,
+    resolve,
+    setup_process,
+)
 
 __all__ = ["DEFAULT_STAGES", "PadItems", "Stage", "item_layout", "load_stages", "promote",
            "train_curriculum"]
@@ -152,13 +159,13 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
     run = Path(cfg.out)
     run.mkdir(parents=True, exist_ok=True)
     hp = resolve(cfg)
-    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp),
+    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": hyperparams_json(hp),
                                   "curriculum": {"stages": [asdict(s) for s in stages],
                                                  "threshold": threshold, "window": window}})
     layouts = _layouts(stages)
     max_items = max(n for n, _ in layouts)
     width = max(w for _, w in layouts)
-    _setup(cfg)
+    setup_process(cfg)
     report: dict[str, Any] = {"threshold": threshold, "window": window,
                               "stages": [asdict(s) for s in stages], "results": []}
     model, clock, previous = None, RunClock(), None
@@ -183,7 +190,7 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
         gate = PromotionCallback(lambda b: promote(b, threshold, window))
         start = model.num_timesteps
         stage_cfg = replace(cfg, env_id=stage.env_id, env_kwargs=stage.env_kwargs)
-        _learn(model, stage_cfg, hp, run, clock, eval_env, start + stage.max_timesteps,
+        learn(model, stage_cfg, hp, run, clock, eval_env, start + stage.max_timesteps,
                [gate], stage=f"{i}:{stage.env_id}")
         result = {"stage": i, "env_id": stage.env_id, "start": start,
                   "end": int(model.num_timesteps), "promoted": gate.promoted_at is not None,

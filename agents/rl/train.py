@@ -163,7 +163,8 @@ def _meta(cfg: TrainConfig, hp: Hyperparams) -> dict[str, Any]:
             "her": cfg.her, "seed": cfg.seed}
 
 
-def _json_hp(hp: Hyperparams) -> dict[str, Any]:
+def hyperparams_json(hp: Hyperparams) -> dict[str, Any]:
+    """``hp`` as JSON-able values (objects that JSON cannot hold become their ``repr``)."""
     d = asdict(hp)
     d["algo_kwargs"] = {k: (v if isinstance(v, int | float | str | bool | dict | list | tuple)
                             or v is None else repr(v)) for k, v in hp.algo_kwargs.items()}
@@ -203,9 +204,10 @@ def _callbacks(cfg: TrainConfig, hp: Hyperparams, run: Path, clock: RunClock,
     return cbs
 
 
-def _learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
-           clock: RunClock, eval_env: VecEnv, total: int, extra: list[BaseCallback] | None = None,
-           stage: str = "") -> TrainResult:
+def learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
+          clock: RunClock, eval_env: VecEnv, total: int, extra: list[BaseCallback] | None = None,
+          stage: str = "") -> TrainResult:
+    """Train ``model`` to ``total`` steps with the run's callbacks (checkpoints, evaluations)."""
     cbs = _callbacks(cfg, hp, run, clock, eval_env, stage) + list(extra or [])
     if cfg.critic_warmup:
         cbs.append(CriticWarmup(cfg.critic_warmup))
@@ -225,7 +227,8 @@ def _learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
     return TrainResult(files.model, int(model.num_timesteps), clock.elapsed())
 
 
-def _setup(cfg: TrainConfig) -> None:
+def setup_process(cfg: TrainConfig) -> None:
+    """Torch threads and the global seeds of a training process, from ``cfg``."""
     torch.set_num_threads(cfg.threads)
     set_random_seed(cfg.seed)
 
@@ -249,8 +252,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         raise FileExistsError(f"{run} already holds a run; resume it or pick another --out")
     hp = resolve(cfg)
     run.mkdir(parents=True, exist_ok=True)
-    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp)})
-    _setup(cfg)
+    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": hyperparams_json(hp)})
+    setup_process(cfg)
     train_env, eval_env = _envs(cfg, hp, run, cfg.seed, None)
     try:
         model = build_model(cfg, hp, train_env, run)
@@ -258,7 +261,7 @@ def train(cfg: TrainConfig) -> TrainResult:
         train_env.close()
         eval_env.close()
         raise
-    return _learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps)
+    return learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps)
 
 
 def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
@@ -283,7 +286,7 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
         raise FileNotFoundError(f"{run} has no checkpoint ({ckpt.model})")
     state = read_json(run / "checkpoints" / "latest.state.json")
     hp = resolve(cfg)
-    _setup(cfg)
+    setup_process(cfg)
     norm = ckpt.normalization if ckpt.normalization.is_file() else None
     steps = int(state["num_timesteps"])
     train_env, eval_env = _envs(cfg, hp, run, cfg.seed + steps, norm, f"resume_{steps}")
@@ -292,5 +295,5 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
     if ckpt.replay_buffer.is_file() and hasattr(model, "load_replay_buffer"):
         model.load_replay_buffer(str(ckpt.replay_buffer))
     log.info("resuming %s at %d steps", run, model.num_timesteps)
-    return _learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
+    return learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
                   cfg.timesteps or hp.n_timesteps)

@@ -6,7 +6,6 @@ import hashlib
 import json
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 
@@ -39,13 +38,9 @@ def instance_ref(name: str) -> InstanceRef:
         FileNotFoundError: No such file (and not a bundled name).
         ValueError: The file is not a regular file, does not parse, or holds no instance.
     """
-    from relopush_gym.tasks.instances import PAPER_FILES, load_instances, paper_instance_path
+    from relopush_gym.tasks.instances import load_instances, resolve_instance_file
 
-    path = paper_instance_path(name) if name in PAPER_FILES else Path(name)
-    if not path.exists():
-        raise FileNotFoundError(f"instance file {name!r} not found (or use m2..m8)")
-    if not path.is_file():
-        raise ValueError(f"instance file {name!r} is not a regular file")
+    path = resolve_instance_file(name)
     data = path.read_bytes()
     n = len(load_instances(path))
     if n == 0:

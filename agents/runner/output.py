@@ -14,6 +14,8 @@ import stat
 from pathlib import Path
 from typing import Any
 
+from relopush_gym.files import commit, write_text
+
 log = logging.getLogger(__name__)
 
 
@@ -91,12 +93,7 @@ class Sink:
         """Start ``OUT.part`` afresh holding the records in ``keep`` (resumed ones)."""
         self.out, self.part = out, part_path(out)
         self.out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.part.with_name(self.part.name + ".tmp")
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.writelines(json.dumps(r) + "\n" for r in keep)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.part)
+        write_text(self.part, "".join(json.dumps(r) + "\n" for r in keep))
         self._fd: int | None = os.open(self.part, os.O_WRONLY | os.O_APPEND)
 
     def write(self, record: dict[str, Any]) -> None:
@@ -115,6 +112,6 @@ class Sink:
             os.close(self._fd)
             self._fd = None
         if complete:
-            os.replace(self.part, self.out)
+            commit(self.part, self.out)
             return self.out
         return self.part

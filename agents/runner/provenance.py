@@ -61,9 +61,18 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
+def load_average() -> tuple[float, float, float]:
+    """The 1/5/15-minute load average (NaN where the OS has none)."""
+    return os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+
+
 def machine() -> dict[str, Any]:
-    """This machine now: host, platform, CPU model, cores, 1/5/15-minute load average."""
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    """This machine now: host, platform, CPU model, cores, 1/5/15-minute load average.
+
+    The project's one machine description: every record, benchmark and page names the
+    machine through it (``tests/test_architecture.py`` fails on a second copy).
+    """
+    load = load_average()
     return {"host": socket.gethostname(), "platform": platform.platform(),
             "python": platform.python_version(), "cpu": _cpu_model(),
             "cores": usable_cores(), "loadavg": [round(v, 2) for v in load]}

@@ -18,13 +18,13 @@ entries of a round in one priority order), then searched and relocated pushes wi
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.clock import planning_clock
 from planners.config import PlannerConfig
 from planners.plan import FailureReason, Plan, PlanFailure, compute_metrics
 from planners.relopush.episode import (
@@ -108,23 +108,23 @@ class GraphPlanner:
     # --- driver ---------------------------------------------------------------------------
     def plan(self, scenario: Scenario, time_budget_s: float | None = None) -> Plan | PlanFailure:
         """Plan ``scenario``; never raises for expected failures, stops at the time budget."""
-        t0 = time.perf_counter()
+        t0 = planning_clock()
         budget = self.config.time_budget_s if time_budget_s is None else float(time_budget_s)
         problem = scenario_problem(scenario)
         if problem or not np.isfinite(budget) or budget <= 0:
             detail = problem or f"time budget must be > 0, got {budget!r}"
-            return PlanFailure(FailureReason.INVALID_SCENARIO, detail, time.perf_counter() - t0)
-        mover = Mover(scenario, self.config, time.perf_counter() + budget, self._reach)
+            return PlanFailure(FailureReason.INVALID_SCENARIO, detail, planning_clock() - t0)
+        mover = Mover(scenario, self.config, planning_clock() + budget, self._reach)
         state = self._setup(scenario)
         try:
             final = self._search(mover, state)
         except BudgetExceeded:
             return PlanFailure(FailureReason.TIME_BUDGET_EXCEEDED,
-                               f"no plan within {budget:.3g} s", time.perf_counter() - t0)
+                               f"no plan within {budget:.3g} s", planning_clock() - t0)
         except _DeadEnd as e:
-            return PlanFailure(e.reason, e.detail, time.perf_counter() - t0)
+            return PlanFailure(e.reason, e.detail, planning_clock() - t0)
         segs = tuple(final.segments)
-        return Plan(segs, compute_metrics(segs, time.perf_counter() - t0), final.boxes,
+        return Plan(segs, compute_metrics(segs, planning_clock() - t0), final.boxes,
                     tuple(final.order))
 
     def _setup(self, scenario: Scenario) -> EpisodeState:

@@ -10,7 +10,6 @@ out. Exceeding the deadline raises :class:`BudgetExceeded`.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -18,11 +17,12 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.clock import planning_clock
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.plan import FailureReason, Segment, SegmentKind
 from planners.relopush import _pose_kernels as PK
-from planners.relopush.push_poses import axle_behind, box_ahead, contact_offset, straight_poses
+from planners.relopush.push_poses import axle_behind, box_ahead, straight_poses
 from planners.search.hybrid_astar import (
     HybridAStar,
     HybridAStarConfig,
@@ -30,7 +30,7 @@ from planners.search.hybrid_astar import (
     SearchStatus,
 )
 from relopush_gym.geometry import to_local
-from relopush_gym.specs import BoxSpec, CarSpec
+from relopush_gym.specs import BoxSpec, CarSpec, contact_offset
 from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -154,7 +154,7 @@ class Mover:
 
     def check_time(self) -> None:
         """Raise :class:`BudgetExceeded` once the deadline has passed."""
-        if time.perf_counter() > self.deadline:
+        if planning_clock() > self.deadline:
             raise BudgetExceeded
 
     def world(self, boxes: FloatArray) -> CollisionWorld:
@@ -196,7 +196,7 @@ class Mover:
         if key in self._memo:
             return self._memo[key]
         res = search.plan(start, goal, self.world(boxes), body, deadline=self.deadline)
-        if res.status is SearchStatus.BUDGET_EXCEEDED and time.perf_counter() > self.deadline:
+        if res.status is SearchStatus.BUDGET_EXCEEDED and planning_clock() > self.deadline:
             raise BudgetExceeded
         self._memo[key] = res
         return res

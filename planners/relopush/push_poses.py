@@ -13,14 +13,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from planners.relopush import _pose_kernels as PK
 from relopush_gym.geometry import as_poses, yaw_error_mod
-from relopush_gym.specs import BoxSpec, CarSpec
+from relopush_gym.specs import BoxSpec, CarSpec, contact_offset
 
 FloatArray = NDArray[np.float64]
-
-
-def contact_offset(car: CarSpec, box: BoxSpec) -> float:
-    """Rear axle -> box centre distance [m] while the box touches the bumper."""
-    return car.front + box.size / 2.0
 
 
 def vertex_poses(centres: ArrayLike, n_sides: int = 4) -> FloatArray:

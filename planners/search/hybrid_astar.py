@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
@@ -20,6 +19,7 @@ from functools import cache
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.clock import planning_clock
 from planners.geometry import dubins
 from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 from planners.search import _astar_kernel as AK
@@ -124,13 +124,13 @@ class HybridAStar:
             goal: Goal pose.
             world: Walls and obstacles (remove the boxes the robot may touch beforehand).
             footprint: The swept body (``Footprint.car`` or ``Footprint.pushing``).
-            deadline: Optional absolute ``time.perf_counter()`` value; the search stops at the
+            deadline: Optional absolute ``planning_clock()`` value; the search stops at the
                 earlier of it and ``config.time_budget_s`` after the call.
 
         Raises:
             ValueError: NaN/inf or wrongly shaped poses.
         """
-        t0 = time.perf_counter()
+        t0 = planning_clock()
         s, g = check_poses(start, "start")[0], check_poses(goal, "goal")[0]
         stop = t0 + self.config.time_budget_s
         if deadline is not None:
@@ -143,7 +143,7 @@ class HybridAStar:
 
     def _fail(self, status: SearchStatus, expansions: int, t0: float) -> HybridAStarResult:
         return HybridAStarResult(status, np.zeros((0, 3)), np.zeros(0, dtype=np.int8), 0.0,
-                                 expansions, time.perf_counter() - t0)
+                                 expansions, planning_clock() - t0)
 
     def _search(
         self, s: FloatArray, g: FloatArray, world: CollisionWorld, footprint: Footprint,
@@ -245,7 +245,7 @@ class HybridAStar:
                 continue
             if code != 0:
                 return code, state, targets, ends
-            if time.perf_counter() > stop:
+            if planning_clock() > stop:
                 return 4, state, targets, ends
 
     def _add_escapes(self, g: FloatArray, world: CollisionWorld, coll: KernelArgs,
@@ -291,5 +291,5 @@ class HybridAStar:
         path.setflags(write=False)
         logger.debug("hybrid A*: %d expansions, length %.3f m", expansions, length + shot_len)
         return HybridAStarResult(SearchStatus.FOUND, path, directions, length + shot_len,
-                                 expansions, time.perf_counter() - t0)
+                                 expansions, planning_clock() - t0)
 

@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from relopush_gym.geometry import wrap_to_pi
+from relopush_gym.specs import contact_offset
 from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -102,6 +103,6 @@ def bodies(poses: FloatArray, scenario: Scenario, pushing: bool) -> list[FloatAr
     mid = poses[:, :2] + (car.front - car.back) / 2.0 * u
     out = [rect_corners(mid, poses[:, 2], (car.front + car.back) / 2.0, car.width / 2.0)]
     if pushing:
-        centre = poses[:, :2] + (car.front + size / 2.0) * u
+        centre = poses[:, :2] + contact_offset(car, scenario.box_spec) * u
         out.append(rect_corners(centre, poses[:, 2], size / 2.0, size / 2.0))
     return out

@@ -26,6 +26,7 @@ from planners.validate.geometry import fill_in as fill_poses
 from relopush_gym.envs.config import EnvConfig
 from relopush_gym.envs.state_source import GoalTolerance
 from relopush_gym.geometry import wrap_to_pi, yaw_error_mod
+from relopush_gym.specs import contact_offset
 from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -172,7 +173,7 @@ def _bumper(seg: Segment, box: FloatArray, scenario: Scenario,
     if seg.box_path is None:
         return [Problem(Violation.BOX_OFF_BUMPER, None, "a push without a box path")]
     p, bp = seg.path, seg.box_path
-    reach = scenario.car.front + scenario.box_spec.size / 2.0
+    reach = contact_offset(scenario.car, scenario.box_spec)
     held = p[:, :2] + reach * np.stack([np.cos(p[:, 2]), np.sin(p[:, 2])], -1)
     off = np.hypot(*(bp[:, :2] - held).T)
     turn = yaw_error_mod(bp[:, 2], p[:, 2])
@@ -246,7 +247,7 @@ def validate_plan(scenario: Scenario, plan: Plan,
         worst, n_poses = max(worst, w), n_poses + n
         if seg.pushing and seg.box in names:
             p = seg.path[-1]
-            reach = scenario.car.front + scenario.box_spec.size / 2.0
+            reach = contact_offset(scenario.car, scenario.box_spec)
             boxes[names.index(str(seg.box))] = [p[0] + reach * math.cos(p[2]),
                                                 p[1] + reach * math.sin(p[2]), p[2]]
         prev = seg.path[-1]

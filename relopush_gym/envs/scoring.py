@@ -20,7 +20,7 @@ from relopush_gym.envs.reward import (
     pushing_poses,
 )
 from relopush_gym.sim.state import WorldState
-from relopush_gym.tasks.push_geometry import contact_offset
+from relopush_gym.specs import contact_offset
 
 
 class BoxScorer:

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass
 
 from relopush_gym.sim.friction import SQUARE_TORQUE_ARM
-from relopush_gym.specs import BoxSpec, CarSpec
+from relopush_gym.specs import BoxSpec, CarSpec, contact_offset
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,7 +47,7 @@ class BumperPush:
     @property
     def depth(self) -> float:
         """``d``: rear axle to the box centre along the car's axis [m]."""
-        return self.car.front + self.box.size / 2.0
+        return contact_offset(self.car, self.box)
 
     @property
     def contact(self) -> tuple[float, float]:

@@ -12,11 +12,13 @@ problem; nothing is returned for a file with any bad line. ``parse_line(dump_lin
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
+from relopush_gym.files import write_text
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
-from relopush_gym.tasks.scenario import Placement, Problem, Scenario, ScenarioError
+from relopush_gym.tasks.scenario import Placement, Problem, Scenario, ScenarioError, fit_goals
 
 #: Paper scenario name -> bundled instance file (BSD-3, licence in ``relopush_gym/data``).
 PAPER_FILES = {
@@ -169,19 +171,40 @@ def paper_instance_path(name: str) -> Path:
     return Path(str(resources.files("relopush_gym.tasks") / "data" / PAPER_FILES[name]))
 
 
-def dump_instances(scenarios: list[Scenario], path: str | Path) -> None:
-    """Write ``scenarios`` one per line, atomically (temp file, fsync, rename)."""
-    import os
-    import tempfile
+def resolve_instance_file(name: str | Path) -> Path:
+    """The instance file ``name`` names: ``m2`` .. ``m8``, a bundled file's name, or a path.
 
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write("\n".join(dump_line(s) for s in scenarios))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    The project's one resolver of instance-file arguments (the CLI, the runner, the tests).
+
+    Raises:
+        FileNotFoundError: No such file, and not a bundled name.
+        ValueError: The path exists but is not a regular file.
+    """
+    text = str(name)
+    if text in PAPER_FILES:
+        return paper_instance_path(text)
+    path = Path(text)
+    by_file = {v: k for k, v in PAPER_FILES.items()}
+    if not path.exists() and path.name in by_file:
+        return paper_instance_path(by_file[path.name])
+    if not path.exists():
+        raise FileNotFoundError(f"instance file {text!r} not found (or use m2..m8)")
+    if not path.is_file():
+        raise ValueError(f"instance file {text!r} is not a regular file")
+    return path
+
+
+@lru_cache(maxsize=32)
+def load_scenarios(name: str, workspace: tuple[float, float] = (4.0, 5.2)
+                   ) -> tuple[Scenario, ...]:
+    """Every instance of ``name`` in a ``workspace`` (width, height [m]) room; cached.
+
+    Goals are fitted inside the walls (:func:`~relopush_gym.tasks.scenario.fit_goals`).
+    """
+    ws = Workspace(*workspace)
+    return tuple(fit_goals(s) for s in load_instances(resolve_instance_file(name), workspace=ws))
+
+
+def dump_instances(scenarios: list[Scenario], path: str | Path) -> None:
+    """Write ``scenarios`` one per line, atomically (:func:`relopush_gym.files.write_text`)."""
+    write_text(path, "\n".join(dump_line(s) for s in scenarios))

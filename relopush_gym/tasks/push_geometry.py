@@ -22,15 +22,10 @@ import math
 import numpy as np
 
 from relopush_gym.geometry import rect_corners, square_corners
-from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+from relopush_gym.specs import BoxSpec, CarSpec, Workspace, contact_offset
 
 #: The planner's push turning radius of the rear axle [m] (0.29 / tan 0.185).
 R_PUSH = 0.29 / math.tan(0.185)
-
-
-def contact_offset(car: CarSpec, box: BoxSpec) -> float:
-    """Rear axle -> box centre distance [m] while the box touches the bumper."""
-    return car.front + box.size / 2.0
 
 
 def push_footprints(axle: np.ndarray, car: CarSpec, box: BoxSpec) -> np.ndarray:

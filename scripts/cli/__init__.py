@@ -17,6 +17,7 @@ import sys
 from types import FrameType
 
 from scripts.cli.args import OneLineParser, UsageError
+from scripts.cli.kernels import announce_compiles
 
 #: subcommand -> (module under ``scripts.cli``, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -69,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     from agents.runner import OutputError, RunInterrupted
 
+    announce_compiles()
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _terminate)
     try:

@@ -121,13 +121,16 @@ def instances(text: str) -> Any:
 
 
 def workspace(text: str) -> tuple[float, float]:
-    """``WIDTHxHEIGHT`` in metres."""
-    from agents.runner.plan_jobs import parse_workspace
+    """``WIDTHxHEIGHT`` in metres, e.g. ``4x5.2`` -> ``(4.0, 5.2)``."""
+    from relopush_gym.specs import Workspace
 
     try:
-        return parse_workspace(text)
+        w, h = (float(v) for v in text.lower().split("x"))
+        Workspace(w, h)
     except ValueError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
+        raise argparse.ArgumentTypeError(f"workspace must look like 4x5.2 with sizes in range, "
+                                         f"got {text!r} ({e})") from None
+    return w, h
 
 
 def media_path(text: str) -> Path:

@@ -22,6 +22,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from agents.rl.results import MethodRow, Source, load_source, method_rows
+from relopush_gym.files import write_text
 
 HEADER = ("| method | seeds | episodes | success % | time to solve (s) | contact losses / ep "
           "| return | final box error (m) | training steps | training wall (h) |\n"
@@ -122,8 +123,6 @@ def main(args: argparse.Namespace) -> int:
         return 2
     args.out.parent.mkdir(parents=True, exist_ok=True)
     text = _page(args, sources)
-    tmp = args.out.with_name(args.out.name + ".part")
-    tmp.write_text(text + "\n", encoding="utf-8")
-    os.replace(tmp, args.out)
+    write_text(args.out, text + "\n")
     print(f"wrote {args.out} ({len(sources)} sources)")
     return 0

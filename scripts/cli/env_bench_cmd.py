@@ -2,26 +2,27 @@
 
 Prints the machine (platform, CPU, cores, load average), then for every registered id the
 median control steps/s (single process, no rendering) and, in the same run, CartPole-v1 and
-(with ``--pusht-python``) gym-pusht's PushT-v0 from a throwaway venv, e.g.::
+(with ``--pusht-python``) gym-pusht's PushT-v0 from a separate venv (its pins clash with
+ours), e.g.::
 
-    python3 -m venv /tmp/pusht-venv && /tmp/pusht-venv/bin/pip install gym-pusht
-    relopush env-bench --pusht-python /tmp/pusht-venv/bin/python
+    python3 -m venv PUSHT_VENV && PUSHT_VENV/bin/pip install gym-pusht
+    relopush env-bench --pusht-python PUSHT_VENV/bin/python
 """
 
 from __future__ import annotations
 
 import argparse
 import functools
-import json
 import os
 import statistics
 import time
 from collections.abc import Callable
 from dataclasses import asdict
 
+from agents.runner.provenance import machine, machine_line
+from relopush_gym.files import write_json
 from scripts.cli import args as a
 from scripts.cli.env_throughput import (
-    Machine,
     env_ids,
     interleaved,
     pusht_rate,
@@ -81,9 +82,8 @@ def _measurements(args: argparse.Namespace) -> list[tuple[str, Callable[[], floa
 
 def main(args: argparse.Namespace) -> int:
     """Run the benchmark and print a table (and optionally JSON)."""
-    machine = Machine.current()
-    print(f"machine: {machine.platform}, Python {machine.python}, {machine.cpu}, "
-          f"{machine.cores} cores, loadavg {machine.loadavg}")
+    before = machine()
+    print(f"machine: {machine_line(before)}")
     cases = _measurements(args)
     with Progress(len(cases) * args.repeats, "env-bench", "run") as bar:
         rates = interleaved(cases, args.repeats, progress=lambda _: bar.update())
@@ -98,11 +98,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"ReloPush-m8-v0 / PushT-v0: {m8.median / pusht.median:.2f}x of the medians, "
               f"per-round median {statistics.median(per_round):.2f}x "
               f"(range {per_round[0]:.2f}-{per_round[-1]:.2f}; floor 1x, aim 2x)")
-    print(f"loadavg after: {Machine.current().loadavg}")
+    print(f"machine after: {machine_line()}")
     if args.json:
-        part = args.json.with_name(args.json.name + ".part")
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        part.write_text(json.dumps({"machine": asdict(machine),
-                                    "rates": [asdict(r) for r in rates]}, indent=2))
-        os.replace(part, args.json)
+        write_json(args.json, {"machine": before,
+                               "rates": [asdict(r) for r in rates]}, indent=2)
     return 0

@@ -9,8 +9,6 @@ subprocess executing :data:`PUSHT_SCRIPT`.
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 import subprocess
 import time
@@ -35,31 +33,6 @@ for a in actions:
         env.reset()
 print(n / (time.perf_counter() - t0))
 """
-
-
-@dataclass(frozen=True, slots=True)
-class Machine:
-    """Where a benchmark ran (times from a shared machine are only comparable in one run)."""
-
-    platform: str
-    python: str
-    cpu: str
-    cores: int
-    loadavg: tuple[float, float, float]
-
-    @classmethod
-    def current(cls) -> Machine:
-        """Describe this machine now."""
-        cpu = platform.processor() or "unknown"
-        try:
-            with open("/proc/cpuinfo", encoding="utf-8") as f:
-                names = [ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name")]
-            cpu = names[0] if names else cpu
-        except OSError:
-            pass
-        load = os.getloadavg() if hasattr(os, "getloadavg") else (0.0, 0.0, 0.0)
-        return cls(platform.platform(), platform.python_version(), cpu, os.cpu_count() or 1,
-                   (load[0], load[1], load[2]))
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 from agents.evaluation import Disturbance, EpisodeMetrics, EvalSpec
@@ -26,7 +25,7 @@ from agents.runner import run_jobs
 from agents.runner.builtin import episode_jobs
 from agents.runner.provenance import machine_line
 from agents.runner.summary import summarize as summarize_records
-from agents.summary import EvalSummary, summarize
+from agents.summary import EvalSummary, summarize_episodes
 from planners import PLANNER_NAMES
 from scripts.cli import args as a
 from scripts.cli.progress import Progress
@@ -109,16 +108,19 @@ def check(args: argparse.Namespace) -> None:
 
 
 def resolve_instances(name: str | None) -> str | None:
-    """A path for an instance file argument; ``m2`` .. ``m8`` mean the bundled paper files."""
+    """A path for an instance file argument; ``m2`` .. ``m8`` mean the bundled paper files.
+
+    Raises:
+        UsageError: No such file (one line and exit 2, as for every bad argument).
+    """
     if name is None:
         return None
-    from relopush_gym.tasks.instances import PAPER_FILES, paper_instance_path
+    from relopush_gym.tasks.instances import resolve_instance_file
 
-    if name in PAPER_FILES:
-        return str(paper_instance_path(name))
-    if not Path(name).is_file():
-        raise SystemExit(f"relopush: instance file not found: {name}")
-    return name
+    try:
+        return str(resolve_instance_file(name))
+    except (OSError, ValueError) as e:
+        raise a.UsageError(str(e)) from None
 
 
 def _n_episodes(args: argparse.Namespace, instances: Any) -> int:
@@ -192,7 +194,7 @@ def main(args: argparse.Namespace) -> int:
                        on_record=bar.update)
     results = [_metrics(r) for r in run.records]
     label = f"{args.policy}/{args.planner}" if args.policy == "expert" else args.policy
-    print(format_summary(summarize(results), f"{args.env} ({label})"))
+    print(format_summary(summarize_episodes(results), f"{args.env} ({label})"))
     print(format_details(run.records))
     print(f"machine: {machine()}")
     print(f"wrote {len(results)} episodes to {run.out} ({run.n_resumed} resumed)")

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from relopush_gym.files import write_text
 from scripts.cli.eval_cmd import machine
 
 #: Trial -> (pass bound [s], expected fault, what the issue asks).
@@ -94,9 +95,7 @@ def _write_docs(path: Path, text: str) -> None:
         raise SystemExit(f"relopush: {path} has no {START} ... {END} block")
     head, rest = doc.split(START, 1)
     new = f"{head}{START}\n{text}\n{END}{rest.split(END, 1)[1]}"
-    tmp = path.with_suffix(path.suffix + ".part")
-    tmp.write_text(new, "utf-8")
-    os.replace(tmp, path)
+    write_text(path, new)
 
 
 def main(args: argparse.Namespace) -> int:

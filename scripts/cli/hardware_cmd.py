@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import signal
 import sys
 from pathlib import Path
@@ -27,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 from tqdm import tqdm
 
+from relopush_gym.files import write_json
 from scripts.cli.eval_cmd import add_expert_arguments, resolve_instances
 
 
@@ -125,7 +125,7 @@ class _Status:
 
 
 def _episode(args: argparse.Namespace, scenario: Any) -> Any:
-    from agents.car.runner import Observer, make_policy, run_on_car
+    from agents.car.runner import Observer, car_policy, run_on_car
     from agents.expert import execution_planner, expert_config
     from agents.policies import parse_policy
 
@@ -136,7 +136,7 @@ def _episode(args: argparse.Namespace, scenario: Any) -> Any:
     try:
         cfg = expert_config(time_budget_s=args.time_budget, planner_margin=args.margin,
                             cruise_speed=args.cruise_speed)
-        policy = make_policy(args.policy, source, cfg, execution_planner(args.planner, cfg),
+        policy = car_policy(args.policy, source, cfg, execution_planner(args.planner, cfg),
                              env)
         steps = env.spec.max_episode_steps if env.spec else 9000
         max_time = args.max_time or steps * float(base.config.control_dt)
@@ -175,10 +175,7 @@ def _car_and_source(args: argparse.Namespace, env: Any, scenario: Any) -> tuple[
 
 
 def _write(path: Path, record: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(record) + "\n", "utf-8")
-    os.replace(tmp, path)
+    write_json(path, record)
 
 
 def _on_sigterm(signum: int, frame: Any) -> None:

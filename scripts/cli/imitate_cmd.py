@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from relopush_gym.files import atomic_path
 from scripts.cli.eval_cmd import resolve_instances
 from scripts.cli.progress import Progress
 
@@ -131,15 +132,13 @@ def evaluate(path: Path, args: argparse.Namespace, env_id: str, kwargs: dict[str
                       instances=resolve_instances(args.eval_instances),
                       env_kwargs=tuple(sorted(kw.items())), algo=args.algo)
     out = path.with_name(f"{path.stem}{tag}.eval.jsonl")
-    tmp = out.with_name(f".{out.name}.part")
     ok = []
-    with open(tmp, "w", encoding="utf-8") as f:
+    with atomic_path(out) as tmp, open(tmp, "w", encoding="utf-8") as f:
         with Progress(job.n_episodes, f"eval {job.env_id}", unit="episode") as bar:
             for m in evaluate_learned(job, args.eval_workers):
                 f.write(json.dumps(m.to_json()) + "\n")
                 ok.append(m.success)
                 bar.update({"success": m.success})
-    tmp.replace(out)
     rate = float(np.mean(ok))
     print(f"{path.name}{tag}: {sum(ok)}/{len(ok)} successful ({100 * rate:.1f} %) in "
           f"{job.env_id} -> {out}")

@@ -7,6 +7,7 @@ import json
 
 from agents.runner.plan_jobs import BenchJob, certify_failure, plan_job, record
 from planners import PLANNER_NAMES
+from planners.clock import compile_seconds
 from planners.plan import Plan
 from scripts.cli import args as a
 
@@ -46,11 +47,12 @@ def main(args: argparse.Namespace) -> int:
     if isinstance(result, Plan):
         rec["delivery_order"] = list(result.delivery_order)
     rec["validation_problems"] = problems
+    rec["kernel_compile_time_s"] = compile_seconds()  # not part of planning_time_s
     if args.json:
         print(json.dumps(rec))
     else:
         for key, value in rec.items():
-            print(f"{key:>20}: {value}")
+            print(f"{key:>21}: {value}")
     if args.plot:
         from scripts.cli.plotting import plot_plan
 

@@ -8,7 +8,6 @@ boxes actually did in physics. Files are written atomically.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -20,6 +19,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon, Rectangle  # noqa: E402
 
 from planners.plan import Plan, SegmentKind  # noqa: E402
+from relopush_gym.files import atomic_path
 from relopush_gym.geometry import square_corners  # noqa: E402
 from relopush_gym.tasks.scenario import Scenario, robot_corners  # noqa: E402
 
@@ -96,14 +96,11 @@ def plot_plan(scenario: Scenario, plan: Plan | None, out: str | Path | None = No
 
 
 def save_figure(fig: Any, path: Path) -> None:
-    """Save ``fig`` to ``path`` atomically (a ``.part`` file, then rename) and close it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    part = path.with_name(path.stem + ".part" + path.suffix)
+    """Save ``fig`` to ``path`` atomically (:mod:`relopush_gym.files`) and close it."""
     try:
-        fig.savefig(part, dpi=130, bbox_inches="tight")
-        os.replace(part, path)
+        with atomic_path(path, suffix=path.suffix) as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight")
     finally:
-        part.unlink(missing_ok=True)
         plt.close(fig)
 
 

@@ -9,6 +9,7 @@ from typing import Any
 
 from agents.runner.provenance import machine_line
 from agents.runner.summary import Group, Stat, summarize
+from relopush_gym.files import write_text
 from scripts.cli import paper_values as pv
 from scripts.cli.reproduce_notes import header, notes
 from scripts.cli.reproduce_run import Run
@@ -150,7 +151,4 @@ def write_page(run: Run, figures: dict[str, tuple[Path, str]], page: Path) -> No
             lines += _figure(page, *figures[name])
     lines += notes(run)
     lines += ["", f"Machine after the run: {machine_line(run.machine_after)}.", ""]
-    page.parent.mkdir(parents=True, exist_ok=True)
-    part = page.with_name(page.name + ".part")
-    part.write_text("\n".join(lines), encoding="utf-8")
-    os.replace(part, page)
+    write_text(page, "\n".join(lines))

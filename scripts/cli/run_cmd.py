@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +20,10 @@ import numpy as np
 
 from agents.evaluation import EpisodeTrace, run_episode
 from agents.expert import ReloPushExpert, execution_planner, expert_config
+from relopush_gym.files import commit
 from scripts.cli import args as a
 from scripts.cli.eval_cmd import add_expert_arguments, machine
+from scripts.cli.kernels import compile_row
 from scripts.cli.progress import Progress
 
 PUSH_RGB = (220, 60, 40)
@@ -89,7 +90,7 @@ class _Recorder:
         self._bar.close()
         if self._writer is not None and self.part is not None and path is not None:
             self._writer.close()
-            os.replace(self.part, path)
+            commit(self.part, path)
 
 
 def _overlays(expert: ReloPushExpert) -> list[tuple[np.ndarray, tuple[int, int, int]]]:
@@ -116,7 +117,7 @@ def _print_metrics(trace: EpisodeTrace, as_json: bool) -> None:
         ("final yaw errors [deg]",
          " ".join(f"{np.degrees(e):.1f}" for e in m.final_yaw_errors_rad)),
         ("wall-contact steps", m.wall_contact_steps), ("env steps", m.n_steps),
-        ("wall time [s]", f"{m.wall_time_s:.2f}"),
+        ("wall time [s]", f"{m.wall_time_s:.2f}"), compile_row(),
         ("real-time factor", f"{rt:.1f}x"),
     ]
     for key, value in rows:

@@ -53,7 +53,7 @@ from typing import Any
 from tqdm import tqdm
 
 from agents.runner.output import Sink
-from agents.runner.provenance import machine, machine_line
+from agents.runner.provenance import load_average, machine, machine_line
 from relopush_gym.tasks.instances import PAPER_FILES, paper_instance_path
 from scripts.cli import args as a
 from scripts.cli.progress import Progress
@@ -62,7 +62,7 @@ from scripts.experiments.compare_summary import (
     format_pair,
     format_row,
     format_table,
-    summarize,
+    summarize_file,
 )
 from scripts.experiments.original_cpp import HOST, CppSide, ros_env, start_master, stop_master
 
@@ -201,9 +201,9 @@ class OurSide:
 
     def __call__(self, name: str, index: int) -> Record:
         """Plan instance ``index`` of ``name``; CPU and wall of ``plan()`` in ms, validated."""
-        from agents.runner.plan_jobs import load_scenarios
         from planners.plan import Plan
         from planners.validate import validate_plan
+        from relopush_gym.tasks.instances import load_scenarios
 
         scenario = load_scenarios(name, WORKSPACE)[index]
         w0, c0 = time.perf_counter(), time.process_time()
@@ -232,7 +232,7 @@ def run_pair(cpp: Side, ours: Side, name: str, index: int) -> Record:
         c = cpp(name, index)
     return {"type": "pair", "file": name, "instance_file": PAPER_FILES[name], "i": index,
             "order": "cpp_first" if index % 2 == 0 else "ours_first", "cpp": c, "ours": o,
-            "loadavg": list(os.getloadavg())}
+            "loadavg": list(load_average())}
 
 
 # --- the run --------------------------------------------------------------------------------
@@ -261,7 +261,7 @@ def _meta(args: argparse.Namespace, master: subprocess.Popen[bytes] | None) -> R
 
 
 def _load() -> str:
-    return " ".join(f"{v:.2f}" for v in os.getloadavg())
+    return " ".join(f"{v:.2f}" for v in load_average())
 
 
 def run(args: argparse.Namespace, cpp: Side, log: JsonlLog,
@@ -287,7 +287,7 @@ def run(args: argparse.Namespace, cpp: Side, log: JsonlLog,
                 log.write(pairs[-1])
                 _say(format_pair(pairs[-1]))
                 bar.update(file=name)
-            rows.append(summarize(name, pairs))
+            rows.append(summarize_file(name, pairs))
             log.write({"type": "summary", **rows[-1]})
             _say(format_row(rows[-1]))
     end = {"type": "end", "machine": machine(), "ours_tree_end": tree_state(ROOT)}

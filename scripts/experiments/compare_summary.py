@@ -23,7 +23,7 @@ def _ratio(num: float, den: float) -> float:
     return num / den if den > 0 and math.isfinite(den) else math.nan
 
 
-def summarize(name: str, pairs: list[Record]) -> Record:
+def summarize_file(name: str, pairs: list[Record]) -> Record:
     """One file's row: success %, CPU/wall stats [ms] and C++/ours ratios of the means.
 
     ``*_ms`` are (mean, p95, max) over all instances with a time (a C++ run without a

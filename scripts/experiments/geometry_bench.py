@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 from tqdm import tqdm
 
+from agents.runner.provenance import machine_line
 from planners.config import PlannerConfig
 from planners.geometry import dubins, ompl_adapter
 from planners.geometry.collision import CollisionWorld, Footprint
@@ -25,7 +26,6 @@ from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, warm_up
 from relopush_gym.geometry import offset_poses
 from relopush_gym.specs import BoxSpec, CarSpec
 from relopush_gym.tasks.instances import load_instances, paper_instance_path
-from scripts.cli.env_throughput import Machine
 
 Query = tuple[np.ndarray, np.ndarray, CollisionWorld]
 _PLANNER = PlannerConfig()
@@ -178,9 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     warm_up()
     print(f"numba kernels loaded in {time.perf_counter() - t0:.2f} s\n")
-    m = Machine.current()
-    print(f"Machine: {m.platform}, Python {m.python}, {m.cpu}, {m.cores} cores, "
-          f"load average {m.loadavg[0]:.2f} / {m.loadavg[1]:.2f} / {m.loadavg[2]:.2f}\n")
+    print(f"Machine: {machine_line()}\n")
     print("| quantity | median |\n|---|---|")
     for row in bench_dubins(args.repeats) + bench_edges(args.repeats):
         print(row)
@@ -196,9 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     for row in bench_hybrid_astar("push (car+box, forward)", push, Footprint.pushing(car, box),
                                   _push_queries(names, max(1, args.instances // 5))):
         print(row)
-    m = Machine.current()
-    print(f"\nload average at the end: {m.loadavg[0]:.2f} / {m.loadavg[1]:.2f} / "
-          f"{m.loadavg[2]:.2f}")
+    print(f"\nMachine at the end: {machine_line()}")
     return 0
 
 

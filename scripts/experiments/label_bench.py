@@ -11,8 +11,6 @@ without a cache would pay per label). Prints the machine line and one Markdown t
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 
 import gymnasium as gym
@@ -43,10 +41,10 @@ def main(args: argparse.Namespace) -> int:
     from agents.imitation.dagger import labelled_rollout
     from agents.imitation.labeller import ExpertLabeller
     from agents.imitation.policy import load_policy
+    from agents.runner.provenance import machine_line
 
     torch.set_num_threads(1)
-    print(f"machine: {platform.platform()}, {os.cpu_count()} cores, load "
-          f"{os.getloadavg()[0]:.1f}")
+    print(f"machine: {machine_line()}")
     policy = load_policy(args.policy)
     env = RecordEpisode(gym.make(args.env, **json.loads(args.env_kwargs)))
     labeller, rng = ExpertLabeller(env), np.random.default_rng(0)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from collections import Counter
 from pathlib import Path
@@ -22,10 +21,12 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from agents.runner.plan_jobs import BenchJob, load_scenarios, machine_info, plan_job, warm_up
+from agents.runner.plan_jobs import BenchJob, plan_job, warm_up
+from agents.runner.provenance import machine_line
 from planners.plan import Plan
 from planners.validate import validate_plan
-from relopush_gym.tasks.instances import dump_instances
+from relopush_gym.files import atomic_path
+from relopush_gym.tasks.instances import dump_instances, load_scenarios
 from relopush_gym.tasks.layouts import RandomLayoutParams, random_scenario
 
 
@@ -80,20 +81,18 @@ def main(argv: list[str] | None = None) -> int:
         for p in write_random(args.boxes, args.n, args.seed, Path(args.out_dir)):
             print(p)
         return 0
-    print("machine: " + "; ".join(f"{k}={x}" for k, x in machine_info().items()))
+    print(f"machine: {machine_line()}")
     warm_up()
     jobs = [(name, i) for name in args.instances
             for i in range(len(load_scenarios(name, (4.0, 5.2))))]
     records = []
-    tmp = args.out + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as out:
+    with atomic_path(args.out) as tmp, open(tmp, "w", encoding="utf-8") as out:
         for name, i in tqdm(jobs, desc="validate", unit="plan"):
             rec = _validate_one(name, i)
             out.write(json.dumps(rec) + "\n")
             records.append(rec)
-    os.replace(tmp, args.out)
     _summary(records)
-    print(f"loadavg after: {machine_info()['loadavg']}")
+    print(f"loadavg after: {machine_line()}")
     return 0
 
 

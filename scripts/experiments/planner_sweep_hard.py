@@ -22,11 +22,13 @@ from typing import Any
 
 import numpy as np
 
-from agents.runner.plan_jobs import load_scenarios, machine_info, warm_up
+from agents.runner.plan_jobs import warm_up
+from agents.runner.provenance import machine_line
 from planners.config import PlannerConfig
 from planners.plan import Plan
 from planners.relopush.planner import ReloPushPlanner
 from planners.validate import validate_plan
+from relopush_gym.tasks.instances import load_scenarios
 
 
 def read_cases(specs: list[str]) -> list[tuple[str, int]]:
@@ -120,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     changes = dict(kv.split("=", 1) for kv in args.set)
     config = PlannerConfig(time_budget_s=args.budget).with_(
         **{k: _value(v) for k, v in changes.items()})
-    print("machine: " + "; ".join(f"{k}={x}" for k, x in machine_info().items()))
+    print(f"machine: {machine_line()}")
     print(f"budget {args.budget} s; overrides {changes or '-'}")
     warm_up()
     planner = ReloPushPlanner(config)
@@ -133,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
             records.append(rec)
     print("\n".join(summary(records)))
     print(f"total cpu {sum(r['cpu_s'] for r in records):.1f} s; "
-          f"loadavg after: {machine_info()['loadavg']}")
+          f"loadavg after: {machine_line()}")
     return 0
 
 

@@ -18,7 +18,7 @@ from agents.evaluation import (
     evaluate,
     run_episode,
 )
-from agents.summary import summarize
+from agents.summary import summarize_episodes
 from relopush_gym.tasks.instances import paper_instance_path
 
 
@@ -50,13 +50,13 @@ def _metrics(success: bool, solved: bool, t: float, losses: int) -> EpisodeMetri
 def test_summary_counts_and_means() -> None:
     ms = [_metrics(True, True, 100.0, 0), _metrics(True, True, 120.0, 1),
           _metrics(False, True, 400.0, 2), _metrics(False, False, 0.0, 0)]
-    s = summarize(ms)
+    s = summarize_episodes(ms)
     assert (s.n_episodes, s.n_planner_solved, s.n_success) == (4, 3, 2)
     assert s.execution_success == pytest.approx(2 / 3)
     assert s.execution_time_s == pytest.approx((110.0, 10.0))  # successful episodes only
     assert s.contact_losses[0] == pytest.approx(1.0)  # over planner-solved episodes
     assert s.sim_time_s == pytest.approx(620.0)
-    empty = summarize([_metrics(False, False, 0.0, 0)])
+    empty = summarize_episodes([_metrics(False, False, 0.0, 0)])
     assert math.isnan(empty.execution_success) and math.isnan(empty.execution_time_s[0])
 
 

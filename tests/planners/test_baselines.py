@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.runner.plan_jobs import load_scenarios
 from planners import FailureReason, MPPlanner, NPRPlanner, Plan, make_planner
 from planners.plan import SegmentKind
 from planners.validate import validate_plan
+from relopush_gym.tasks.instances import load_scenarios
 from relopush_gym.tasks.scenario import Placement, Scenario
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.runner.plan_jobs import load_scenarios
 from planners.certificate import Certifier, FailureClass, alone
+from relopush_gym.tasks.instances import load_scenarios
 from relopush_gym.tasks.scenario import Placement, Scenario
 
 

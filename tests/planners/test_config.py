@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from agents.runner.plan_jobs import load_scenarios
 from planners import FailureReason, PlanFailure, PlannerConfig, ReloPushPlanner
+from relopush_gym.tasks.instances import load_scenarios
 
 
 @pytest.mark.parametrize("field, value", [("r_push", -1.0), ("sample_step", 0.0),

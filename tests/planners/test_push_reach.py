@@ -19,8 +19,8 @@ from planners.push_reach.search import (
     closed_mask,
     opening,
 )
-from planners.relopush.push_poses import axle_behind, box_ahead, contact_offset
-from relopush_gym.specs import BoxSpec, CarSpec, Workspace
+from planners.relopush.push_poses import axle_behind, box_ahead
+from relopush_gym.specs import BoxSpec, CarSpec, Workspace, contact_offset
 
 CAR, BOX, CFG = CarSpec(), BoxSpec(), PlannerConfig()
 OFF = contact_offset(CAR, BOX)

@@ -114,7 +114,7 @@ PAIRS = [_pair("m3", 0, (True, 100.0), (True, 10.0)),
 
 
 def test_summary_statistics_of_hand_made_records() -> None:
-    row = S.summarize("m3", PAIRS)
+    row = S.summarize_file("m3", PAIRS)
     assert row["n"] == 4 and row["cpp_missing"] == 1
     assert (row["cpp_succ_pct"], row["ours_succ_pct"], row["ours_valid_pct"]) == (50, 75, 75)
     mean, p95, mx = row["cpp_cpu_ms"]  # over 100, 300, 200 (the missing one is left out)
@@ -128,7 +128,7 @@ def test_summary_statistics_of_hand_made_records() -> None:
 
 def test_stats_and_ratio_without_values_are_nan() -> None:
     assert all(math.isnan(x) for x in S.stats([None, None]))
-    row = S.summarize("m8", [_pair("m8", 0, (False, None), (False, 0.0))])
+    row = S.summarize_file("m8", [_pair("m8", 0, (False, None), (False, 0.0))])
     assert math.isnan(row["ratio_cpu_ms"]) and math.isnan(row["cpp_cpu_ms_succ_mean"])
     table = "\n".join(S.format_table([row]))
     assert "m8" in table and "nan" in table
@@ -136,7 +136,7 @@ def test_stats_and_ratio_without_values_are_nan() -> None:
 
 
 def test_printed_lines() -> None:
-    rows = [S.summarize("m3", PAIRS)]
+    rows = [S.summarize_file("m3", PAIRS)]
     assert S.format_pair(PAIRS[0]).startswith("m3  0 cpp_first  cpp OK ")
     assert "no timing line, rc 0" in S.format_pair(PAIRS[3])
     assert "ratio 10.0x" in S.format_row(rows[0])

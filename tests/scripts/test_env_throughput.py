@@ -6,12 +6,7 @@ import sys
 
 import pytest
 
-from scripts.cli.env_throughput import Machine, interleaved, pusht_rate, render_rate, step_rate
-
-
-def test_machine_description() -> None:
-    m = Machine.current()
-    assert m.cores >= 1 and m.cpu and m.platform and len(m.loadavg) == 3
+from scripts.cli.env_throughput import interleaved, pusht_rate, render_rate, step_rate
 
 
 def test_rates_are_positive_and_finite() -> None:

@@ -11,7 +11,7 @@ import pytest
 
 import relopush_gym  # noqa: F401
 from agents.car import CarFaultError, Fault, SimCar
-from agents.car.runner import HOLD, Observer, make_policy, run_on_car
+from agents.car.runner import HOLD, Observer, car_policy, run_on_car
 from agents.evaluation import REQUIRED_FIELDS, run_episode
 from agents.expert import ReloPushExpert, execution_planner, expert_config
 from agents.policies import PolicySpecError
@@ -34,7 +34,7 @@ def test_dry_run_is_the_evaluators_episode(scenario: Any) -> None:
     env2 = gym.make("ReloPush-m3-v0")
     env2.reset(seed=0, options={"scenario": scenario})
     source = EnvStateSource(env2)
-    policy = make_policy("expert", source, cfg, execution_planner("relopush", cfg))
+    policy = car_policy("expert", source, cfg, execution_planner("relopush", cfg))
     base: Any = env2.unwrapped
     got = run_on_car(SimCar(env2), source, policy, Observer(base.config, scenario.goal_poses()),
                      900.0)
@@ -180,10 +180,10 @@ def test_learned_policy_specs_act_on_the_observers_observation(scenario: Any) ->
     car = _FakeCar(scenario)
     env = gym.make("ReloPush-m3-v0")
     with pytest.raises(PolicySpecError, match="not found"):
-        make_policy("sac:model.zip", _Source(car, scenario), env=env)
+        car_policy("sac:model.zip", _Source(car, scenario), env=env)
     with pytest.raises(ValueError, match="needs the env"):
-        make_policy("random", _Source(car, scenario))
-    got = run_on_car(car, _Source(car, scenario), make_policy("random", _Source(car, scenario),
+        car_policy("random", _Source(car, scenario))
+    got = run_on_car(car, _Source(car, scenario), car_policy("random", _Source(car, scenario),
                      env=env), Observer(env.unwrapped.config, scenario.goal_poses()), 0.5)
     assert got.fault is None and len(car.sends) >= 5 and car.stopped == 1
 

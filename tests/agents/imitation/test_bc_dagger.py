@@ -128,7 +128,7 @@ def test_run_dagger_stores_rounds_as_a_minari_dataset(root: Path, tmp_path: Path
 
 def test_shipped_m3_policy_solves_a_paper_instance_in_physics() -> None:
     from agents.evaluation import EvalSpec, episode_record
-    from agents.runner.plan_jobs import resolve_instances
+    from relopush_gym.tasks.instances import resolve_instance_file
 
     path = Path(__file__).resolve().parents[3] / "agents" / "zoo" / "bc_ReloPush-m3-v0.zip"
     env = gym.make("ReloPush-m3-v0")
@@ -139,7 +139,7 @@ def test_shipped_m3_policy_solves_a_paper_instance_in_physics() -> None:
     # Paper m3 instance 0 (of the 94 of 100 it solves, docs/imitation.md): all three boxes
     # delivered, in about the expert's 530 steps.
     spec = EvalSpec(env_id="ReloPush-m3-v0", n_episodes=1, policy=f"bc:{path}",
-                    instances=str(resolve_instances("m3")),
+                    instances=str(resolve_instance_file("m3")),
                     env_kwargs=(("max_episode_steps", 1200),))
     record = episode_record(spec, 0)
     assert record["success"] and record["n_steps"] < 700

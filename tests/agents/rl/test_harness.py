@@ -9,7 +9,7 @@ import pytest
 from agents.evaluation import REQUIRED_FIELDS, EvalSpec, episode_record, evaluate
 from agents.policies import PolicySpecError, parse_policy, policy_kinds, register_policy
 from agents.rl.train import train
-from agents.summary import summarize
+from agents.summary import summarize_episodes
 
 ENV_KW = (("n_boxes", 1), ("max_episode_steps", 30))
 
@@ -50,7 +50,7 @@ def test_random_policy_is_reproducible_and_summarised_like_the_expert() -> None:
     a, b = list(evaluate(spec)), list(evaluate(spec))
     assert [m.to_json() | {"wall_time_s": 0, "policy_time_s": 0} for m in a] == \
         [m.to_json() | {"wall_time_s": 0, "policy_time_s": 0} for m in b]
-    s = summarize(a)
+    s = summarize_episodes(a)
     assert s.n_episodes == 2 and s.n_planner_solved == 2
 
 

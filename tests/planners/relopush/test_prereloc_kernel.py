@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.runner.plan_jobs import load_scenarios
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.relopush.episode import collision_world
@@ -21,6 +20,7 @@ from planners.relopush.push_poses import (
     straight_poses,
     vertex_poses,
 )
+from relopush_gym.tasks.instances import load_scenarios
 
 FloatArray = np.ndarray
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.runner.plan_jobs import load_scenarios
 from planners.config import PlannerConfig
 from planners.geometry import dubins
 from planners.geometry.collision import CollisionWorld, Footprint
@@ -15,9 +14,11 @@ from planners.relopush.push_graph import (
     edge_batch,
     round_vertices,
 )
-from planners.relopush.push_poses import axle_behind, contact_offset, vertex_poses
+from planners.relopush.push_poses import axle_behind, vertex_poses
 from planners.validate import ValidationRules, fill_in
 from planners.validate.replay import _geometry
+from relopush_gym.specs import contact_offset
+from relopush_gym.tasks.instances import load_scenarios
 
 
 def _graph(rng: np.random.Generator, m: int) -> PushGraph:

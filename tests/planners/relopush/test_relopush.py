@@ -7,11 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from agents.runner.plan_jobs import load_scenarios
 from planners import FailureReason, Plan, PlanFailure, PlannerConfig, ReloPushPlanner
 from planners.plan import SegmentKind
 from planners.relopush.driver import SearchPass
 from planners.validate import validate_plan
+from relopush_gym.tasks.instances import load_scenarios
 from relopush_gym.tasks.scenario import Placement, Scenario, ScenarioError
 
 WS = (4.0, 5.2)
