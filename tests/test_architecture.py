@@ -92,3 +92,78 @@ def test_test_module_basenames_are_unique() -> None:
     # two files of one name in different folders fail collection ("import file mismatch").
     names = sorted(p.name for p in (ROOT / "tests").rglob("test_*.py"))
     assert sorted(set(names)) == names, sorted({n for n in names if names.count(n) > 1})
+
+
+def _private_imports(path: Path, name: str) -> list[str]:
+    """``name``'s imports of private names (``_x``) from other modules, and of private modules
+    (``pkg._x``) from outside the package ``pkg`` that owns them."""
+    bad = []
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for full in sorted(_imports(path, name)):
+        parts = full.split(".")
+        for k, part in enumerate(parts):
+            if not part.startswith("_") or part.startswith("__"):
+                continue
+            owner = ".".join(parts[:k])
+            is_module = (ROOT / Path(*parts[: k + 1])).with_suffix(".py").exists()
+            if (is_module and package != owner) or (not is_module and owner != name):
+                bad.append(f"{name} imports {full}")
+    return bad
+
+
+def test_no_private_name_is_imported_from_another_module() -> None:
+    bad = [b for name, path in _modules().items() for b in _private_imports(path, name)]
+    assert bad == [], "private names imported across modules:\n" + "\n".join(bad)
+
+
+#: Each shared need and its one home: a second copy of any of these fails the test.
+ONE_HOME = {
+    "atomic rename (os.replace / os.rename / Path.rename)": "relopush_gym/files.py",
+    "machine description (/proc/cpuinfo, load average, affinity)": "agents/runner/provenance.py",
+    "instance-file resolution (paper_instance_path)": "relopush_gym/tasks/instances.py",
+    "contact_offset (car.front + box.size / 2)": "relopush_gym/specs.py",
+    "the Policy protocol": "agents/policies.py",
+}
+
+
+def _uses(tree: ast.AST) -> set[str]:
+    """Which of :data:`ONE_HOME`'s needs a module's code implements itself."""
+    keys = list(ONE_HOME)
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+            f = node.func
+            owner = f.value.id if isinstance(f.value, ast.Name) else ""
+            if (owner == "os" and f.attr in ("replace", "rename")) or f.attr == "rename":
+                found.add(keys[0])
+            if (owner == "os" and f.attr in ("getloadavg", "sched_getaffinity")) or (
+                    owner == "platform" and f.attr == "processor"):
+                found.add(keys[1])
+        if isinstance(node, ast.Constant) and node.value == "/proc/cpuinfo":
+            found.add(keys[1])
+        if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "paper_instance_path":
+            found.add(keys[2])
+        if isinstance(node, ast.FunctionDef) and node.name == "contact_offset":
+            found.add(keys[3])
+        if (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add)
+                and getattr(node.left, "attr", "") == "front"
+                and isinstance(node.right, ast.BinOp) and isinstance(node.right.op, ast.Div)
+                and getattr(node.right.left, "attr", "") == "size"):
+            found.add(keys[3])
+        if isinstance(node, ast.ClassDef) and node.name == "Policy":
+            found.add(keys[4])
+    return found
+
+
+def test_each_shared_helper_has_one_home() -> None:
+    bad = [f"{path.relative_to(ROOT)}: {need} (its home is {ONE_HOME[need]})"
+           for path in _modules().values()
+           for need in _uses(ast.parse(path.read_text()))
+           if path.relative_to(ROOT).as_posix() != ONE_HOME[need]]
+    assert bad == [], "second copies of shared helpers:\n" + "\n".join(bad)
+
+
+def test_the_one_home_check_sees_a_copy() -> None:
+    copy = ast.parse("import os\ndef f(a, b):\n    os.replace(a, b)\n"
+                     "def g(car, box):\n    return car.front + box.size / 2.0\n")
+    assert _uses(copy) == {next(iter(ONE_HOME)), "contact_offset (car.front + box.size / 2)"}

@@ -35,6 +35,7 @@ from agents.expert.watch import BoxWatch, push_departure
 from planners.plan import FailureReason, Plan, PlanFailure, Segment
 from relopush_gym.envs.state_source import StateSource
 from relopush_gym.sim.state import DriveCommand, WorldState
+from relopush_gym.specs import contact_offset
 from relopush_gym.tasks.scenario import Scenario
 
 logger = logging.getLogger(__name__)
@@ -339,7 +340,7 @@ class ExpertController:
 
     def _contact_offset(self) -> float:
         assert self._scenario is not None
-        return self._scenario.car.front + self._scenario.box_spec.size / 2.0
+        return contact_offset(self._scenario.car, self._scenario.box_spec)
 
     def _box_index(self, name: str | None) -> int:
         assert self._scenario is not None

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planners.geometry import _collision_kernels as K
+from planners.geometry import collision_kernels as K
 from planners.geometry.footprint import Footprint, Rect, check_poses, footprint_args
 from relopush_gym.specs import Workspace
 
@@ -130,7 +130,7 @@ class CollisionWorld:
     def kernel_args(
         self, footprint: Footprint
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(rects, radii, obs, bounds)`` in the kernels' layout (``_collision_kernels``).
+        """``(rects, radii, obs, bounds)`` in the kernels' layout (``collision_kernels``).
 
         Cached per footprint (the world is immutable), so repeated queries pay no setup.
         """
@@ -209,7 +209,7 @@ class CollisionWorld:
         """Whether the path through ``poses`` is free.
 
         With ``sweep_tolerance`` > 0 the motion between samples counts too: each step is the
-        arc of ``_collision_kernels.pair_arc``, checked by conservative advancement, so no
+        arc of ``collision_kernels.pair_arc``, checked by conservative advancement, so no
         pose on it penetrates anything by more than the tolerance. With 0, every sample is
         checked (every 4th and the last first, so a collision is found about 4x sooner than
         by :meth:`first_collision`), and nothing between samples.

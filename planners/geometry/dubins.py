@@ -15,8 +15,8 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planners.geometry import _dubins_kernels as K
-from planners.geometry import _edge_kernels as EK
+from planners.geometry import dubins_kernels as K
+from planners.geometry import edge_kernels as EK
 from planners.geometry.collision import CollisionWorld, Footprint, check_poses
 
 FloatArray = NDArray[np.float64]

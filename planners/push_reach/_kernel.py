@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free
+from planners.geometry.collision_kernels import pose_free
 
 QUARTER = math.pi / 2.0
 NO_FACE = 4

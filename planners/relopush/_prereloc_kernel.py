@@ -12,7 +12,7 @@ operations in the same order, so the candidates are bit-for-bit those of the num
   side ``k`` when the car can stand behind the new centre to push along ``heads[k]``, or
   when the candidate lies straight ahead of that side.
 
-Collision arrays use the layouts of :mod:`planners.geometry._collision_kernels`.
+Collision arrays use the layouts of :mod:`planners.geometry.collision_kernels`.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free
+from planners.geometry.collision_kernels import pose_free
 
 
 @njit(cache=True)

@@ -21,17 +21,17 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free, pose_gap
-from planners.geometry._dubins_kernels import (
-    _ccc,
-    _csc,
+from planners.geometry.collision_kernels import pose_free, pose_gap
+from planners.geometry.dubins_kernels import (
+    ccc,
+    csc,
     dubins_point,
     dubins_solve,
     mod2pi,
     wrap_pi,
 )
-from planners.geometry._edge_kernels import _swept_free, deep_hit
-from planners.geometry._reeds_shepp import RS_TYPES, _advance, rs_all, rs_between
+from planners.geometry.edge_kernels import deep_hit, swept_free
+from planners.geometry.reeds_shepp import RS_TYPES, rs_advance, rs_all, rs_between
 from planners.search._search_kernels import (
     cheap_heuristic,
     lattice_key,
@@ -112,7 +112,7 @@ def dubins_word(
     a, b = mod2pi(pose[2] - th), mod2pi(goal[2] - th)
     if d < 1e-6 and abs(a - b) < 1e-6:
         return (0.0, d, 0.0) if w == 0 else (math.inf, math.inf, math.inf)
-    return _csc(w, d, a, b) if w < 4 else _ccc(w, d, a, b)
+    return csc(w, d, a, b) if w < 4 else ccc(w, d, a, b)
 
 
 @njit(cache=True)
@@ -133,11 +133,11 @@ def _rs_path_free(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, ste
                 k += 1
                 if (k % 4 == 0) != (phase == 0):
                     continue
-                xs, ys, ps = _advance(x, y, phi, letter, seg[i] * (j + 1) / n)
+                xs, ys, ps = rs_advance(x, y, phi, letter, seg[i] * (j + 1) / n)
                 if not pose_free(xs * rho + pose[0], ys * rho + pose[1], ps, rects, radii, obs,
                                  skip, bounds):
                     return False
-            x, y, phi = _advance(x, y, phi, letter, seg[i])
+            x, y, phi = rs_advance(x, y, phi, letter, seg[i])
     return True
 
 
@@ -156,11 +156,11 @@ def _rs_deep(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tu
             continue
         n = max(1, int(math.ceil(abs(seg[i]) * rho / SHOT_DEEP_STEP - 1e-9)))
         for j in range(n):
-            xs, ys, ps = _advance(x, y, phi, letter, seg[i] * (j + 1) / n)
+            xs, ys, ps = rs_advance(x, y, phi, letter, seg[i] * (j + 1) / n)
             if deep_hit(xs * rho + pose[0], ys * rho + pose[1], ps, rects, radii, obs, skip,
                         bounds):
                 return True
-        x, y, phi = _advance(x, y, phi, letter, seg[i])
+        x, y, phi = rs_advance(x, y, phi, letter, seg[i])
     return False
 
 
@@ -168,7 +168,7 @@ def _rs_deep(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tu
 def _rs_swept(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: tuple) -> bool:
     """Conservative advancement along an RS path, segment by segment (cusps included).
 
-    A coarse deep-collision pre-pass first (``_edge_kernels.deep_hit``: the same result,
+    A coarse deep-collision pre-pass first (``edge_kernels.deep_hit``: the same result,
     most shots collide).
     """
     if _rs_deep(pose, ptype, seg, rho, coll):
@@ -184,12 +184,12 @@ def _rs_swept(pose: np.ndarray, ptype: int, seg: np.ndarray, rho: float, coll: t
         length, s = abs(seg[i]) * rho, 0.0
         while g >= 0.0 and s < length:
             s = min(length, s + (g + 2.0 * eps) / rate)
-            xs, ys, ps = _advance(x, y, phi, letter, math.copysign(s / rho, seg[i]))
+            xs, ys, ps = rs_advance(x, y, phi, letter, math.copysign(s / rho, seg[i]))
             g = pose_gap(xs * rho + pose[0], ys * rho + pose[1], ps, rects, radii, obs, skip,
                          bounds, 0.3)
         if g < 0.0:
             return False
-        x, y, phi = _advance(x, y, phi, letter, seg[i])
+        x, y, phi = rs_advance(x, y, phi, letter, seg[i])
     return True
 
 
@@ -200,7 +200,7 @@ def _dubins_path_free(pose: np.ndarray, w: int, dseg: np.ndarray, rho: float, st
     rects, radii, obs, skip, bounds = coll
     total = (dseg[0] + dseg[1] + dseg[2]) * rho
     if bounds[4] > 0.0:
-        return _swept_free(pose[0], pose[1], pose[2], w, dseg, rho, total, rects, radii, obs,
+        return swept_free(pose[0], pose[1], pose[2], w, dseg, rho, total, rects, radii, obs,
                            skip, bounds)
     n = max(1, int(math.ceil(total / step - 1e-9)))
     for phase in range(2):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._dubins_kernels import wrap_pi
+from planners.geometry.dubins_kernels import wrap_pi
 from planners.search._search_kernels import lattice_key, prim_free, prim_start_gap
 
 

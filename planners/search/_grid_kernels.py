@@ -3,7 +3,7 @@
 The holonomic heuristic is an 8-connected Dijkstra from the goal cell over the cells that can
 hold the rear axle (``blocked_cells``); ``path_cells_open`` proves from a path's own cells that
 it reaches a given cell, without the Dijkstra. Obstacle squares use the layout of
-:mod:`planners.geometry._collision_kernels`.
+:mod:`planners.geometry.collision_kernels`.
 """
 
 from __future__ import annotations

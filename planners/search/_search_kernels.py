@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import (
+from planners.geometry.collision_kernels import (
     all_free_kernel,
     arc_pose,
     pair_arc,
@@ -15,7 +15,7 @@ from planners.geometry._collision_kernels import (
     pose_gap,
     swept_path_free,
 )
-from planners.geometry._dubins_kernels import wrap_pi
+from planners.geometry.dubins_kernels import wrap_pi
 
 
 @njit(cache=True)

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from planners.geometry import _dubins_kernels as K
-from planners.geometry import _reeds_shepp as RS
+from planners.geometry import dubins_kernels as K
+from planners.geometry import reeds_shepp as RS
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.search import _astar_kernel as AK
 from planners.search import _grid_kernels as GK

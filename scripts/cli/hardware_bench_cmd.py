@@ -56,10 +56,10 @@ def _run(trials: int, names: list[str], home: Path) -> dict[str, list[tuple[floa
     import rospy
 
     from agents.car.watchdog_trials import TrialRig
-    from relopush_gym.tasks.instances import load_instances, paper_instance_path
+    from relopush_gym.tasks.instances import load_instances, resolve_instance_file
 
     rospy.init_node("relopush_watchdog_bench", anonymous=True, disable_signals=True)
-    rig = TrialRig(load_instances(paper_instance_path("m3"))[0], master)
+    rig = TrialRig(load_instances(resolve_instance_file("m3"))[0], master)
     out: dict[str, list[tuple[float, str]]] = {n: [] for n in names}
     try:
         with tqdm(total=trials * len(names), unit="trial") as bar:

@@ -31,7 +31,7 @@ from scripts.cli.reproduce_run import FULL, QUICK, Run, Sizes, Stage
 
 WORKSPACE = (4.0, 5.2)
 FILES = ("m2", "m3", "m4", "m5", "m6", "m8")
-PAPER_FILES = ("m3", "m4", "m5", "m6", "m8")
+REPRODUCED_FILES = ("m3", "m4", "m5", "m6", "m8")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -89,7 +89,7 @@ def stage_jobs(name: str, sizes: Sizes, bench: list[dict[str, Any]]) -> list[Job
         return plan_jobs([refs[f] for f in FILES], ["relopush"], sizes.relopush_lines,
                          WORKSPACE, 10.0, False)
     if name == "tables_baselines":
-        return plan_jobs([refs[f] for f in PAPER_FILES], ["npr", "mp"], sizes.baseline_lines,
+        return plan_jobs([refs[f] for f in REPRODUCED_FILES], ["npr", "mp"], sizes.baseline_lines,
                          WORKSPACE, sizes.baseline_budget_s, False)
     if name == "expert":
         return [j for f in FILES for j in _episodes(
@@ -97,7 +97,7 @@ def stage_jobs(name: str, sizes: Sizes, bench: list[dict[str, Any]]) -> list[Job
             10.0)]
     if name == "table3":
         jobs = []
-        for f in PAPER_FILES:
+        for f in REPRODUCED_FILES:
             lines = _table3_lines(bench, f, sizes.table3_lines)
             for p in ("relopush", "npr", "mp") if lines else ():
                 jobs += _episodes(f"ReloPush-{f}-v0", refs[f], lines, p, False,

@@ -54,7 +54,7 @@ from tqdm import tqdm
 
 from agents.runner.output import Sink
 from agents.runner.provenance import load_average, machine, machine_line
-from relopush_gym.tasks.instances import PAPER_FILES, paper_instance_path
+from relopush_gym.tasks.instances import PAPER_FILES, resolve_instance_file
 from scripts.cli import args as a
 from scripts.cli.progress import Progress
 from scripts.experiments.compare_summary import (
@@ -109,7 +109,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _n_instances(name: str) -> int:
     """Instances (non-empty lines) in paper file ``name``."""
-    text = paper_instance_path(name).read_text(encoding="utf-8")
+    text = resolve_instance_file(name).read_text(encoding="utf-8")
     return sum(1 for line in text.splitlines() if line.strip())
 
 

@@ -24,13 +24,13 @@ from planners.geometry import dubins, ompl_adapter
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, warm_up
 from relopush_gym.geometry import offset_poses
-from relopush_gym.specs import BoxSpec, CarSpec
-from relopush_gym.tasks.instances import load_instances, paper_instance_path
+from relopush_gym.specs import BoxSpec, CarSpec, contact_offset
+from relopush_gym.tasks.instances import load_instances, resolve_instance_file
 
 Query = tuple[np.ndarray, np.ndarray, CollisionWorld]
 _PLANNER = PlannerConfig()
 R_PUSH = _PLANNER.r_push
-CONTACT = CarSpec().front + BoxSpec().size / 2.0  # rear axle -> box centre while pushing [m]
+CONTACT = contact_offset(CarSpec(), BoxSpec())  # rear axle -> box centre while pushing [m]
 STANDOFF = _PLANNER.standoff  # bumper -> box face at the approach goal [m]
 
 
@@ -95,7 +95,7 @@ def bench_edges(repeats: int) -> list[str]:
     fp = Footprint.pushing(car, box)
     rows = []
     for name in ("m3", "m8"):
-        sc = load_instances(paper_instance_path(name))[0]
+        sc = load_instances(resolve_instance_file(name))[0]
         world = CollisionWorld(sc.workspace, sc.box_poses(), box.size)
         q0, q1, ign = _graph_edges(sc.box_poses(), sc.goal_poses())
         args = (q0, q1, R_PUSH, 0.05, world, fp, ign)
@@ -105,7 +105,7 @@ def bench_edges(repeats: int) -> list[str]:
                     f"`edges_free` | {t * 1e3:.2f} ms ({t / len(q0) * 1e6:.2f} us/edge) |")
     rng = np.random.default_rng(1)
     poses = _random_poses(rng, 100_000)
-    sc = load_instances(paper_instance_path("m8"))[0]
+    sc = load_instances(resolve_instance_file("m8"))[0]
     world = CollisionWorld(sc.workspace, sc.box_poses(), box.size)
     t = _median_time(lambda: world.poses_free(poses, fp), repeats)
     rows.append(f"| `poses_free`, pushing footprint vs 8 boxes + walls "
@@ -117,7 +117,7 @@ def _reach_queries(names: tuple[str, ...], n_inst: int) -> list[Query]:
     """Robot start -> the pre-push pose (0.25 m behind contact) of every face of every box."""
     out = []
     for name in names:
-        for sc in load_instances(paper_instance_path(name))[:n_inst]:
+        for sc in load_instances(resolve_instance_file(name))[:n_inst]:
             boxes = sc.box_poses()
             world = CollisionWorld(sc.workspace, boxes, 0.15)
             for i, b in enumerate(boxes):
@@ -133,7 +133,7 @@ def _push_queries(names: tuple[str, ...], n_inst: int) -> list[Query]:
     """MP-style pushes: every push pose of every box -> every arrival pose of its goal."""
     out = []
     for name in names:
-        for sc in load_instances(paper_instance_path(name))[:n_inst]:
+        for sc in load_instances(resolve_instance_file(name))[:n_inst]:
             boxes, goals = sc.box_poses(), sc.goal_poses()
             world = CollisionWorld(sc.workspace, boxes, 0.15)
             for i in range(len(boxes)):

@@ -17,7 +17,7 @@ def test_reproduce_writes_the_page_from_its_own_run(tmp_path: Path,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.setattr(reproduce_cmd, "QUICK", TINY)
     monkeypatch.setattr(reproduce_cmd, "FILES", ("m3", "m4"))
-    monkeypatch.setattr(reproduce_cmd, "PAPER_FILES", ("m4",))
+    monkeypatch.setattr(reproduce_cmd, "REPRODUCED_FILES", ("m4",))
     figures, doc = tmp_path / "figures", tmp_path / "docs" / "results.md"
     figures.mkdir()
     (figures / "results_stale.png").write_bytes(b"old")

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from planners.geometry import dubins
-from planners.geometry._collision_kernels import rect_square_gap
 from planners.geometry.collision import CollisionWorld, Footprint
+from planners.geometry.collision_kernels import rect_square_gap
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 from planners.validate import ValidationRules, fill_in
 from planners.validate.replay import _geometry

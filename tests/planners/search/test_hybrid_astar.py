@@ -126,7 +126,7 @@ def test_bad_input() -> None:
 def test_numba_reeds_shepp_matches_ompl(rng: np.random.Generator) -> None:
     from ompl import base as ob
 
-    from planners.geometry import _reeds_shepp as RS
+    from planners.geometry import reeds_shepp as RS
 
     space = ob.ReedsSheppStateSpace(R_FREE)
     a, b, out = space.allocState(), space.allocState(), space.allocState()

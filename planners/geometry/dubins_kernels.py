@@ -4,7 +4,7 @@ Everything here works on plain float64 arrays and scalars so that it compiles in
 mode; the public wrappers in :mod:`planners.geometry.dubins` validate input and convert types. The
 formulas follow OMPL's ``DubinsStateSpace`` exactly (same word order, same ``mod2pi`` guard,
 same unit-radius integration) so that lengths and interpolated poses agree with OMPL to
-round-off. The fused edge checkers are in :mod:`planners.geometry._edge_kernels`.
+round-off. The fused edge checkers are in :mod:`planners.geometry.edge_kernels`.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def mod2pi(x: float) -> float:
 
 
 @njit(cache=True)
-def _csc(word: int, d: float, a: float, b: float) -> tuple[float, float, float]:
+def csc(word: int, d: float, a: float, b: float) -> tuple[float, float, float]:
     """Segment lengths (unit radius) of a CSC word; ``t = inf`` when infeasible."""
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
     inf = math.inf
@@ -67,7 +67,7 @@ def _csc(word: int, d: float, a: float, b: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _ccc(word: int, d: float, a: float, b: float) -> tuple[float, float, float]:
+def ccc(word: int, d: float, a: float, b: float) -> tuple[float, float, float]:
     """Segment lengths (unit radius) of RLR (4) or LRL (5); ``t = inf`` when infeasible."""
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
     inf = math.inf
@@ -103,9 +103,9 @@ def dubins_solve(
     best_len = math.inf
     for w in range(6):
         if w < 4:
-            t, p, q = _csc(w, d, a, b)
+            t, p, q = csc(w, d, a, b)
         else:
-            t, p, q = _ccc(w, d, a, b)
+            t, p, q = ccc(w, d, a, b)
         length = t + p + q
         if length < best_len:
             best_w, best_t, best_p, best_q, best_len = w, t, p, q, length

@@ -3,7 +3,7 @@
 ``edges_free_kernel`` checks many push edges, ``first_free_kernel`` the first free one of each
 edge's candidate starts (prerelocation). A coarse deep-collision pre-pass (``deep_hit``)
 refutes most swept checks before the conservative advancement runs. Collision arrays use the
-layouts of :mod:`planners.geometry._collision_kernels`.
+layouts of :mod:`planners.geometry.collision_kernels`.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._collision_kernels import pose_free, pose_gap
-from planners.geometry._dubins_kernels import dubins_point, dubins_solve, is_long
+from planners.geometry.collision_kernels import pose_free, pose_gap
+from planners.geometry.dubins_kernels import dubins_point, dubins_solve, is_long
 
 
 @njit(cache=True)
@@ -76,12 +76,12 @@ def _samples_free(
     """Check one edge: swept (``bounds[4]`` > 0) or its samples ``k = 0..n``, coarse to fine.
 
     Swept: conservative advancement along the exact curve (see
-    ``_collision_kernels.swept_path_free``). Samples: every 4th sample and the end first,
+    ``collision_kernels.swept_path_free``). Samples: every 4th sample and the end first,
     then the rest: the same sample set as a sequential scan (identical results), but a
     collision (most edges have one) is met about 4x sooner.
     """
     if bounds[4] > 0.0:
-        return _swept_free(x0, y0, th0, w, seg, rho, total, rects, radii, obs, skip, bounds)
+        return swept_free(x0, y0, th0, w, seg, rho, total, rects, radii, obs, skip, bounds)
     n = max(1, int(math.ceil(total / step - 1e-9)))
     for phase in range(2):
         for k in range(n + 1):
@@ -126,7 +126,7 @@ def _deep_on_curve(
 
 
 @njit(cache=True)
-def _swept_free(
+def swept_free(
     x0: float, y0: float, th0: float, w: int, seg: np.ndarray, rho: float, total: float,
     rects: np.ndarray, radii: np.ndarray, obs: np.ndarray, skip: np.ndarray,
     bounds: np.ndarray,

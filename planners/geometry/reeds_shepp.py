@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from planners.geometry._dubins_kernels import wrap_pi
+from planners.geometry.dubins_kernels import wrap_pi
 
 # Segment letters per path type (0 = L, 1 = S, 2 = R, 3 = none), OMPL's reedsSheppPathType.
 RS_TYPES = np.array([
@@ -252,7 +252,9 @@ def rs_distance(x0: float, y0: float, th0: float, x1: float, y1: float, th1: flo
 
 
 @njit(cache=True)
-def _advance(x: float, y: float, phi: float, letter: int, v: float) -> tuple[float, float, float]:
+def rs_advance(x: float, y: float, phi: float, letter: int, v: float
+               ) -> tuple[float, float, float]:
+    """The unit-radius pose after a signed ``v`` along a letter (0 left, 1 straight, 2 right)."""
     if letter == 0:
         return x + math.sin(phi + v) - math.sin(phi), y - math.cos(phi + v) + math.cos(phi), phi + v
     if letter == 2:
@@ -283,12 +285,12 @@ def rs_sample(
     x, y, phi, k = 0.0, 0.0, q0[2], 1
     for i in range(5):
         for j in range(counts[i]):
-            xs, ys, ps = _advance(x, y, phi, RS_TYPES[ptype, i], seg[i] * (j + 1) / counts[i])
+            xs, ys, ps = rs_advance(x, y, phi, RS_TYPES[ptype, i], seg[i] * (j + 1) / counts[i])
             poses[k, 0], poses[k, 1], poses[k, 2] = xs * rho + q0[0], ys * rho + q0[1], wrap_pi(ps)
             dirs[k - 1] = 1 if seg[i] > 0.0 else -1
             k += 1
         if counts[i] > 0:
-            x, y, phi = _advance(x, y, phi, RS_TYPES[ptype, i], seg[i])
+            x, y, phi = rs_advance(x, y, phi, RS_TYPES[ptype, i], seg[i])
     if n > 1:
         dirs[n - 1] = dirs[n - 2]
     return poses, dirs
@@ -304,7 +306,7 @@ def rs_point(q0: np.ndarray, ptype: int, seg: np.ndarray, rho: float, s: float) 
             break
         v = max(-rem, seg[i]) if seg[i] < 0.0 else min(rem, seg[i])
         rem -= abs(v)
-        x, y, phi = _advance(x, y, phi, RS_TYPES[ptype, i], v)
+        x, y, phi = rs_advance(x, y, phi, RS_TYPES[ptype, i], v)
     return np.array([x * rho + q0[0], y * rho + q0[1], wrap_pi(phi)])
 
 
