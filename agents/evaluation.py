@@ -6,7 +6,7 @@ execution times). :func:`run_episode` drives one episode of any policy with SB3'
 measures it with the same fields for all; :func:`episode_record` is the pure
 ``(spec, episode index) -> JSON record`` job; :func:`evaluate` runs many (episode k plays
 instance line k when an instance file is given, and resets with seed ``seed + k`` for every
-policy) and :func:`agents.summary.summarize` reduces them to the table's figures.
+policy) and :func:`agents.summary.summarize_episodes` reduces them to the table's figures.
 """
 
 from __future__ import annotations
@@ -142,7 +142,7 @@ class EvalSpec:
 def _options(spec: EvalSpec, k: int) -> dict[str, Any] | None:
     if spec.instances is None:
         return None
-    from relopush_gym.instances import load_instances
+    from relopush_gym.tasks.instances import load_instances
 
     scenarios = load_instances(spec.instances)
     if k >= len(scenarios):

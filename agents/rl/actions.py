@@ -5,7 +5,7 @@ and the env's measured speed is the commanded one once the speed ramp has reache
 rest" means ``|a0| < 0.01``: a Gaussian policy (std 0.6) samples that on about 1 % of its
 steps, and a deterministic one must output its mean inside that sliver. A policy trained
 with ``stop_below = b`` sends every ``|a0| < b`` as ``a0 = 0`` (the car's real VESC treats
-small commands the same way, see ``relopush_gym.car.safety``). The mapping is part of the
+small commands the same way, see ``agents.car.safety``). The mapping is part of the
 *policy*: :class:`StopBelow` applies it during training, and ``agents.policies`` applies it
 when the saved model acts (its ``.json`` records ``stop_below``), so evaluation runs the
 env unchanged, with its own success test.

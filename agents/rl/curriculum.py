@@ -36,7 +36,14 @@ from agents.rl.actions import Chain, stop_wrapper
 from agents.rl.artifacts import PolicyFiles, write_json
 from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
-from agents.rl.train import TrainConfig, _json_hp, _learn, _setup, build_model, resolve
+from agents.rl.train import (
+    TrainConfig,
+    build_model,
+    hyperparams_json,
+    learn,
+    resolve,
+    setup_process,
+)
 
 __all__ = ["DEFAULT_STAGES", "PRECISION_TESTS", "REACH_PRECISION", "PadItems", "Stage",
            "item_layout", "load_stages", "precision_stages", "promote",
@@ -209,13 +216,13 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
     run.mkdir(parents=True, exist_ok=True)
     hp = resolve(cfg)
     spec = {"stages": [asdict(s) for s in stages], "threshold": threshold, "window": window}
-    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp),
+    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": hyperparams_json(hp),
                                   "curriculum": spec})
     layouts = _layouts(stages)
     same_env = len({s.env_id for s in stages}) == 1 and len(set(layouts)) == 1
     max_items = max(n for n, _ in layouts)
     width = max(w for _, w in layouts)
-    _setup(cfg)
+    setup_process(cfg)
     report: dict[str, Any] = spec | {"results": []}
     model, clock, previous = None, RunClock(), None
     for i, (stage, (n, w)) in enumerate(zip(stages, layouts, strict=True)):
@@ -238,8 +245,8 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
         end = start + stage.max_timesteps
         end = end if cfg.timesteps is None else min(end, cfg.timesteps)
         stage_cfg = replace(cfg, env_id=stage.env_id, env_kwargs=stage.env_kwargs)
-        _learn(model, stage_cfg, hp, run, clock, eval_env, end,
-               [gate] if stage.gated else [], stage=f"{i}:{stage.env_id}")
+        learn(model, stage_cfg, hp, run, clock, eval_env, end,
+              [gate] if stage.gated else [], stage=f"{i}:{stage.env_id}")
         result = {"stage": i, "env_id": stage.env_id, "start": start,
                   "end": int(model.num_timesteps), "promoted": gate.promoted_at is not None,
                   "wall_s": clock.elapsed()}

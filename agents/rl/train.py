@@ -185,7 +185,8 @@ def _meta(cfg: TrainConfig, hp: Hyperparams) -> dict[str, Any]:
     return meta
 
 
-def _json_hp(hp: Hyperparams) -> dict[str, Any]:
+def hyperparams_json(hp: Hyperparams) -> dict[str, Any]:
+    """``hp`` as JSON-able values (objects that JSON cannot hold become their ``repr``)."""
     d = asdict(hp)
     d["algo_kwargs"] = {k: (v if isinstance(v, int | float | str | bool | dict | list | tuple)
                             or v is None else repr(v)) for k, v in hp.algo_kwargs.items()}
@@ -228,9 +229,10 @@ def _callbacks(cfg: TrainConfig, hp: Hyperparams, run: Path, clock: RunClock,
     return cbs
 
 
-def _learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
-           clock: RunClock, eval_env: VecEnv, total: int, extra: list[BaseCallback] | None = None,
-           stage: str = "") -> TrainResult:
+def learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
+          clock: RunClock, eval_env: VecEnv, total: int, extra: list[BaseCallback] | None = None,
+          stage: str = "") -> TrainResult:
+    """Train ``model`` to ``total`` steps with the run's callbacks (checkpoints, evaluations)."""
     cbs = _callbacks(cfg, hp, run, clock, eval_env, stage) + list(extra or [])
     if cfg.critic_warmup:
         cbs.append(CriticWarmup(cfg.critic_warmup))
@@ -250,7 +252,8 @@ def _learn(model: BaseAlgorithm, cfg: TrainConfig, hp: Hyperparams, run: Path,
     return TrainResult(files.model, int(model.num_timesteps), clock.elapsed())
 
 
-def _setup(cfg: TrainConfig) -> None:
+def setup_process(cfg: TrainConfig) -> None:
+    """Torch threads and the global seeds of a training process, from ``cfg``."""
     torch.set_num_threads(cfg.threads)
     set_random_seed(cfg.seed)
 
@@ -277,8 +280,8 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Trai
         raise FileExistsError(f"{run} already holds a run; resume it or pick another --out")
     hp = resolve(cfg)
     run.mkdir(parents=True, exist_ok=True)
-    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": _json_hp(hp)})
-    _setup(cfg)
+    write_json(run / "run.json", {"config": asdict(cfg), "hyperparams": hyperparams_json(hp)})
+    setup_process(cfg)
     train_env, eval_env = _envs(cfg, hp, run, cfg.seed, None)
     try:
         model = build_model(cfg, hp, train_env, run)
@@ -286,8 +289,8 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Trai
         train_env.close()
         eval_env.close()
         raise
-    return _learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps,
-                  callbacks)
+    return learn(model, cfg, hp, run, RunClock(), eval_env, cfg.timesteps or hp.n_timesteps,
+                 callbacks)
 
 
 def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
@@ -312,7 +315,7 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
         raise FileNotFoundError(f"{run} has no checkpoint ({ckpt.model})")
     state = read_json(run / "checkpoints" / "latest.state.json")
     hp = resolve(cfg)
-    _setup(cfg)
+    setup_process(cfg)
     norm = ckpt.normalization if ckpt.normalization.is_file() else None
     steps = int(state["num_timesteps"])
     train_env, eval_env = _envs(cfg, hp, run, cfg.seed + steps, norm, f"resume_{steps}")
@@ -322,8 +325,8 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
         model.load_replay_buffer(str(ckpt.replay_buffer))
     log.info("resuming %s at %d steps", run, model.num_timesteps)
     stage = _final_stage(run, cfg)
-    result = _learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
-                    cfg.timesteps or hp.n_timesteps, stage=stage)
+    result = learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
+                   cfg.timesteps or hp.n_timesteps, stage=stage)
     if stage:
         _extend_curriculum(run, result)
     return result

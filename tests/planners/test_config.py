@@ -7,7 +7,7 @@ import math
 import pytest
 
 from planners import FailureReason, PlanFailure, PlannerConfig, ReloPushPlanner
-from planners.benchmark import load_scenarios
+from relopush_gym.tasks.instances import load_scenarios
 
 
 @pytest.mark.parametrize("field, value", [("r_push", -1.0), ("sample_step", 0.0),

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import relopush_gym  # noqa: F401
-from relopush_gym.config import ConfigError, EnvConfig
-from relopush_gym.reach import precision_potentials
+from relopush_gym.envs.config import ConfigError, EnvConfig
+from relopush_gym.envs.reach_env import precision_potentials
 
 
 def _episode(**kwargs):

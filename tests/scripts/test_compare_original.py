@@ -1,4 +1,4 @@
-"""``scripts.compare_original`` without the C++ binary or a rosmaster: usage errors, the
+"""``scripts.experiments.compare_original`` without the C++ binary or a rosmaster: usage errors, the
 timing-line parser, the statistics, the output file and the interleaving."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from typing import Any
 
 import pytest
 
-from scripts import compare_original as C
-from scripts import compare_summary as S
-from scripts import original_cpp as O
+from scripts.experiments import compare_original as C
+from scripts.experiments import compare_summary as S
+from scripts.experiments import original_cpp as O
 
 SAMPLE = ("[ INFO] [1766535548.1]: planning...\n"
           "RELOPUSH_TIMING success=1 allplan_us=115980 wall_us=115978 proc_cpu_us=114448 "
@@ -114,7 +114,7 @@ PAIRS = [_pair("m3", 0, (True, 100.0), (True, 10.0)),
 
 
 def test_summary_statistics_of_hand_made_records() -> None:
-    row = S.summarize("m3", PAIRS)
+    row = S.summarize_file("m3", PAIRS)
     assert row["n"] == 4 and row["cpp_missing"] == 1
     assert (row["cpp_succ_pct"], row["ours_succ_pct"], row["ours_valid_pct"]) == (50, 75, 75)
     mean, p95, mx = row["cpp_cpu_ms"]  # over 100, 300, 200 (the missing one is left out)
@@ -128,7 +128,7 @@ def test_summary_statistics_of_hand_made_records() -> None:
 
 def test_stats_and_ratio_without_values_are_nan() -> None:
     assert all(math.isnan(x) for x in S.stats([None, None]))
-    row = S.summarize("m8", [_pair("m8", 0, (False, None), (False, 0.0))])
+    row = S.summarize_file("m8", [_pair("m8", 0, (False, None), (False, 0.0))])
     assert math.isnan(row["ratio_cpu_ms"]) and math.isnan(row["cpp_cpu_ms_succ_mean"])
     table = "\n".join(S.format_table([row]))
     assert "m8" in table and "nan" in table
@@ -136,7 +136,7 @@ def test_stats_and_ratio_without_values_are_nan() -> None:
 
 
 def test_printed_lines() -> None:
-    rows = [S.summarize("m3", PAIRS)]
+    rows = [S.summarize_file("m3", PAIRS)]
     assert S.format_pair(PAIRS[0]).startswith("m3  0 cpp_first  cpp OK ")
     assert "no timing line, rc 0" in S.format_pair(PAIRS[3])
     assert "ratio 10.0x" in S.format_row(rows[0])
