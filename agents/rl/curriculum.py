@@ -38,16 +38,18 @@ from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
 from agents.rl.train import (
     TrainConfig,
+    TrainResult,
     build_model,
     hyperparams_json,
     learn,
     resolve,
+    resume,
     setup_process,
 )
 
 __all__ = ["DEFAULT_STAGES", "PRECISION_TESTS", "REACH_PRECISION", "PadItems", "Stage",
            "item_layout", "load_stages", "precision_stages", "promote",
-           "train_curriculum"]
+           "resume_curriculum", "train_curriculum"]
 
 log = logging.getLogger(__name__)
 
@@ -259,3 +261,46 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
     meta = PolicyFiles(run / "model.zip")
     write_json(meta.meta, meta.read_meta() | {"curriculum": report})
     return report
+
+
+def resume_curriculum(run_dir: str | Path, timesteps: int | None = None,
+                      new_stage: dict[str, Any] | None = None) -> TrainResult:
+    """Continue a precision curriculum from its last checkpoint.
+
+    Without ``new_stage`` the run goes on in the stage it stopped in, with that stage's env
+    kwargs; with it (env kwargs, e.g. a test stricter than the target's) a new ungated stage
+    starts at the checkpoint. Evaluations stay at the entry's kwargs. ``curriculum.json``
+    and ``model.json`` record the sessions (``resumed_from``) and any new stage.
+
+    Raises:
+        ValueError: Not a precision curriculum (several env ids or layouts), or it stopped
+            in a gated stage that was not passed.
+    """
+    from agents.rl.artifacts import read_json
+
+    run = Path(run_dir)
+    report = read_json(run / "curriculum.json")
+    stages = report["stages"]
+    if len({s["env_id"] for s in stages}) != 1:
+        raise ValueError(f"{run}: only a precision curriculum (one env id) can be resumed")
+    last = report["results"][-1]
+    spec = stages[last["stage"]]
+    if spec.get("gated", True) and not last["promoted"] and new_stage is None:
+        raise ValueError(f"{run}: the curriculum stopped in stage {last['stage']} (not passed)")
+    state = read_json(run / "checkpoints" / "latest.state.json")
+    if new_stage is not None:  # the old last stage ran until the checkpoint
+        last["end"] = max(int(last["end"]), int(state["num_timesteps"]))
+        spec = asdict(Stage(spec["env_id"], 0, dict(new_stage), gated=False))
+        stages.append(spec)
+        last = {"stage": len(stages) - 1, "env_id": spec["env_id"],
+                "start": int(state["num_timesteps"]), "end": int(state["num_timesteps"]),
+                "promoted": False, "wall_s": float(state["wall_s"])}
+        report["results"].append(last)
+    result = resume(run, timesteps, spec["env_kwargs"], f"{last['stage']}:{spec['env_id']}")
+    last |= {"end": result.num_timesteps, "wall_s": result.wall_s,
+             "resumed_from": last.get("resumed_from", []) + [int(state["num_timesteps"])]}
+    spec["max_timesteps"] = max(int(spec["max_timesteps"]), last["end"] - last["start"])
+    write_json(run / "curriculum.json", report)
+    files = PolicyFiles(result.model_path)
+    write_json(files.meta, files.read_meta() | {"curriculum": report})
+    return result

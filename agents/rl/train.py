@@ -194,15 +194,17 @@ def hyperparams_json(hp: Hyperparams) -> dict[str, Any]:
 
 
 def _envs(cfg: TrainConfig, hp: Hyperparams, run: Path, seed: int,
-          norm_path: Path | None, session: str = "") -> tuple[VecEnv, VecEnv]:
-    """Training and evaluation envs.
+          norm_path: Path | None, session: str = "",
+          train_kwargs: dict[str, Any] | None = None) -> tuple[VecEnv, VecEnv]:
+    """Training and evaluation envs (``train_kwargs`` on top of the training envs' kwargs).
 
     Monitor CSVs of a resumed session go to their own ``monitor/<session>/`` (a Monitor
     truncates its file).
     """
     norm = None if norm_path is not None else hp.normalize
     stop = stop_wrapper(cfg.stop_below)
-    train_env = make_vec_env(cfg.env_id, hp.n_envs, seed, hp.env_kwargs, cfg.vec,
+    train_env = make_vec_env(cfg.env_id, hp.n_envs, seed, hp.env_kwargs | (train_kwargs or {}),
+                             cfg.vec,
                              run / "monitor" / session if session else run / "monitor", norm,
                              wrapper=stop)
     eval_env = make_vec_env(cfg.env_id, 1, cfg.seed + EVAL_SEED_OFFSET, hp.env_kwargs,
@@ -293,12 +295,15 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Trai
                  callbacks)
 
 
-def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
+def resume(run_dir: str | Path, timesteps: int | None = None,
+           train_kwargs: dict[str, Any] | None = None, stage: str = "") -> TrainResult:
     """Continue the run in ``run_dir`` from its last checkpoint.
 
     It runs up to ``timesteps`` total (default: the run's own total). The step count, replay
     buffer, normalisation statistics and wall-clock continue; the envs restart from fresh
-    seeds (``seed + steps``).
+    seeds (``seed + steps``). ``train_kwargs`` go on top of the entry's env kwargs for the
+    training envs only, and ``stage`` labels the evaluations (a curriculum's stage:
+    :func:`agents.rl.curriculum.resume_curriculum`).
 
     Raises:
         FileNotFoundError: No ``run.json`` or no checkpoint in ``run_dir``.
@@ -318,47 +323,12 @@ def resume(run_dir: str | Path, timesteps: int | None = None) -> TrainResult:
     setup_process(cfg)
     norm = ckpt.normalization if ckpt.normalization.is_file() else None
     steps = int(state["num_timesteps"])
-    train_env, eval_env = _envs(cfg, hp, run, cfg.seed + steps, norm, f"resume_{steps}")
+    train_env, eval_env = _envs(cfg, hp, run, cfg.seed + steps, norm, f"resume_{steps}",
+                                train_kwargs)
     model = algo_class(cfg.algo).load(str(ckpt.model), env=train_env, device="cpu",
                                       tensorboard_log=str(run / "tb"))
     if ckpt.replay_buffer.is_file() and hasattr(model, "load_replay_buffer"):
         model.load_replay_buffer(str(ckpt.replay_buffer))
     log.info("resuming %s at %d steps", run, model.num_timesteps)
-    stage = _final_stage(run, cfg)
-    result = learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
-                   cfg.timesteps or hp.n_timesteps, stage=stage)
-    if stage:
-        _extend_curriculum(run, result)
-    return result
-
-
-def _final_stage(run: Path, cfg: TrainConfig) -> str:
-    """The stage label a resumed curriculum continues ("" for a plain run).
-
-    Only the last stage of a curriculum on ``cfg.env_id`` at the entry's own kwargs can be
-    continued (that is what a plain resume trains: a precision curriculum's final stage).
-
-    Raises:
-        ValueError: The run is a curriculum that stopped in any other stage.
-    """
-    if "curriculum" not in read_json(run / "run.json"):
-        return ""
-    report = read_json(run / "curriculum.json")
-    last = report["results"][-1]
-    spec = report["stages"][last["stage"]]
-    if last["stage"] != len(report["stages"]) - 1 or spec["env_id"] != cfg.env_id \
-            or spec["env_kwargs"]:
-        raise ValueError(f"{run}: a curriculum resumes only in its last stage at the entry's "
-                         f"own env kwargs (it stopped in stage {last['stage']})")
-    return f"{last['stage']}:{spec['env_id']}"
-
-
-def _extend_curriculum(run: Path, result: TrainResult) -> None:
-    """The resumed steps belong to the last stage: ``curriculum.json`` and ``model.json``."""
-    report = read_json(run / "curriculum.json")
-    last = report["results"][-1]
-    last |= {"end": result.num_timesteps, "wall_s": result.wall_s,
-             "resumed_from": last.get("resumed_from", []) + [last["end"]]}
-    write_json(run / "curriculum.json", report)
-    files = PolicyFiles(result.model_path)
-    write_json(files.meta, files.read_meta() | {"curriculum": report})
+    return learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
+                 cfg.timesteps or hp.n_timesteps, stage=stage)

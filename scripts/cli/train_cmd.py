@@ -60,6 +60,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stop-below", type=float, default=0.0,
                         help="send speed commands |a0| below this as an exact stop, in "
                              "training and when the saved policy acts (0: off)")
+    parser.add_argument("--new-stage", default=None,
+                        help="with --resume of a precision curriculum: JSON env kwargs of a "
+                             "new last stage (e.g. a stricter success test for training)")
     parser.add_argument("--resume", type=Path, default=None,
                         help="continue the run in this directory (other arguments but "
                              "--timesteps are taken from its run.json)")
@@ -146,6 +149,20 @@ def _curriculum(args: argparse.Namespace) -> int:
     return 0
 
 
+def _resume(args: argparse.Namespace) -> Any:
+    """A plain run resumes; a curriculum resumes through its stages (``--new-stage``)."""
+    from agents.rl.artifacts import read_json
+    from agents.rl.curriculum import resume_curriculum
+    from agents.rl.train import resume
+
+    new_stage = _env_kwargs(args.new_stage) if args.new_stage is not None else None
+    if "curriculum" in read_json(args.resume / "run.json"):
+        return resume_curriculum(args.resume, args.timesteps, new_stage)
+    if new_stage is not None:
+        raise ValueError("--new-stage needs a curriculum run")
+    return resume(args.resume, args.timesteps)
+
+
 def main(args: argparse.Namespace) -> int:
     """Validate, train (or resume), print where the policy went."""
     from agents.rl.train import resume, train
@@ -157,7 +174,7 @@ def main(args: argparse.Namespace) -> int:
                 return _fail(f"--resume {args.resume}: no run.json there")
             if args.timesteps is not None and args.timesteps < 1:
                 return _fail(f"--timesteps must be >= 1, got {args.timesteps}")
-            result = resume(args.resume, args.timesteps)
+            result = _resume(args)
         elif args.curriculum is not None:
             return _curriculum(args)
         else:

@@ -12,8 +12,8 @@ import pytest
 import relopush_gym  # noqa: F401
 from agents.policies import PolicySpecError, SB3Policy, parse_policy
 from agents.rl.actions import StopBelow, stop_action
-from agents.rl.curriculum import Stage, train_curriculum
-from agents.rl.train import TrainConfig, resume
+from agents.rl.curriculum import Stage, resume_curriculum, train_curriculum
+from agents.rl.train import TrainConfig
 
 HERE = Path(__file__).parent
 
@@ -67,7 +67,7 @@ def test_precision_curriculum_trains_one_unpadded_model_and_records_it(tmp_path)
     rows = [json.loads(x) for x in (run / "learning.jsonl").read_text().splitlines()]
     assert rows and {r["stage"].split(":")[0] for r in rows} <= {"0", "1"}
     # a resumed session continues the last stage (the target test) and says so
-    resumed = resume(run, 640)
+    resumed = resume_curriculum(run, 640)
     assert resumed.num_timesteps >= 640
     report = json.loads((run / "curriculum.json").read_text())
     assert report["results"][-1]["end"] == resumed.num_timesteps
@@ -76,6 +76,17 @@ def test_precision_curriculum_trains_one_unpadded_model_and_records_it(tmp_path)
     assert meta["curriculum"] == report and meta["stop_below"] == 0.1
     rows = [json.loads(x) for x in (run / "learning.jsonl").read_text().splitlines()]
     assert rows[-1]["stage"] == "1:ReloPush-Reach-v0"
+    # ... or starts a new last stage (a stricter training test); evaluation stays default
+    stricter = {"position_tolerance": 0.03, "yaw_tolerance": 0.1}
+    again = resume_curriculum(run, 900, stricter)
+    report = json.loads((run / "curriculum.json").read_text())
+    assert len(report["stages"]) == 3 and report["stages"][2]["env_kwargs"] == stricter
+    assert report["results"][2]["start"] == resumed.num_timesteps
+    assert report["results"][2]["end"] == again.num_timesteps >= 900
+    meta = json.loads((run / "model.json").read_text())
+    assert "position_tolerance" not in meta["env_kwargs"] and meta["curriculum"] == report
+    rows = [json.loads(x) for x in (run / "learning.jsonl").read_text().splitlines()]
+    assert rows[-1]["stage"] == "2:ReloPush-Reach-v0"
 
 
 def _fake_model(path: Path, meta: dict) -> Path:
