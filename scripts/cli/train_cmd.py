@@ -165,7 +165,7 @@ def _resume(args: argparse.Namespace) -> Any:
 
 def main(args: argparse.Namespace) -> int:
     """Validate, train (or resume), print where the policy went."""
-    from agents.rl.train import resume, train
+    from agents.rl.train import train
 
     start = time.perf_counter()
     try:
