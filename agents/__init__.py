@@ -9,18 +9,31 @@ evaluation of any policy against it (``evaluation``, ``summary``), RL training
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from relopush_gym.lazy import lazy_exports
 
 if TYPE_CHECKING:
+    from agents.episode_metrics import EpisodeMetrics
+    from agents.evaluation import EvalSpec, evaluate, run_episode
     from agents.expert.config import ExpertConfig
     from agents.expert.policy import ReloPushExpert
+    from agents.policies import Policy, PolicySpecError, parse_policy
 
-_EXPORTS = {"ReloPushExpert": "agents.expert.policy", "ExpertConfig": "agents.expert.config"}
-__all__ = ["ExpertConfig", "ReloPushExpert"]
+_EXPORTS = {
+    "ReloPushExpert": "agents.expert.policy",
+    "ExpertConfig": "agents.expert.config",
+    "evaluate": "agents.evaluation",
+    "run_episode": "agents.evaluation",
+    "EvalSpec": "agents.evaluation",
+    "EpisodeMetrics": "agents.episode_metrics",
+    "parse_policy": "agents.policies",
+    "Policy": "agents.policies",
+    "PolicySpecError": "agents.policies",
+}
+__all__ = [
+    "EpisodeMetrics", "EvalSpec", "ExpertConfig", "Policy", "PolicySpecError", "ReloPushExpert",
+    "evaluate", "parse_policy", "run_episode",
+]
 
-
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'agents' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)

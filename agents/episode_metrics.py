@@ -1,6 +1,6 @@
 """What an executed episode measured, the same fields for every policy.
 
-:class:`EpisodeMetrics` is one episode's record (``to_json``: the issue's Table III fields
+:class:`EpisodeMetrics` is one episode's record (``to_json``: the paper's Table III fields
 first); :class:`EpisodeTrace` adds its robot and box paths; :class:`StepLog` accumulates
 them step by step, including the harness's own contact-release count that every policy
 shares. :func:`agents.evaluation.run_episode` fills them in.
@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 #: leaving the bumper afterwards away from its goal is a contact release.
 PUSH_STEPS = 5
 
-#: The per-episode JSON fields the issue fixes (Table III plus planning); more follow them.
+#: The fixed per-episode JSON fields (Table III plus planning); more follow them.
 REQUIRED_FIELDS = ("success", "execution_time_s", "n_contact_losses", "n_replans",
                    "driven_length_m", "max_box_error_m", "planning_time_s")
 
@@ -80,7 +80,7 @@ class EpisodeMetrics:
     policy_time_s: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
-        """A JSON-able dict (NaN -> null); the issue's fields come first."""
+        """A JSON-able dict (NaN -> null); the fixed fields come first."""
         d = {k: _jsonable(v) for k, v in asdict(self).items()}
         return {k: d[k] for k in REQUIRED_FIELDS} | {
             k: v for k, v in d.items() if k not in REQUIRED_FIELDS}

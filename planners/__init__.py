@@ -13,8 +13,9 @@ kernels only when first used.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from relopush_gym.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from planners.baselines import MPPlanner, NPRPlanner
@@ -51,10 +52,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'planners' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)
 
 
 def make_planner(name: str, config: PlannerConfig | None = None) -> GraphPlanner:

@@ -1,15 +1,18 @@
-"""The planners' clock: wall time [s] less the time numba spends compiling kernels.
+"""The planners' clock: wall time [s] less the time numba spends preparing kernels.
 
 A numba kernel compiles the first time it is called with new argument types. On a cold kernel
 cache (a fresh clone, a fresh install, an empty ``NUMBA_CACHE_DIR``) the planner and its
 certificate compile about a hundred kernels, a minute or two on a 2-core machine, once: the
-results are cached on disk and later processes load them in well under a second. Budgets,
-deadlines and reported planning times all read :func:`planning_clock`, which stops while a
-kernel compiles, so a cold cache never makes a plan fail and compile time is never reported
-as planning time. :func:`compile_seconds` gives the compile time separately.
+results are cached on disk, and each later process loads them on first use (about a second
+in all). Budgets, deadlines and reported planning times all read :func:`planning_clock`,
+which stops while numba compiles or loads a kernel, so a cold cache never makes a plan fail
+and neither compiling nor loading is reported as planning time. :func:`compile_seconds`
+gives the compile time separately.
 
-The timer listens to numba's ``numba:compile`` event (real compiles only, not cache loads);
-nested compiles (a kernel compiling the kernels it calls) count once.
+Two timers listen to numba's events: ``numba:compiler_lock`` (taken for every compile and
+every cache load, and never on a call of a kernel that is ready) for the clock, and
+``numba:compile`` (real compiles only) for :func:`compile_seconds` and the first-compile
+notice. Nested events (a kernel compiling the kernels it calls) count once.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ _log = logging.getLogger(__name__)
 
 
 class CompileTimer:
-    """Total wall time [s] spent in outermost numba compiles of this process."""
+    """Total wall time [s] spent in the outermost of one kind of numba event, in this process."""
 
     def __init__(self) -> None:
         self.total_s = 0.0
@@ -37,7 +40,6 @@ class CompileTimer:
         del event
         if self._depth == 0:
             if self.compiles == 0:
-                _log.info("compiling the planner's numba kernels (once; cached on disk)")
                 for callback in self._on_first:
                     callback()
             self._started = time.perf_counter()
@@ -61,7 +63,8 @@ class CompileTimer:
         return self.total_s + now
 
 
-_TIMER = CompileTimer()
+_PREPARING = CompileTimer()  # compiles and cache loads: kept out of the planning clock
+_COMPILING = CompileTimer()  # real compiles only: reported apart
 
 
 def _install() -> None:
@@ -70,29 +73,35 @@ def _install() -> None:
     except ImportError:  # no numba: nothing compiles, the clock is the wall clock
         return
 
-    class _Listener(event.Listener):
-        def on_start(self, ev: Any) -> None:
-            _TIMER.on_start(ev)
+    def listener(timer: CompileTimer) -> Any:
+        class _Listener(event.Listener):
+            def on_start(self, ev: Any) -> None:
+                timer.on_start(ev)
 
-        def on_end(self, ev: Any) -> None:
-            _TIMER.on_end(ev)
+            def on_end(self, ev: Any) -> None:
+                timer.on_end(ev)
 
-    event.register("numba:compile", _Listener())
+        return _Listener()
+
+    event.register("numba:compiler_lock", listener(_PREPARING))
+    event.register("numba:compile", listener(_COMPILING))
+    _COMPILING.call_on_first(
+        lambda: _log.info("compiling the planner's numba kernels (once; cached on disk)"))
 
 
 _install()
 
 
 def planning_clock() -> float:
-    """A monotonic clock [s] that does not advance while a kernel compiles."""
-    return time.perf_counter() - _TIMER.running_s()
+    """A monotonic clock [s] that does not advance while numba compiles or loads a kernel."""
+    return time.perf_counter() - _PREPARING.running_s()
 
 
 def compile_seconds() -> float:
-    """Wall time [s] this process has spent compiling numba kernels."""
-    return _TIMER.running_s()
+    """Wall time [s] this process has spent compiling numba kernels (cache loads excluded)."""
+    return _COMPILING.running_s()
 
 
 def on_first_compile(callback: Callable[[], None]) -> None:
     """Call ``callback`` when this process starts its first kernel compile (never if warm)."""
-    _TIMER.call_on_first(callback)
+    _COMPILING.call_on_first(callback)

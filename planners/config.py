@@ -36,7 +36,7 @@ class PlannerConfig:
         sweep_tolerance: Every motion is checked continuously between its samples, not only
             at them (conservative advancement, ``docs/planner_geometry.md``); the footprint
             may penetrate a box or a wall by at most this much [m] anywhere between checked
-            poses. 0 checks the samples only (the behaviour before issue 9).
+            poses. 0 checks the samples only (the paper's behaviour).
         prerelocation: Repair invalid Short push edges by relocating the pushed box (ReloPush).
         prereloc_step: Candidate spacing along each push direction [m] (reference: 0.1).
         extended_prereloc: When a round's paper-style graph leads to no delivery, rebuild it
@@ -71,14 +71,14 @@ class PlannerConfig:
             other boxes exists) in one order, priority boxes first, cheapest first. Before,
             a box whose entries are all in the extended graph, or whose cheapest path needs
             a blocker that cannot be placed, was tried only after every other box's paper
-            entries (an improvement, issue 9 item 4).
+            entries (an improvement beyond the paper).
         relocation_search: With ``retry_orders``, two passes where every remaining box
             gets face-changing pushes from the box-pose search (``planners.push_reach.search``,
             ``last_resort``) after a round's other options, the stuck boxes' first in each
             round after a restart: one with parking right after the plain pass (in place
             of the pass with parking alone, which it contains), and (with
             ``push_search``) a last one after the merged rounds that also has the searched
-            pushes (an improvement, issue 9 item 4).
+            pushes (an improvement beyond the paper).
         relocation_cells: Cell cap of one such search (deterministic). The search expands
             the reached poses nearest the goal first, ``PushReachConfig.batch`` at a time.
         relocation_shots: Per expansion, the new box poses nearest the goal that try the

@@ -17,10 +17,10 @@ The env classes, :class:`Scenario` and :func:`load_instances` are exported lazil
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from relopush_gym.envs.registration import ENV_IDS, EPISODE_STEPS, TASK_IDS, register_ids
+from relopush_gym.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from relopush_gym.envs.reach_env import ReloPushReachEnv, ReloPushReachGoalEnv
@@ -44,7 +44,4 @@ __all__ = ["ENV_IDS", "EPISODE_STEPS", "TASK_IDS", "Placement", "ReloPushEnv", "
 register_ids()
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'relopush_gym' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -167,3 +167,42 @@ def test_the_one_home_check_sees_a_copy() -> None:
     copy = ast.parse("import os\ndef f(a, b):\n    os.replace(a, b)\n"
                      "def g(car, box):\n    return car.front + box.size / 2.0\n")
     assert _uses(copy) == {next(iter(ONE_HOME)), "contact_offset (car.front + box.size / 2)"}
+
+
+@pytest.mark.parametrize("package", ["relopush_gym", "planners", "agents", "agents.expert",
+                                     "agents.datasets", "agents.imitation", "agents.rl",
+                                     "agents.runner", "planners.push_reach", "planners.validate"])
+def test_public_api_names_resolve(package: str) -> None:
+    import importlib
+
+    module = importlib.import_module(package)
+    assert module.__all__, f"{package} exports nothing"
+    missing = [n for n in module.__all__ if getattr(module, n, None) is None]
+    assert missing == []
+
+
+def test_the_main_names_are_exported() -> None:
+    import agents
+    import relopush_gym
+
+    assert {"ReloPushEnv", "ReloPushReachEnv", "Scenario", "load_instances"} <= set(
+        relopush_gym.__all__)
+    assert {"ReloPushExpert", "evaluate", "run_episode", "parse_policy"} <= set(agents.__all__)
+
+
+def test_only_the_simulated_car_imports_the_env() -> None:
+    # The real car is an actor: only SimCar (the env as a car) and the simulated car node
+    # may build an env; the rest of agents.car works on a bare CarInterface.
+    allowed = {"agents.car.sim", "agents.car.sim_node"}
+    bad = []
+    for name, path in _modules().items():
+        if not name.startswith("agents.car") or name in allowed:
+            continue
+        text = path.read_text()
+        deps = _imports(path, name)
+        env_modules = ("relopush_gym.envs.relopush_env", "relopush_gym.envs.reach_env",
+                       "relopush_gym.envs.registration")
+        if "gymnasium" in text or "gym.make" in text or any(
+                d.startswith(env_modules) for d in deps):
+            bad.append(name)
+    assert bad == []

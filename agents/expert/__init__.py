@@ -9,8 +9,9 @@ loop of one env (``controller``), its settings and counters (``config``), how it
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from relopush_gym.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from agents.expert.config import ExecutionStats, ExpertConfig, expert_config
@@ -27,7 +28,4 @@ _EXPORTS = {
 __all__ = ["ExecutionStats", "ExpertConfig", "ReloPushExpert", "execution_planner", "expert_config"]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'agents.expert' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)

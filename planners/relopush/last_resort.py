@@ -1,4 +1,4 @@
-"""Last resorts of a dead-end round: searched, relocated and parking pushes (issue 9).
+"""Last resorts of a dead-end round: searched, relocated and parking pushes.
 
 They are offered only after the plain search (graph deliveries, backtracking, restarts) has
 failed, so they add solutions but never change a plan found without them.

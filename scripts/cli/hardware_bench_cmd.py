@@ -25,7 +25,7 @@ from tqdm import tqdm
 from relopush_gym.files import write_text
 from scripts.cli.eval_cmd import machine
 
-#: Trial -> (pass bound [s], expected fault, what the issue asks).
+#: Trial -> (pass bound [s], expected fault, what the trial checks).
 BOUNDS = {
     "command_loss": (0.25, "COMMAND_TIMEOUT", "first zero within 0.25 s"),
     "pose_loss": (0.15, "STALE_POSE", "within 0.15 s"),

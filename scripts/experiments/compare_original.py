@@ -91,7 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--binary", type=Path, required=True,
                    help="the original reloPush executable, built with the timing patch")
     p.add_argument("--cwd", type=Path, required=True,
-                   help="the catkin workspace the binary runs in (e.g. /work/cpp/ws)")
+                   help="the catkin workspace the binary runs in")
     p.add_argument("--files", type=_files, default="m3,m4,m5,m6,m8",
                    help=f"comma-separated paper files, of {', '.join(PAPER_FILES)}")
     p.add_argument("--n", type=a.count, default=30, help="instances per file (default 30)")

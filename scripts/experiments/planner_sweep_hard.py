@@ -1,4 +1,4 @@
-"""Quick planner experiments on a chosen set of instance lines (issue 9, "solve the hard ones").
+"""Quick planner experiments on a chosen set of instance lines (the hard ones).
 
 ``python -m scripts.experiments.planner_sweep_hard collect --records R.jsonl ... --out hard.txt``
 writes the ``file index`` lines of every ``planner_failure`` in ``relopush bench`` records.

@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import pytest
 from numba import njit
 
 from planners.clock import CompileTimer, compile_seconds, on_first_compile, planning_clock
@@ -20,7 +19,7 @@ def test_planning_clock_does_not_count_a_compile() -> None:
     assert fresh(np.ones(3)) == 6.0
     dc, dw, dp = compile_seconds() - c0, time.perf_counter() - w0, planning_clock() - p0
     assert dc > 0.0
-    assert dp == pytest.approx(dw - dc, abs=1e-3)
+    assert 0.0 <= dp <= dw - dc + 1e-3  # the compile (and the lock around it) is not counted
 
 
 def test_nested_compiles_count_once_and_the_first_calls_back() -> None:

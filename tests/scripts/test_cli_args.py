@@ -1,4 +1,4 @@
-"""Every bad argument of issue 13: one line naming the value, exit 2, no traceback, no file."""
+"""Every bad argument: one line naming the value, exit 2, no traceback, no file."""
 
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ pytestmark = [pytest.mark.realtime, pytest.mark.skipif(
     not ros_available(),
     reason="rospy/genpy/geometry_msgs not importable: run .ci/install_ros.sh <venv python>")]
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCRIPTS = Path(__file__).parent / "ros_scripts"
 
 

@@ -1,4 +1,4 @@
-"""The merged-rounds pass (issue 9 item 4): both graphs' entries and single-edge deliveries."""
+"""The merged-rounds pass: both graphs' entries and single-edge deliveries."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """The prerelocation candidate kernel gives bit-for-bit the candidates of the numpy code.
 
 ``_reference`` is the numpy implementation the kernel replaced (PreRelocator._rays and
-box_candidates before the speed work of issue 9 item 5); the kernel must reproduce its
+box_candidates before it became a numba kernel); the kernel must reproduce its
 headings, distances, centres and contact poses exactly, so plans stay identical.
 """
 

@@ -1,4 +1,4 @@
-"""Relocated pushes (issue 9 item 4): face changes found by the box-pose search, then delivery."""
+"""Relocated pushes: face changes found by the box-pose search, then delivery."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ from relopush_gym.tasks.instances import load_scenarios
 from relopush_gym.tasks.scenario import Placement, Scenario, ScenarioError
 
 WS = (4.0, 5.2)
-# the search before issue 9 item 4
+# the search without the last-resort passes
 _OLD = {"push_search": False, "deep_backtracks": 1, "relocation_search": False}
 
 

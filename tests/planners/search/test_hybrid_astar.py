@@ -1,10 +1,9 @@
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
+from planners.clock import planning_clock
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.search.hybrid_astar import HybridAStar, HybridAStarConfig, SearchStatus
 from relopush_gym.specs import BoxSpec, CarSpec, Workspace
@@ -109,7 +108,7 @@ def test_budget_exceeded() -> None:
     start, goal = np.array([1.0, 2.0, 0.0]), np.array([3.0, 2.0, 0.0])
     res = HybridAStar(HybridAStarConfig(max_expansions=3)).plan(start, goal, world, FP)
     assert res.status is SearchStatus.BUDGET_EXCEEDED and res.expansions == 3
-    res = HybridAStar().plan(start, goal, world, FP, deadline=time.perf_counter() - 1.0)
+    res = HybridAStar().plan(start, goal, world, FP, deadline=planning_clock() - 1.0)
     assert res.status is SearchStatus.BUDGET_EXCEEDED
 
 
@@ -208,7 +207,7 @@ def test_growing_node_arrays_changes_nothing() -> None:
     boxes = np.array([[2.0, y, 0.0] for y in np.arange(0.5, 3.6, 0.15)])
     world = CollisionWorld(Workspace(4.0, 4.0), boxes)
     start, goal = np.array([1.0, 2.0, 0.0]), np.array([3.0, 2.0, np.pi])
-    cfg = HybridAStarConfig()
+    cfg = HybridAStarConfig(time_budget_s=600.0)  # about growth, not time: no wall-clock cap
     big, small = HybridAStar(cfg), HybridAStar(cfg)
     small._initial_nodes = 11  # forces many doublings of the node and heap arrays
     a, b = big.plan(start, goal, world, FP), small.plan(start, goal, world, FP)
