@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 from typing import Any
 
@@ -99,7 +100,7 @@ def _overlays(expert: ReloPushExpert) -> list[tuple[np.ndarray, tuple[int, int, 
     return [(s.path, PUSH_RGB if s.pushing else FREE_RGB) for s in expert.plan.segments]
 
 
-def _print_metrics(trace: EpisodeTrace, as_json: bool) -> None:
+def _print_metrics(trace: EpisodeTrace, as_json: bool, command_s: float) -> None:
     m = trace.metrics
     if as_json:
         print(json.dumps(m.to_json()))
@@ -118,6 +119,7 @@ def _print_metrics(trace: EpisodeTrace, as_json: bool) -> None:
          " ".join(f"{np.degrees(e):.1f}" for e in m.final_yaw_errors_rad)),
         ("wall-contact steps", m.wall_contact_steps), ("env steps", m.n_steps),
         ("wall time [s]", f"{m.wall_time_s:.2f}"), compile_row(),
+        ("whole command [s]", f"{command_s:.1f}"),
         ("real-time factor", f"{rt:.1f}x"),
     ]
     for key, value in rows:
@@ -127,6 +129,7 @@ def _print_metrics(trace: EpisodeTrace, as_json: bool) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Plan, execute, report; write the video and plot when asked."""
+    started = time.perf_counter()
     options = _options(args)
     env = gym.make(args.env, render_mode="rgb_array" if args.video else None)
     config = expert_config(time_budget_s=args.time_budget, planner_margin=args.margin,
@@ -141,7 +144,7 @@ def main(args: argparse.Namespace) -> int:
         recorder.close(args.video)
     scenario = base.scenario
     env.close()
-    _print_metrics(trace, args.json)
+    _print_metrics(trace, args.json, time.perf_counter() - started)
     if args.plot is not None:
         from scripts.cli.plotting import plot_execution
 
