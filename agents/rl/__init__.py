@@ -10,7 +10,11 @@ Modules:
     callbacks: atomic checkpoints (model, replay buffer, normalisation), a learning-curve
         log with wall-clock time, the curriculum's promotion check.
     train: ``TrainConfig`` and ``train`` (one run, or one curriculum stage after another).
-    curriculum: stages and the promotion rule.
+    curriculum: stages and the promotion rule; precision curricula (one env, the success
+        test tightened) and their resumption.
+    actions: the policy-side stop (speed commands inside a band sent as 0).
+    tune: Optuna studies of PPO hyperparameters (``relopush tune``).
+    records: a run's small records kept under ``docs/records``.
     artifacts: the files a run writes and how a model is saved beside its metadata.
 
 The main names are exported lazily (torch and SB3 load on first use).
@@ -23,7 +27,7 @@ from typing import TYPE_CHECKING
 from relopush_gym.lazy import lazy_exports
 
 if TYPE_CHECKING:
-    from agents.rl.curriculum import train_curriculum
+    from agents.rl.curriculum import precision_stages, resume_curriculum, train_curriculum
     from agents.rl.envs import make_vec_env
     from agents.rl.hyperparams import Hyperparams, load_hyperparams
     from agents.rl.train import TrainConfig, resume, train
@@ -33,13 +37,15 @@ _EXPORTS = {
     "train": "agents.rl.train",
     "resume": "agents.rl.train",
     "train_curriculum": "agents.rl.curriculum",
+    "precision_stages": "agents.rl.curriculum",
+    "resume_curriculum": "agents.rl.curriculum",
     "Hyperparams": "agents.rl.hyperparams",
     "load_hyperparams": "agents.rl.hyperparams",
     "make_vec_env": "agents.rl.envs",
 }
 __all__ = [
-    "Hyperparams", "TrainConfig", "load_hyperparams", "make_vec_env", "resume", "train",
-    "train_curriculum",
+    "Hyperparams", "TrainConfig", "load_hyperparams", "make_vec_env", "precision_stages",
+    "resume", "resume_curriculum", "train", "train_curriculum",
 ]
 
 __getattr__ = lazy_exports(__name__, _EXPORTS)
