@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING
 from relopush_gym.lazy import lazy_exports
 
 if TYPE_CHECKING:
-    from agents.rl.curriculum import precision_stages, resume_curriculum, train_curriculum
+    from agents.rl.curriculum import precision_stages, train_curriculum
+    from agents.rl.curriculum_resume import resume_curriculum
     from agents.rl.envs import make_vec_env
     from agents.rl.hyperparams import Hyperparams, load_hyperparams
     from agents.rl.train import TrainConfig, resume, train
@@ -38,7 +39,7 @@ _EXPORTS = {
     "resume": "agents.rl.train",
     "train_curriculum": "agents.rl.curriculum",
     "precision_stages": "agents.rl.curriculum",
-    "resume_curriculum": "agents.rl.curriculum",
+    "resume_curriculum": "agents.rl.curriculum_resume",
     "Hyperparams": "agents.rl.hyperparams",
     "load_hyperparams": "agents.rl.hyperparams",
     "make_vec_env": "agents.rl.envs",

@@ -38,18 +38,16 @@ from agents.rl.callbacks import PromotionCallback, RunClock
 from agents.rl.envs import make_vec_env
 from agents.rl.train import (
     TrainConfig,
-    TrainResult,
     build_model,
     hyperparams_json,
     learn,
     resolve,
-    resume,
     setup_process,
 )
 
 __all__ = ["DEFAULT_STAGES", "PRECISION_TESTS", "REACH_PRECISION", "PadItems", "Stage",
            "item_layout", "load_stages", "precision_stages", "promote",
-           "resume_curriculum", "train_curriculum"]
+           "train_curriculum"]
 
 log = logging.getLogger(__name__)
 
@@ -249,58 +247,17 @@ def train_curriculum(cfg: TrainConfig, stages: tuple[Stage, ...] = DEFAULT_STAGE
         stage_cfg = replace(cfg, env_id=stage.env_id, env_kwargs=stage.env_kwargs)
         learn(model, stage_cfg, hp, run, clock, eval_env, end,
               [gate] if stage.gated else [], stage=f"{i}:{stage.env_id}")
+        capped = cfg.timesteps is not None and model.num_timesteps >= cfg.timesteps
         result = {"stage": i, "env_id": stage.env_id, "start": start,
                   "end": int(model.num_timesteps), "promoted": gate.promoted_at is not None,
-                  "wall_s": clock.elapsed()}
+                  "wall_s": clock.elapsed(),
+                  "stopped_by": "promotion" if gate.promoted_at is not None
+                  else "cap" if capped else "budget"}
         report["results"].append(result)
         write_json(run / "curriculum.json", report)
         log.info("stage %s", json.dumps(result))
-        if (stage.gated and gate.promoted_at is None) or (
-                cfg.timesteps is not None and model.num_timesteps >= cfg.timesteps):
+        if (stage.gated and gate.promoted_at is None) or capped:
             break
     meta = PolicyFiles(run / "model.zip")
     write_json(meta.meta, meta.read_meta() | {"curriculum": report})
     return report
-
-
-def resume_curriculum(run_dir: str | Path, timesteps: int | None = None,
-                      new_stage: dict[str, Any] | None = None) -> TrainResult:
-    """Continue a precision curriculum from its last checkpoint.
-
-    Without ``new_stage`` the run goes on in the stage it stopped in, with that stage's env
-    kwargs; with it (env kwargs, e.g. a test stricter than the target's) a new ungated stage
-    starts at the checkpoint. Evaluations stay at the entry's kwargs. ``curriculum.json``
-    and ``model.json`` record the sessions (``resumed_from``) and any new stage.
-
-    Raises:
-        ValueError: Not a precision curriculum (several env ids or layouts), or it stopped
-            in a gated stage that was not passed.
-    """
-    from agents.rl.artifacts import read_json
-
-    run = Path(run_dir)
-    report = read_json(run / "curriculum.json")
-    stages = report["stages"]
-    if len({s["env_id"] for s in stages}) != 1:
-        raise ValueError(f"{run}: only a precision curriculum (one env id) can be resumed")
-    last = report["results"][-1]
-    spec = stages[last["stage"]]
-    if spec.get("gated", True) and not last["promoted"] and new_stage is None:
-        raise ValueError(f"{run}: the curriculum stopped in stage {last['stage']} (not passed)")
-    state = read_json(run / "checkpoints" / "latest.state.json")
-    if new_stage is not None:  # the old last stage ran until the checkpoint
-        last["end"] = max(int(last["end"]), int(state["num_timesteps"]))
-        spec = asdict(Stage(spec["env_id"], 0, dict(new_stage), gated=False))
-        stages.append(spec)
-        last = {"stage": len(stages) - 1, "env_id": spec["env_id"],
-                "start": int(state["num_timesteps"]), "end": int(state["num_timesteps"]),
-                "promoted": False, "wall_s": float(state["wall_s"])}
-        report["results"].append(last)
-    result = resume(run, timesteps, spec["env_kwargs"], f"{last['stage']}:{spec['env_id']}")
-    last |= {"end": result.num_timesteps, "wall_s": result.wall_s,
-             "resumed_from": last.get("resumed_from", []) + [int(state["num_timesteps"])]}
-    spec["max_timesteps"] = max(int(spec["max_timesteps"]), last["end"] - last["start"])
-    write_json(run / "curriculum.json", report)
-    files = PolicyFiles(result.model_path)
-    write_json(files.meta, files.read_meta() | {"curriculum": report})
-    return result

@@ -296,14 +296,16 @@ def train(cfg: TrainConfig, callbacks: list[BaseCallback] | None = None) -> Trai
 
 
 def resume(run_dir: str | Path, timesteps: int | None = None,
-           train_kwargs: dict[str, Any] | None = None, stage: str = "") -> TrainResult:
+           train_kwargs: dict[str, Any] | None = None, stage: str = "",
+           until: int | None = None, extra: list[BaseCallback] | None = None) -> TrainResult:
     """Continue the run in ``run_dir`` from its last checkpoint.
 
     It runs up to ``timesteps`` total (default: the run's own total). The step count, replay
     buffer, normalisation statistics and wall-clock continue; the envs restart from fresh
     seeds (``seed + steps``). ``train_kwargs`` go on top of the entry's env kwargs for the
-    training envs only, and ``stage`` labels the evaluations (a curriculum's stage:
-    :func:`agents.rl.curriculum.resume_curriculum`).
+    training envs only, ``stage`` labels the evaluations, ``until`` ends this session at
+    that many steps without changing the run's total, and ``extra`` callbacks run after the
+    run's own (a curriculum's stage: :mod:`agents.rl.curriculum_resume`).
 
     Raises:
         FileNotFoundError: No ``run.json`` or no checkpoint in ``run_dir``.
@@ -331,4 +333,4 @@ def resume(run_dir: str | Path, timesteps: int | None = None,
         model.load_replay_buffer(str(ckpt.replay_buffer))
     log.info("resuming %s at %d steps", run, model.num_timesteps)
     return learn(model, cfg, hp, run, RunClock(float(state["wall_s"])), eval_env,
-                 cfg.timesteps or hp.n_timesteps, stage=stage)
+                 until or cfg.timesteps or hp.n_timesteps, extra, stage=stage)

@@ -152,7 +152,7 @@ def _curriculum(args: argparse.Namespace) -> int:
 def _resume(args: argparse.Namespace) -> Any:
     """A plain run resumes; a curriculum resumes through its stages (``--new-stage``)."""
     from agents.rl.artifacts import read_json
-    from agents.rl.curriculum import resume_curriculum
+    from agents.rl.curriculum_resume import resume_curriculum
     from agents.rl.train import resume
 
     new_stage = _env_kwargs(args.new_stage) if args.new_stage is not None else None

@@ -12,7 +12,8 @@ import pytest
 import relopush_gym  # noqa: F401
 from agents.policies import PolicySpecError, SB3Policy, parse_policy
 from agents.rl.actions import StopBelow, stop_action
-from agents.rl.curriculum import Stage, resume_curriculum, train_curriculum
+from agents.rl.curriculum import Stage, train_curriculum
+from agents.rl.curriculum_resume import resume_curriculum
 from agents.rl.train import TrainConfig
 
 HERE = Path(__file__).parent
@@ -87,6 +88,40 @@ def test_precision_curriculum_trains_one_unpadded_model_and_records_it(tmp_path)
     assert "position_tolerance" not in meta["env_kwargs"] and meta["curriculum"] == report
     rows = [json.loads(x) for x in (run / "learning.jsonl").read_text().splitlines()]
     assert rows[-1]["stage"] == "2:ReloPush-Reach-v0"
+
+
+def test_a_curriculum_resumes_in_the_stage_it_was_stopped_in(tmp_path) -> None:
+    cfg = TrainConfig(algo="ppo", env_id="ReloPush-Reach-v0", out=str(tmp_path / "run"),
+                      timesteps=256, config=str(HERE / "tiny.yml"), eval_freq=0,
+                      checkpoint_freq=128)
+    stages = (Stage("ReloPush-Reach-v0", 100_000, {"rest_speed": 10.0}),
+              Stage("ReloPush-Reach-v0", 1000, {}, gated=False))
+    run = tmp_path / "run"
+    # the total cap (256) ends the session inside stage 0, which is not passed (threshold 2)
+    first = train_curriculum(cfg, stages, threshold=2.0, window=2)["results"]
+    assert len(first) == 1 and first[0]["stopped_by"] == "cap" and not first[0]["promoted"]
+    resumed = resume_curriculum(run, 512)
+    report = json.loads((run / "curriculum.json").read_text())
+    assert [r["stage"] for r in report["results"]] == [0]  # still stage 0, its gate closed
+    assert report["results"][0]["end"] == resumed.num_timesteps >= 512
+    assert report["results"][0]["resumed_from"] == [first[0]["end"]]
+    # a session killed inside a stage leaves no result for it: the checkpoint says where
+    report["results"] = []
+    (run / "curriculum.json").write_text(json.dumps(report))
+    again = resume_curriculum(run, 640)
+    report = json.loads((run / "curriculum.json").read_text())
+    assert report["results"][0]["stage"] == 0 and report["results"][0]["start"] == 0
+    assert report["results"][0]["end"] == again.num_timesteps >= 640
+
+
+def test_a_stage_that_spent_its_budget_without_passing_is_not_resumed(tmp_path) -> None:
+    cfg = TrainConfig(algo="ppo", env_id="ReloPush-Reach-v0", out=str(tmp_path / "run"),
+                      config=str(HERE / "tiny.yml"), eval_freq=0, checkpoint_freq=128)
+    stages = (Stage("ReloPush-Reach-v0", 128, {"rest_speed": 10.0}),
+              Stage("ReloPush-Reach-v0", 1000, {}, gated=False))
+    assert train_curriculum(cfg, stages, 2.0, 2)["results"][0]["stopped_by"] == "budget"
+    with pytest.raises(ValueError, match="without passing"):
+        resume_curriculum(tmp_path / "run", 1000)
 
 
 def _fake_model(path: Path, meta: dict) -> Path:
