@@ -2,9 +2,10 @@
 
 ``expert`` (the ReloPush planner-as-policy), ``random`` (uniform actions), ``ppo:PATH``,
 ``sac:PATH``, ``tqc:PATH`` (SB3 / sb3-contrib zips, with their ``.json`` metadata and
-``.vecnormalize.pkl`` statistics beside them, see :mod:`agents.rl.artifacts`). Other kinds
-register a loader with :func:`register_policy` (e.g. ``bc:`` / ``dagger:`` from
-``agents.imitation``)::
+``.vecnormalize.pkl`` statistics beside them, see :mod:`agents.rl.artifacts`),
+``chunk:PATH`` (a chunked imitation policy, :mod:`agents.imitation.chunk`; it keeps its
+recurrent state between calls, since the harness drops it). Other kinds register a loader
+with :func:`register_policy` (e.g. ``bc:`` / ``dagger:`` from ``agents.imitation``)::
 
     register_policy("bc", lambda arg: MyLoader(arg))
 
@@ -217,11 +218,42 @@ def _imitation(kind: str) -> Callable[[str | None], PolicyLoader]:
     return load
 
 
+@dataclass(frozen=True)
+class _ChunkLoader:
+    spec: str
+    path: Path
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return {}  # the flat ``state`` observation, the env's default
+
+    def build(self, env: Any, ctx: BuildContext) -> Policy:
+        import torch
+
+        from agents.imitation.chunk import StatefulChunk, load_chunk
+
+        torch.set_num_threads(1)
+        return StatefulChunk(load_chunk(self.path))
+
+
+def _chunk(arg: str | None) -> PolicyLoader:
+    """``chunk:PATH``: a chunked (history + action chunk) policy of agents.imitation.chunk."""
+    if not arg:
+        raise PolicySpecError("policy 'chunk:' needs a model path, e.g. "
+                              "chunk:agents/zoo/chunk_ReloPush-Push1-v0.zip")
+    path = Path(arg)
+    if path.suffix != ".zip":
+        path = path.with_name(path.name + ".zip")
+    if not path.is_file():
+        raise PolicySpecError(f"policy chunk:{arg}: model file not found: {path}")
+    return _ChunkLoader(f"chunk:{arg}", path)
+
+
 _KINDS: dict[str, Callable[[str | None], PolicyLoader]] = {
     "expert": _plain("expert", _ExpertLoader()),
     "random": _plain("random", _RandomLoader()),
     "ppo": _sb3("ppo"), "sac": _sb3("sac"), "tqc": _sb3("tqc"),
-    "bc": _imitation("bc"), "dagger": _imitation("dagger"),
+    "bc": _imitation("bc"), "dagger": _imitation("dagger"), "chunk": _chunk,
 }
 
 

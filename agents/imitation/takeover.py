@@ -25,7 +25,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.policies import ActorCriticPolicy
 
 from agents.datasets.noise import ActionNoise, NoiseConfig
 from agents.datasets.recorder import RecordEpisode
@@ -33,6 +32,7 @@ from agents.expert.config import ExpertConfig, expert_for_env
 from agents.expert.controller import ExpertController
 from agents.expert.planning import execution_planner
 from agents.imitation.labeller import CountingPlanner, LabelCost
+from agents.policies import Policy
 from relopush_gym.state_source import EnvStateSource
 
 __all__ = ["Takeover", "TakeoverConfig", "takeover_rollouts"]
@@ -76,7 +76,7 @@ class Takeover:
     switch: int
 
 
-def _learner_drives(env: RecordEpisode, policy: ActorCriticPolicy, seed: int,
+def _learner_drives(env: RecordEpisode, policy: Policy, seed: int,
                     options: dict[str, Any] | None, steps: int | None
                     ) -> tuple[Any, dict[str, Any], int, bool]:
     """Reset and let the learner drive ``steps`` steps (None: to the end), unrecorded.
@@ -86,10 +86,13 @@ def _learner_drives(env: RecordEpisode, policy: ActorCriticPolicy, seed: int,
     """
     obs, info = env.reset(seed=seed, options=options)
     noise: Any = env.env  # below the recorder: the learner's steps are not labels
-    noise.paused, t = True, 0
+    noise.paused, t, state = True, 0, None
     try:
         while steps is None or t < steps:
-            action = np.asarray(policy.predict(obs, deterministic=True)[0], dtype=np.float32)
+            # state and episode_start: a policy with memory (agents.imitation.chunk) starts
+            # afresh at the reset and carries its state through the episode.
+            action, state = policy.predict(obs, state, np.array([t == 0]), deterministic=True)
+            action = np.asarray(action, dtype=np.float32)
             obs, _, terminated, truncated, info = noise.step(action)
             t += 1
             if terminated or truncated:
@@ -127,7 +130,7 @@ class _Rollouts:
         dt = float(self.env.unwrapped.config.control_dt)  # type: ignore[attr-defined]
         self.settle_steps = math.ceil(expert.settle_time_s / dt)
 
-    def seed(self, policy: ActorCriticPolicy, seed: int, options: dict[str, Any] | None,
+    def seed(self, policy: Policy, seed: int, options: dict[str, Any] | None,
              rng: np.random.Generator) -> tuple[bool, list[Takeover]]:
         """The learner's own success on ``seed`` and the successful take-overs of it."""
         _, info, length, _ = _learner_drives(self.env, policy, seed, options, None)
@@ -147,7 +150,7 @@ class _Rollouts:
         return solved, out
 
 
-def takeover_rollouts(env: gym.Env, policy: ActorCriticPolicy, seeds: list[int],
+def takeover_rollouts(env: gym.Env, policy: Policy, seeds: list[int],
                       config: TakeoverConfig, rng: np.random.Generator,
                       options: Callable[[int], dict[str, Any] | None] = lambda seed: None
                       ) -> tuple[list[bool], list[Takeover], LabelCost]:
