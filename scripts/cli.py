@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "env-bench": ("env_bench_cmd", "measure env control steps/s and render frames/s"),
     "collect": ("collect_cmd", "record expert demonstrations as a Minari dataset"),
     "imitate": ("imitate_cmd", "behaviour cloning or DAgger from Minari datasets"),
+    "imitate-chunk": ("chunk_cmd", "chunked policies (history, action chunks, diffusion head)"),
     "teleop": ("teleop_cmd", "drive the car from the keyboard and record a Minari dataset"),
     "hardware": ("hardware_cmd", "drive a policy on a MuSHR car over ROS 1 (or --dry-run)"),
     "sim-car": ("sim_car_cmd", "serve a simulated MuSHR car over ROS 1 (env physics)"),

@@ -26,7 +26,7 @@ import os
 import zipfile
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -117,7 +117,8 @@ class StatefulChunk:
     finished = False
 
     def __init__(self, policy: ChunkPolicy) -> None:
-        self.policy, self.state = policy, None
+        self.policy = policy
+        self.state: State | None = None
         self.stats, self.config = ExecutionStats(), ExpertConfig()
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
@@ -136,7 +137,7 @@ def save_chunk(policy: ChunkPolicy, path: str | Path, info: dict[str, Any] | Non
     path.parent.mkdir(parents=True, exist_ok=True)
     meta = {"config": asdict(policy.config), "obs_dim": policy.obs_dim,
             "low": policy.low.tolist(), "high": policy.high.tolist(),
-            "feature_dim": int(policy.net.mean.numel())}  # type: ignore[union-attr]
+            "feature_dim": int(cast(torch.Tensor, policy.net.mean).numel())}
     buf = io.BytesIO()
     torch.save(policy.net.state_dict(), buf)
     tmp = path.with_name(f".{path.stem}.tmp.zip")

@@ -113,6 +113,9 @@ class ChunkNet(nn.Module):
         config: History, horizon and hidden widths.
     """
 
+    mean: torch.Tensor
+    std: torch.Tensor
+
     def __init__(self, feature_dim: int, act_dim: int, config: ChunkConfig) -> None:
         super().__init__()
         self.k, self.h, self.a = config.history, config.horizon, act_dim

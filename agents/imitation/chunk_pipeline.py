@@ -171,7 +171,7 @@ def run_chunk_takeover(spec: ChunkTakeoverSpec,
         if done else 0
     store.drop_from(shards)
     policy = _learner(spec, start, base, env_id, kwargs)
-    roll_kwargs = kwargs | {"max_episode_steps": spec.max_steps}
+    roll_kwargs: dict[str, Any] = kwargs | {"max_episode_steps": spec.max_steps}
     for r in range(start, spec.rounds):
         seeds = [spec.seed + r * spec.seeds_per_round + k for k in range(spec.seeds_per_round)]
         solved, takeovers, cost = takeover_rollouts(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import gymnasium as gym
@@ -48,10 +49,11 @@ def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _env(**extra: int) -> gym.Env:
-    return gym.make("ReloPush-Random-v0", n_boxes=1, **extra)
+    kwargs: dict[str, int] = {"n_boxes": 1} | extra
+    return gym.make("ReloPush-Random-v0", **kwargs)  # type: ignore[arg-type]
 
 
-def _obs(car: tuple[float, float, float], boxes: list[tuple[float, ...]]) -> torch.Tensor:
+def _obs(car: tuple[float, float, float], boxes: Sequence[tuple[float, ...]]) -> torch.Tensor:
     """A state vector: car (x, y, yaw), boxes (bx, by, byaw, gx, gy, gyaw)."""
     x, y, th = car
     row = [x, y, math.cos(th), math.sin(th), 0.1, 0.0]
@@ -143,23 +145,23 @@ def test_a_trained_chunk_policy_keeps_the_predict_contract_in_a_vecenv(
     demos = load_datasets(root, [ID], successful_only=True)
     net, history = train_chunk(demos, TINY, 2)
     assert history.train_loss[-1] < 0.7 * history.train_loss[0]
-    env = _env()
-    policy = ChunkPolicy(net, TINY, 14, env.action_space.low, env.action_space.high)
+    policy = ChunkPolicy(net, TINY, 14, -np.ones(2), np.ones(2))  # the action box
     path = save_chunk(policy, tmp_path / "chunk.zip", {"n": len(demos)})
     loaded = load_chunk(path)
     venv = DummyVecEnv([lambda: _env(max_episode_steps=30) for _ in range(2)])
     venv.seed(5)
-    obs = venv.reset()
+    obs = np.asarray(venv.reset())
     state, starts = None, np.ones(2, bool)
     for _ in range(12):
         action, state = loaded.predict(obs, state, starts)
         assert action.shape == (2, 2) and np.all(np.abs(action) <= 1.0)
-        obs, _, dones, _ = venv.step(action)
-        starts = dones
+        step = venv.step(action)
+        obs, starts = np.asarray(step[0]), step[2]
     assert state is not None and state[0].shape == (2, TINY.history, 14)
     # each row is its own episode: row 1 matches a single-env run on row 1's observation,
     # and a reset row matches a fresh policy
-    single, _ = loaded.predict(obs[1], tuple(s[1:2] for s in state), np.array([False]))
+    row = (state[0][1:2], state[1][1:2], state[2][1:2])
+    single, _ = loaded.predict(obs[1], row, np.array([False]))
     both, _ = loaded.predict(obs, state, np.array([True, False]))
     np.testing.assert_allclose(both[1], single, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(both[0], loaded.predict(obs[0])[0], rtol=1e-5, atol=1e-6)
@@ -194,3 +196,23 @@ def test_chunk_takeover_rounds_store_take_overs_and_resume(root: Path, tmp_path:
     r1 = json.loads((tmp_path / "out" / "round_1.json").read_text())
     assert again.parent.name == "round_1" and r1["seeds"] == [7001, 7001]
     assert r1["shards_end"] >= r0["shards_end"] and r1["n_pairs"] >= r0["n_pairs"]
+
+
+def test_the_diffusion_head_learns_samples_in_bounds_and_reloads(root: Path,
+                                                                 tmp_path: Path) -> None:
+    pytest.importorskip("diffusers")
+    cfg = ChunkConfig(history=1, horizon=4, hidden=(64, 64), epochs=12, batch_size=64,
+                      val_fraction=0.0, head="diffusion", diffusion_steps=20,
+                      inference_steps=4, execution="receding", exec_steps=2)
+    demos = load_datasets(root, [ID], successful_only=True)
+    net, history = train_chunk(demos, cfg, 2)
+    assert history.train_loss[-1] < 0.8 * history.train_loss[0]  # noise-prediction MSE from ~1
+    env = _env()
+    policy = ChunkPolicy(net, cfg, 14, -np.ones(2), np.ones(2))
+    loaded = load_chunk(save_chunk(policy, tmp_path / "diffusion.zip"))
+    obs = np.stack([env.reset(seed=s)[0] for s in (1, 2)])
+    a, _ = policy.predict(obs)
+    b, state = loaded.predict(obs)
+    assert a.shape == (2, 2) and np.all(np.abs(a) <= 1.0)
+    np.testing.assert_allclose(a, b, atol=1e-5)  # deterministic: the same noise draws
+    assert state[2][:, 0].tolist() == [1.0, 1.0]  # receding: the chunk's second step is next
