@@ -24,7 +24,7 @@ import io
 import json
 import os
 import zipfile
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any, cast
 
@@ -35,7 +35,7 @@ from agents.expert.config import ExecutionStats, ExpertConfig
 from agents.imitation.chunk_net import ChunkConfig, frame_features
 from agents.imitation.chunk_train import make_net
 
-__all__ = ["ChunkPolicy", "StatefulChunk", "load_chunk", "save_chunk"]
+__all__ = ["ChunkPolicy", "StatefulChunk", "load_chunk", "save_chunk", "with_execution"]
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -171,3 +171,11 @@ def load_chunk(path: str | Path) -> ChunkPolicy:
     net.load_state_dict(weights)
     return ChunkPolicy(net, config, int(meta["obs_dim"]), np.asarray(meta["low"]),
                        np.asarray(meta["high"]))
+
+
+def with_execution(policy: ChunkPolicy, execution: str, exec_steps: int = 4,
+                   ensemble_decay: float = 0.0) -> ChunkPolicy:
+    """The same network executed another way (execution is a run-time choice, not trained)."""
+    config = replace(policy.config, execution=execution, exec_steps=exec_steps,
+                     ensemble_decay=ensemble_decay)
+    return ChunkPolicy(policy.net, config, policy.obs_dim, policy.low, policy.high)

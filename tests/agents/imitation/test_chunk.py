@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
@@ -15,7 +16,13 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from agents.datasets.collect import CollectSpec, collect, merge
 from agents.evaluation import run_episode
-from agents.imitation.chunk import ChunkPolicy, StatefulChunk, load_chunk, save_chunk
+from agents.imitation.chunk import (
+    ChunkPolicy,
+    StatefulChunk,
+    load_chunk,
+    save_chunk,
+    with_execution,
+)
 from agents.imitation.chunk_net import ChunkConfig
 from agents.imitation.chunk_pipeline import (
     ChunkSpec,
@@ -138,6 +145,10 @@ def test_receding_horizon_predicts_every_exec_steps() -> None:
         action, state = policy.predict(np.zeros(14, np.float32), state, np.array([t == 0]))
         got.append(round(float(action[0]), 6))
     assert net.calls == 3 and got == [0.1, 0.2, 0.2, 0.3, 0.3]
+    ensembling = ChunkPolicy(_Counting(4), replace(cfg, execution="ensemble"), 14,
+                             -np.ones(2), np.ones(2))
+    again = with_execution(ensembling, "receding", exec_steps=2)
+    assert again.config == cfg and again.slot_weight.tolist() == [1.0, 1.0, 0.0, 0.0]
 
 
 def test_a_trained_chunk_policy_keeps_the_predict_contract_in_a_vecenv(
