@@ -1,6 +1,6 @@
 """Success and failure modes of ``relopush eval`` records, one line per JSONL file.
 
-    python -m scripts.failure_modes runs/m3_chunk/eval_1300000.jsonl ... [--json OUT.json]
+    python -m scripts.experiments.failure_modes RECORDS.jsonl ... [--json OUT.json]
 
 Per file: episodes, successes, the successes' median simulated time and contact losses, and
 the failures counted by how many boxes end within 5 cm of their goal, whether the car
