@@ -1,7 +1,7 @@
 """The prerelocation candidate kernel gives bit-for-bit the candidates of the numpy code.
 
 ``_reference`` is the numpy implementation the kernel replaced (PreRelocator._rays and
-box_candidates before the speed work of issue 9 item 5); the kernel must reproduce its
+box_candidates before it became a numba kernel); the kernel must reproduce its
 headings, distances, centres and contact poses exactly, so plans stay identical.
 """
 
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.runner.plan_jobs import load_scenarios
 from planners.config import PlannerConfig
 from planners.geometry.collision import CollisionWorld, Footprint
 from planners.relopush.episode import collision_world
@@ -21,6 +20,7 @@ from planners.relopush.push_poses import (
     straight_poses,
     vertex_poses,
 )
+from relopush_gym.tasks.instances import load_scenarios
 
 FloatArray = np.ndarray
 
