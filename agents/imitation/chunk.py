@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import zipfile
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -34,6 +33,7 @@ import torch
 from agents.expert.config import ExecutionStats, ExpertConfig
 from agents.imitation.chunk_net import ChunkConfig, frame_features
 from agents.imitation.chunk_train import make_net
+from relopush_gym.files import atomic_path, write_json
 
 __all__ = ["ChunkPolicy", "StatefulChunk", "load_chunk", "save_chunk", "with_execution"]
 
@@ -140,16 +140,12 @@ def save_chunk(policy: ChunkPolicy, path: str | Path, info: dict[str, Any] | Non
             "feature_dim": int(cast(torch.Tensor, policy.net.mean).numel())}
     buf = io.BytesIO()
     torch.save(policy.net.state_dict(), buf)
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("chunk.json", json.dumps(meta, indent=1))
-        z.writestr("weights.pt", buf.getvalue())
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".zip") as tmp:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("chunk.json", json.dumps(meta, indent=1))
+            z.writestr("weights.pt", buf.getvalue())
     if info is not None:
-        side = path.with_suffix(".json")
-        tmp_json = side.with_name(f".{side.name}.tmp")
-        tmp_json.write_text(json.dumps(info, indent=1, default=str), encoding="utf-8")
-        os.replace(tmp_json, side)
+        write_json(path.with_suffix(".json"), info, indent=1, default=str)
     return path
 
 

@@ -32,6 +32,7 @@ from agents.imitation.chunk_net import ChunkConfig
 from agents.imitation.chunk_train import ChunkHistory, train_chunk
 from agents.imitation.data import Demonstrations, from_dataset, load_datasets
 from agents.imitation.takeover import TakeoverConfig, takeover_rollouts
+from relopush_gym.files import write_json
 
 logger = logging.getLogger(__name__)
 
@@ -194,7 +195,7 @@ def run_chunk_takeover(spec: ChunkTakeoverSpec,
                   "plans": cost.plans, "failed_plans": cost.failed_plans,
                   "val_loss": history.val_loss[-1]}
         save_chunk(policy, out / f"round_{r}" / f"chunk_{env_id}.zip", record)
-        (out / f"round_{r}.json").write_text(json.dumps(record, indent=1))
+        write_json(out / f"round_{r}.json", record, indent=1)  # last: marks the round done
         logger.info("chunk take-over round %d: %s", r, record)
         if on_round is not None:
             on_round(record)
