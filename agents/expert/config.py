@@ -39,6 +39,16 @@ class ExpertConfig:
             in flight (a Smith predictor), not the measured one.
         closed_loop: Re-plan on the triggers above. False runs the first plan open loop, as
             the paper's robot did; contact losses are still counted (once per push).
+        corrections: Answer a box resting near but outside its goal with corrective pushes
+            (``planners.correction``): first for a "goal" re-plan, and after the full
+            planner fails for any other (``agents.expert.repair``).
+        correction_budget_s: Planning budget of one corrective re-plan [s].
+        anticipate_slide: Stop each delivering push where the box will come to rest: short
+            of the planned end by the slide estimated from the floor model and learnt from
+            the episode's earlier pushes (``agents.expert.slide``). On for a car with a
+            motor deadband (:func:`for_actuation`).
+        slide_friction: Floor friction [-] of the slide's prior (the floor model's nominal).
+        slide_window_s: A push's slide is measured this long after its stop [s].
     """
 
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -56,11 +66,17 @@ class ExpertConfig:
     max_replans: int = 8
     latency_steps: int = 0
     closed_loop: bool = True
+    corrections: bool = True
+    correction_budget_s: float = 3.0
+    anticipate_slide: bool = False
+    slide_friction: float = 0.4
+    slide_window_s: float = 1.0
 
     def __post_init__(self) -> None:
         require_finite(self, ("time_budget_s", "contact_gap", "contact_lateral",
                               "drift_tolerance", "bystander_tolerance", "yaw_tolerance",
-                              "retreat", "settle_step", "settle_time_s"))
+                              "retreat", "settle_step", "settle_time_s",
+                              "correction_budget_s", "slide_friction", "slide_window_s"))
         require_finite(self, ("planner_margin", "planner_wall_margin"), strict=False)
         if self.latency_steps < 0:
             raise ValueError(f"ExpertConfig.latency_steps must be >= 0, got {self.latency_steps}")
@@ -106,10 +122,12 @@ def for_actuation(config: ExpertConfig, latency_steps: int, min_speed: float) ->
     """``config`` told the car's actuation: command latency [steps] and motor deadband [m/s].
 
     On the real car both are measured at bring-up (docs/hardware.md); in simulation
-    :func:`expert_for_env` reads them off the env's randomization.
+    :func:`expert_for_env` reads them off the env's randomization. A deadband also turns on
+    the slide anticipation: the car cannot creep to its stop, so boxes slide on after it.
     """
     tracker = replace(config.tracker, min_speed=float(min_speed))
-    return replace(config, tracker=tracker, latency_steps=int(latency_steps))
+    return replace(config, tracker=tracker, latency_steps=int(latency_steps),
+                   anticipate_slide=config.anticipate_slide or min_speed > 0.0)
 
 
 def expert_for_env(config: ExpertConfig, env: Any) -> ExpertConfig:

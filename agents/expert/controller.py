@@ -30,9 +30,11 @@ from agents.expert.execution import (
     runs_of,
 )
 from agents.expert.planning import Planner
+from agents.expert.repair import RepairPlanner, correction_planner
+from agents.expert.slide import PendingSlide, SlideEstimate, floor_model_slide, trim_run
 from agents.expert.tracker import PathTracker, TrackerConfig
 from agents.expert.watch import BoxWatch, push_departure
-from planners.plan import FailureReason, Plan, PlanFailure, Segment
+from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 from relopush_gym.state_source import StateSource
@@ -68,6 +70,14 @@ class ExpertController:
         self._episode_start = True
         self._in_flight: deque[DriveCommand] = deque(maxlen=max(config.latency_steps, 1))
         self._robot = np.zeros(3)
+        self._reason: str | None = None
+        corrector = correction_planner(config, source.goal_tolerance) \
+            if config.corrections and config.closed_loop else None
+        self._repair = RepairPlanner(planner, corrector, config.time_budget_s,
+                                     config.correction_budget_s, source.goal_tolerance)
+        self._slide = self._new_slide()
+        self._slid: PendingSlide | None = None
+        self._trimmed = 0.0
 
     @property
     def push_progress(self) -> tuple[Segment, float] | None:
@@ -153,6 +163,7 @@ class ExpertController:
         self._robot = predict_pose(world.robot, self._in_flight, source.car,
                                    source.control_dt)
         cmd = self._control(world)
+        self._measure_slide(world)
         self._watch.remember(world.boxes)
         if self.config.latency_steps:
             self._in_flight.append(cmd.clipped(source.car))
@@ -165,6 +176,7 @@ class ExpertController:
         self._lost_segment = None
         self._released = self._verified = False
         self._in_flight.clear()
+        self._reason, self._slide, self._slid = None, self._new_slide(), None
         self._tracker = PathTracker(scenario.car, self._tracker_config())
         self._watch.reset(scenario.box_poses())
         self._plan_from(scenario)
@@ -173,7 +185,7 @@ class ExpertController:
         return replace(self.config.tracker, control_dt=self.source.control_dt)
 
     def _plan_from(self, scenario: Scenario) -> bool:
-        result = self.planner.plan(scenario, time_budget_s=self.config.time_budget_s)
+        result = self._repair.plan(scenario, self._reason)
         if isinstance(result, PlanFailure):
             self.stats.planning_time_s += result.planning_time_s
             logger.info("planning failed: %s (%s)", result.reason.value, result.detail)
@@ -279,8 +291,11 @@ class ExpertController:
     def _next_run(self, last: DriveCommand | None) -> bool:
         if not self._runs or self._tracker is None:
             return False
-        run = self._runs[0]
-        self._tracker.reset(run.poses, run.direction, run.pushing, self._end_speed(run), last)
+        end = self._end_speed(run := self._runs[0])
+        if end == 0.0 and self._anticipates(run):
+            self._trimmed = self._slide.value
+            run = self._runs[0] = trim_run(run, self._trimmed)
+        self._tracker.reset(run.poses, run.direction, run.pushing, end, last)
         return True
 
     def _end_speed(self, run: Run) -> float:
@@ -298,12 +313,28 @@ class ExpertController:
         if seg is not None and seg.pushing and run.last_of_segment:
             i = self._box_index(seg.box)
             self._watch.released(i, world.boxes[i], world.t)
+            nxt = self._runs[0] if self._runs else None
+            if nxt is None or nxt.direction != run.direction or nxt.pushing != run.pushing:
+                end = np.array(seg.box_path[-1] if seg.box_path is not None else world.boxes[i])
+                cut = self._trimmed if self._anticipates(run) else 0.0
+                self._slid = PendingSlide(i, end, float(end[2]), world.t, cut,
+                                          delivers(seg, i, self._watch.expected, scenario,
+                                                   self.source.goal_tolerance))
+                if cut > 0.0:  # the box is meant to stop short: judge it once at rest
+                    return None if self._runs else self._end_goal(world)
             if delivers(seg, i, self._watch.expected, scenario, self.source.goal_tolerance) \
                     and not self._at_goal(world.boxes)[i]:
                 return "goal"
-        if not self._runs and not self._at_goal(world.boxes).all():
-            return "goal"
-        return None
+        return self._end_goal(world)
+
+    def _end_goal(self, world: WorldState) -> str | None:
+        """"goal" when the plan is used up and a box is not at its goal (after its slide)."""
+        if self._runs or self._at_goal(world.boxes).all():
+            return None
+        slid = self._slid
+        if slid is not None and slid.trimmed > 0.0:
+            return None  # a box still sliding onto its goal: ``_verify`` judges it at rest
+        return "goal"
 
     # ---- closed loop ---------------------------------------------------------------------
 
@@ -325,6 +356,7 @@ class ExpertController:
         """Start a re-plan: count it, back off if a box is at the bumper, plan when settled."""
         assert self._tracker is not None and self._scenario is not None
         self.stats.replan_reasons.append(reason)
+        self._reason = reason
         self.stats.n_contact_losses += reason == "contact"
         self.stats.n_replans += 1
         logger.info("re-plan %d at t=%.1f s: %s", self.stats.n_replans, world.t, reason)
@@ -336,6 +368,30 @@ class ExpertController:
         if box_near_bumper(world.robot, world.boxes, self._scenario):
             self._back_off(world, (self.config.retreat, self.config.retreat / 2.0))
         self._pending, self._pending_since = True, world.t
+
+    # ---- slide anticipation --------------------------------------------------------------
+
+    def _new_slide(self) -> SlideEstimate:
+        t = self.config.tracker
+        speed = t.min_speed if t.min_speed > 0.0 else t.creep_speed
+        return SlideEstimate(floor_model_slide(speed, self.config.slide_friction))
+
+    def _anticipates(self, run: Run) -> bool:
+        """Whether ``run`` is a delivering push's stop, to be cut short by the slide."""
+        seg = run.segment
+        return (self.config.anticipate_slide and run.pushing and run.last_of_segment
+                and seg is not None and seg.kind is SegmentKind.DELIVER)
+
+    def _measure_slide(self, world: WorldState) -> None:
+        """Learn the slide of the last push that stopped, once the box had time to rest."""
+        slid = self._slid
+        if slid is None or world.t - slid.t < self.config.slide_window_s:
+            return
+        self._slide.observe(slid.slide(world.boxes[slid.box]))
+        self._slid = None
+        if slid.trimmed > 0.0 and slid.delivers and not self._pending and not self.failed \
+                and self._runs and not self._at_goal(world.boxes)[slid.box]:
+            self._trigger(world, "goal")  # came to rest off its goal mid-plan
 
     def _contact_offset(self) -> float:
         assert self._scenario is not None
