@@ -54,6 +54,7 @@ class EpisodeMetrics:
         n_contact_releases: Harness-measured, same for every policy: a box that had been on
             the bumper for :data:`PUSH_STEPS` steps left it while not at its goal.
         policy_time_s: Wall-clock time spent in ``predict`` [s] (planning included).
+        n_nudges: Boxes nudged by ``relopush_gym.disturbance.NudgeWrapper`` this episode.
     """
 
     success: bool
@@ -78,6 +79,7 @@ class EpisodeMetrics:
     episode_return: float = 0.0
     n_contact_releases: int = 0
     policy_time_s: float = 0.0
+    n_nudges: int = 0
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict (NaN -> null); the issue's fields come first."""

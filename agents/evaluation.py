@@ -33,6 +33,7 @@ from agents.episode_metrics import (
 from agents.expert import ExpertConfig
 from agents.policies import BuildContext, Policy, parse_policy
 from planners.config import PlannerConfig
+from relopush_gym.disturbance import NudgeConfig, NudgeWrapper
 
 __all__ = ["PUSH_STEPS", "REQUIRED_FIELDS", "Disturbance", "EpisodeMetrics", "EpisodeTrace",
            "EvalSpec", "episode_record", "evaluate", "run_episode"]
@@ -121,6 +122,7 @@ class EvalSpec:
         disturbance: Knock a pushed box off the bumper once per episode, or None.
         env_kwargs: Extra ``gym.make`` keyword arguments (over the policy's own, e.g. a
             model's observation mode).
+        nudge: Nudge random boxes at random times (``relopush_gym.disturbance``), or None.
     """
 
     env_id: str
@@ -133,6 +135,7 @@ class EvalSpec:
     expert: ExpertConfig = field(default_factory=ExpertConfig)
     disturbance: Disturbance | None = None
     env_kwargs: tuple[tuple[str, Any], ...] = ()
+    nudge: NudgeConfig | None = None
 
     def __post_init__(self) -> None:
         if self.n_episodes < 1:
@@ -155,13 +158,19 @@ def run_job(spec: EvalSpec, k: int) -> EpisodeMetrics:
     """Episode ``k`` of ``spec``: build env and policy, run, close (pure in ``(spec, k)``)."""
     loader = parse_policy(spec.policy)
     env = gym.make(spec.env_id, **(loader.env_kwargs | dict(spec.env_kwargs)))
+    if spec.nudge is not None:
+        env = NudgeWrapper(env, spec.nudge)
     try:
         ctx = BuildContext(seed=spec.seed + k, planner=spec.planner,
                            planner_config=spec.planner_config, expert=spec.expert)
         policy = loader.build(env, ctx)
-        return run_episode(env, policy, spec.seed + k, _options(spec, k), episode=k,
-                           disturbance=spec.disturbance, policy_name=spec.policy,
-                           env_id=spec.env_id).metrics
+        metrics = run_episode(env, policy, spec.seed + k, _options(spec, k), episode=k,
+                              disturbance=spec.disturbance, policy_name=spec.policy,
+                              env_id=spec.env_id).metrics
+        if isinstance(env, NudgeWrapper):
+            metrics = replace(metrics, disturbed=metrics.disturbed or bool(env.nudges),
+                              n_nudges=len(env.nudges))
+        return metrics
     finally:
         env.close()
 

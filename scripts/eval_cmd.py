@@ -28,6 +28,7 @@ from agents.runner.provenance import machine_line
 from agents.runner.summary import summarize as summarize_records
 from agents.summary import EvalSummary, summarize
 from planners import PLANNER_NAMES
+from relopush_gym.disturbance import NudgeConfig
 from scripts import args as a
 from scripts.progress import Progress
 
@@ -63,12 +64,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="re-plans per episode")
     parser.add_argument("--open-loop", action="store_true",
                         help="run the first plan without re-planning (as the paper's robot)")
-    parser.add_argument("--disturb", action="store_true",
-                        help="knock the first pushed box off the bumper halfway (robustness)")
+    parser.add_argument("--disturb", type=disturb_spec, nargs="?", const="knock", default=None,
+                        help="robustness: 'knock' (the default: knock the first pushed box "
+                             "off the bumper halfway) or 'nudge[:DMIN-DMAX[:TMIN-TMAX"
+                             "[:AMIN-AMAX]]]' (nudge a random box DMIN-DMAX m, turned "
+                             "AMIN-AMAX deg, every TMIN-TMAX s; default nudge:0.03-0.05:20-40)")
+    parser.add_argument("--no-corrections", action="store_true",
+                        help="re-plan without corrective pushes (the full planner only)")
+    parser.add_argument("--no-slide-anticipation", action="store_true",
+                        help="stop pushes at the planned end, not short of it by the slide")
     parser.add_argument("--env-kwargs", type=env_kwargs, default={},
                         help='extra gym.make kwargs as a JSON object, e.g. '
                              '\'{"randomization": "real_robot"}\'')
     a.add_run_arguments(parser)
+
+
+def disturb_spec(text: str) -> str | NudgeConfig:
+    """Parse ``--disturb``: ``knock``, or ``nudge[:DMIN-DMAX[:TMIN-TMAX[:AMIN-AMAX]]]``."""
+    head, *parts = text.split(":")
+    if head == "knock" and not parts:
+        return "knock"
+    if head != "nudge" or len(parts) > 3:
+        raise argparse.ArgumentTypeError(f"--disturb {text!r}: expected knock or "
+                                         "nudge[:DMIN-DMAX[:TMIN-TMAX[:AMIN-AMAX]]]")
+    try:
+        ranges = [tuple(float(v) for v in p.split("-")) for p in parts]
+        if any(len(r) != 2 for r in ranges):
+            raise ValueError("each range is LOW-HIGH")
+        names = ("distance", "interval", "angle")
+        kw: dict[str, Any] = dict(zip(names, ranges, strict=False))
+        if "angle" in kw:
+            kw["angle"] = tuple(math.radians(v) for v in kw["angle"])
+        return NudgeConfig(**kw)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"--disturb {text!r}: {e}") from None
 
 
 def policy_spec(text: str) -> str:
@@ -183,8 +212,12 @@ def main(args: argparse.Namespace) -> int:
                     instances=None if instances is None else instances.path,
                     planner=args.planner,
                     expert=expert_config(args.time_budget, args.max_replans, args.margin,
-                                         args.cruise_speed, not args.open_loop),
-                    disturbance=Disturbance() if args.disturb else None,
+                                         args.cruise_speed, not args.open_loop,
+                                         corrections=not args.no_corrections,
+                                         anticipate_slide=False if args.no_slide_anticipation
+                                         else None),
+                    disturbance=Disturbance() if args.disturb == "knock" else None,
+                    nudge=args.disturb if isinstance(args.disturb, NudgeConfig) else None,
                     env_kwargs=tuple(sorted(args.env_kwargs.items())))
     jobs = episode_jobs(spec, instances)
     with Progress(len(jobs), args.env, "episode") as bar:

@@ -45,8 +45,9 @@ class ExpertConfig:
         correction_budget_s: Planning budget of one corrective re-plan [s].
         anticipate_slide: Stop each delivering push where the box will come to rest: short
             of the planned end by the slide estimated from the floor model and learnt from
-            the episode's earlier pushes (``agents.expert.slide``). On for a car with a
-            motor deadband (:func:`for_actuation`).
+            the episode's earlier pushes (``agents.expert.slide``). None: on for a car
+            with a motor deadband (``tracker.min_speed > 0``, see :func:`for_actuation`),
+            which cannot creep to its stop, so boxes slide on after it.
         slide_friction: Floor friction [-] of the slide's prior (the floor model's nominal).
         slide_window_s: A push's slide is measured this long after its stop [s].
     """
@@ -68,7 +69,7 @@ class ExpertConfig:
     closed_loop: bool = True
     corrections: bool = True
     correction_budget_s: float = 3.0
-    anticipate_slide: bool = False
+    anticipate_slide: bool | None = None
     slide_friction: float = 0.4
     slide_window_s: float = 1.0
 
@@ -107,7 +108,8 @@ class ExecutionStats:
 
 def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
                   planner_margin: float = 0.03, cruise_speed: float | None = None,
-                  closed_loop: bool = True) -> ExpertConfig:
+                  closed_loop: bool = True, *, corrections: bool = True,
+                  anticipate_slide: bool | None = None) -> ExpertConfig:
     """An :class:`ExpertConfig` from the command-line knobs (one cruise speed if given)."""
     tracker = TrackerConfig()
     if cruise_speed is not None:
@@ -115,7 +117,8 @@ def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
                           reverse_speed=cruise_speed)
     return ExpertConfig(tracker=tracker, planner_margin=planner_margin,
                         time_budget_s=time_budget_s, max_replans=max_replans,
-                        closed_loop=closed_loop)
+                        closed_loop=closed_loop, corrections=corrections,
+                        anticipate_slide=anticipate_slide)
 
 
 def for_actuation(config: ExpertConfig, latency_steps: int, min_speed: float) -> ExpertConfig:
@@ -123,11 +126,10 @@ def for_actuation(config: ExpertConfig, latency_steps: int, min_speed: float) ->
 
     On the real car both are measured at bring-up (docs/hardware.md); in simulation
     :func:`expert_for_env` reads them off the env's randomization. A deadband also turns on
-    the slide anticipation: the car cannot creep to its stop, so boxes slide on after it.
+    the slide anticipation unless ``config.anticipate_slide`` is False.
     """
     tracker = replace(config.tracker, min_speed=float(min_speed))
-    return replace(config, tracker=tracker, latency_steps=int(latency_steps),
-                   anticipate_slide=config.anticipate_slide or min_speed > 0.0)
+    return replace(config, tracker=tracker, latency_steps=int(latency_steps))
 
 
 def expert_for_env(config: ExpertConfig, env: Any) -> ExpertConfig:

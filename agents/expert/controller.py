@@ -379,7 +379,9 @@ class ExpertController:
     def _anticipates(self, run: Run) -> bool:
         """Whether ``run`` is a delivering push's stop, to be cut short by the slide."""
         seg = run.segment
-        return (self.config.anticipate_slide and run.pushing and run.last_of_segment
+        on = self.config.anticipate_slide
+        on = self.config.tracker.min_speed > 0.0 if on is None else on
+        return (on and run.pushing and run.last_of_segment
                 and seg is not None and seg.kind is SegmentKind.DELIVER)
 
     def _measure_slide(self, world: WorldState) -> None:

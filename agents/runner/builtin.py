@@ -63,6 +63,8 @@ def episode_jobs(spec: EvalSpec, instances: InstanceRef | None) -> list[Job]:
     settings = jsonable(asdict(spec))
     settings.pop("n_episodes", None)
     settings.pop("instances", None)
+    if settings.get("nudge", 0) is None:  # keeps the keys of runs without nudges
+        settings.pop("nudge")
     return [Job("episode", settings, k, spec.seed + k, instances, payload=spec)
             for k in range(spec.n_episodes)]
 
