@@ -8,6 +8,7 @@ from typing import Any
 
 from agents.expert.tracker import TrackerConfig
 from planners.plan import PlanFailure
+from relopush_gym.state_source import GoalTolerance
 from relopush_gym.validation import require_finite
 
 
@@ -50,6 +51,9 @@ class ExpertConfig:
             which cannot creep to its stop, so boxes slide on after it.
         slide_friction: Floor friction [-] of the slide's prior (the floor model's nominal).
         slide_window_s: A push's slide is measured this long after its stop [s].
+        goal_margin: The expert's own at-goal test is this much [m] stricter than the env's
+            tolerance (noisy poses: a box measured just inside may be just outside).
+        goal_yaw_margin: ... and this much [rad] in yaw.
     """
 
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -72,17 +76,27 @@ class ExpertConfig:
     anticipate_slide: bool | None = None
     slide_friction: float = 0.4
     slide_window_s: float = 1.0
+    goal_margin: float = 0.0
+    goal_yaw_margin: float = 0.0
 
     def __post_init__(self) -> None:
         require_finite(self, ("time_budget_s", "contact_gap", "contact_lateral",
                               "drift_tolerance", "bystander_tolerance", "yaw_tolerance",
                               "retreat", "settle_step", "settle_time_s",
                               "correction_budget_s", "slide_friction", "slide_window_s"))
+        require_finite(self, ("goal_margin", "goal_yaw_margin"), strict=False)
         require_finite(self, ("planner_margin", "planner_wall_margin"), strict=False)
         if self.latency_steps < 0:
             raise ValueError(f"ExpertConfig.latency_steps must be >= 0, got {self.latency_steps}")
         if self.max_replans < 0:
             raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
+
+    def goal_test(self, tolerance: GoalTolerance) -> GoalTolerance:
+        """The expert's own at-goal test: ``tolerance`` less the goal margins (at least half)."""
+        if not self.goal_margin and not self.goal_yaw_margin:
+            return tolerance
+        return GoalTolerance(max(tolerance.position - self.goal_margin, tolerance.position / 2),
+                             max(tolerance.yaw - self.goal_yaw_margin, tolerance.yaw / 2))
 
 
 @dataclass(slots=True)
@@ -137,10 +151,16 @@ def expert_for_env(config: ExpertConfig, env: Any) -> ExpertConfig:
 
     Under the ``real_robot`` randomization the car applies commands a step late and cannot
     hold speeds inside the VESC's deadband; the expert is told both, as it would be after
-    measuring them on the real car (docs/hardware.md). Other envs leave ``config`` as it is.
+    measuring them on the real car (docs/hardware.md). When it plans on noisy poses, its own
+    at-goal test is three noise deviations stricter than the env's (``goal_margin``), so a
+    box measured just inside the tolerance is not left just outside. Other envs leave
+    ``config`` as it is.
     """
     rand = env.unwrapped.config.randomization_settings
     band = rand.speed_deadband
+    if rand.noisy_state_source and (rand.position_noise or rand.yaw_noise):
+        config = replace(config, goal_margin=3.0 * rand.position_noise,
+                         goal_yaw_margin=3.0 * rand.yaw_noise)
     if not rand.action_latency and band is None:
         return config
     return for_actuation(config, rand.action_latency, band[2] if band is not None else 0.0)

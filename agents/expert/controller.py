@@ -31,7 +31,13 @@ from agents.expert.execution import (
 )
 from agents.expert.planning import Planner
 from agents.expert.repair import RepairPlanner, correction_planner
-from agents.expert.slide import PendingSlide, SlideEstimate, floor_model_slide, trim_run
+from agents.expert.slide import (
+    GRAVITY,
+    PendingSlide,
+    SlideEstimate,
+    floor_model_slide,
+    trim_run,
+)
 from agents.expert.tracker import PathTracker, TrackerConfig
 from agents.expert.watch import BoxWatch, push_departure
 from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
@@ -71,10 +77,11 @@ class ExpertController:
         self._in_flight: deque[DriveCommand] = deque(maxlen=max(config.latency_steps, 1))
         self._robot = np.zeros(3)
         self._reason: str | None = None
-        corrector = correction_planner(config, source.goal_tolerance) \
+        self._tolerance = config.goal_test(source.goal_tolerance)
+        corrector = correction_planner(config, self._tolerance) \
             if config.corrections and config.closed_loop else None
         self._repair = RepairPlanner(planner, corrector, config.time_budget_s,
-                                     config.correction_budget_s, source.goal_tolerance)
+                                     config.correction_budget_s, self._tolerance)
         self._slide = self._new_slide()
         self._slid: PendingSlide | None = None
         self._trimmed = 0.0
@@ -372,9 +379,11 @@ class ExpertController:
     # ---- slide anticipation --------------------------------------------------------------
 
     def _new_slide(self) -> SlideEstimate:
+        """The prior: the stop from the slowest speed at the car's (or the floor's) limit."""
         t = self.config.tracker
         speed = t.min_speed if t.min_speed > 0.0 else t.creep_speed
-        return SlideEstimate(floor_model_slide(speed, self.config.slide_friction))
+        decel = min(t.max_accel, self.config.slide_friction * GRAVITY)
+        return SlideEstimate(floor_model_slide(speed, decel / GRAVITY))
 
     def _anticipates(self, run: Run) -> bool:
         """Whether ``run`` is a delivering push's stop, to be cut short by the slide."""
@@ -405,7 +414,7 @@ class ExpertController:
 
     def _at_goal(self, boxes: FloatArray) -> NDArray[np.bool_]:
         assert self._scenario is not None
-        return boxes_at_goal(self._scenario, boxes, self.source.goal_tolerance)
+        return boxes_at_goal(self._scenario, boxes, self._tolerance)
 
 
 _STOP = DriveCommand(0.0, 0.0)

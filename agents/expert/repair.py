@@ -79,15 +79,13 @@ class RepairPlanner:
                 return full
             spent = full.planning_time_s
         fixed = self.corrector.plan(scenario, time_budget_s=self.correction_budget_s)
-        spent += fixed.metrics.planning_time_s if isinstance(fixed, Plan) \
-            else fixed.planning_time_s
-        if isinstance(fixed, PlanFailure):
-            logger.info("no correction: %s (%s)", fixed.reason.value, fixed.detail)
-            if reason != "goal":
-                return replace(fixed, planning_time_s=spent)
-            full = self.planner.plan(scenario, time_budget_s=self.budget_s)
-            return _timed(full, spent)
-        return _timed(self._then_rest(scenario, fixed), spent)
+        if isinstance(fixed, Plan):
+            return _timed(self._then_rest(scenario, fixed), spent)
+        logger.info("no correction: %s (%s)", fixed.reason.value, fixed.detail)
+        spent += fixed.planning_time_s
+        if reason != "goal":
+            return replace(fixed, planning_time_s=spent)
+        return _timed(self.planner.plan(scenario, time_budget_s=self.budget_s), spent)
 
     def _then_rest(self, scenario: Scenario, fixed: Plan) -> Plan:
         """``fixed`` followed by the full planner's plan of the boxes still off goal.

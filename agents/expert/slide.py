@@ -1,7 +1,8 @@
 """Delivery that anticipates the slide: stop a push where the box will come to rest.
 
-When the car stops, a released box slides on: its speed at the stop against floor friction
-(``v^2 / (2 mu g)``), plus whatever the motor does in the step of command latency. With the
+When the car stops, the box goes on: with the car while it brakes (at most the car's
+2.5 m/s^2, less than the floor's ``mu g`` of 3-5 m/s^2, so the box stays on the bumper), and
+on its own against floor friction (``v^2 / (2 mu g)``) if the floor decelerates it less. With the
 MuSHR VESC deadband the car cannot creep up to its stop below 0.263 m/s, so a box delivered
 to the planned pose comes to rest 1-3 cm beyond it. :class:`SlideEstimate` starts from the
 floor model's prediction and learns the slide online, from every push of the episode that
