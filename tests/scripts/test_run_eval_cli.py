@@ -80,3 +80,20 @@ def test_eval_rejects_bad_env_kwargs(tmp_path: Path, text: str, match: str,
     except SystemExit as e:  # argparse's own type errors
         rc = e.code
     assert rc == 2 and match in capsys.readouterr().err and not out.exists()
+
+
+def test_eval_disturb_nudge_records_the_nudges(tmp_path: Path) -> None:
+    out_file = tmp_path / "nudge.jsonl"
+    rc = main(["eval", "--env", "ReloPush-m3-v0", "--instances", "m3", "--episodes", "1",
+               "--disturb", "nudge:0.03-0.05:8-12", "--out", str(out_file)])
+    row = json.loads(out_file.read_text().splitlines()[0])
+    assert rc == 0 and row["disturbed"] and row["n_nudges"] >= 3
+    assert row["settings"]["nudge"]["distance"] == [0.03, 0.05]
+    assert row["settings"]["nudge"]["interval"] == [8.0, 12.0]
+
+
+@pytest.mark.parametrize("text", ["nudge:0.05", "shove", "nudge:1-2:3-4:5-6:7-8", "knock:1"])
+def test_eval_rejects_a_bad_disturb(tmp_path: Path, text: str) -> None:
+    with pytest.raises(SystemExit):
+        main(["eval", "--env", "ReloPush-m3-v0", "--episodes", "1", "--disturb", text,
+              "--out", str(tmp_path / "x.jsonl")])
