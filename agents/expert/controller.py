@@ -40,7 +40,7 @@ from agents.expert.slide import (
 )
 from agents.expert.tracker import PathTracker, TrackerConfig
 from agents.expert.watch import BoxWatch, push_departure
-from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind
+from planners.plan import FailureReason, Plan, PlanFailure, Segment
 from relopush_gym.scenario import Scenario
 from relopush_gym.state import DriveCommand, WorldState
 from relopush_gym.state_source import StateSource
@@ -386,12 +386,14 @@ class ExpertController:
         return SlideEstimate(floor_model_slide(speed, decel / GRAVITY))
 
     def _anticipates(self, run: Run) -> bool:
-        """Whether ``run`` is a delivering push's stop, to be cut short by the slide."""
-        seg = run.segment
+        """Whether ``run`` ends a push (to be cut short by the slide; called when it stops).
+
+        Every push that stops is cut, not only deliveries: a prerelocation that overshoots
+        starts the next push with the box off the middle of the bumper.
+        """
         on = self.config.anticipate_slide
         on = self.config.tracker.min_speed > 0.0 if on is None else on
-        return (on and run.pushing and run.last_of_segment
-                and seg is not None and seg.kind is SegmentKind.DELIVER)
+        return bool(on and run.pushing and run.last_of_segment and run.segment is not None)
 
     def _measure_slide(self, world: WorldState) -> None:
         """Learn the slide of the last push that stopped, once the box had time to rest."""
