@@ -54,7 +54,7 @@ class EpisodeMetrics:
         n_contact_releases: Harness-measured, same for every policy: a box that had been on
             the bumper for :data:`PUSH_STEPS` steps left it while not at its goal.
         policy_time_s: Wall-clock time spent in ``predict`` [s] (planning included).
-        n_nudges: Boxes nudged by ``relopush_gym.disturbance.NudgeWrapper`` this episode.
+        n_nudges: Boxes nudged by ``relopush_gym.envs.disturbance.NudgeWrapper`` this episode.
     """
 
     success: bool

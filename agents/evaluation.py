@@ -33,7 +33,7 @@ from agents.episode_metrics import (
 from agents.expert import ExpertConfig
 from agents.policies import BuildContext, Policy, parse_policy
 from planners.config import PlannerConfig
-from relopush_gym.disturbance import NudgeConfig, NudgeWrapper
+from relopush_gym.envs.disturbance import NudgeConfig, NudgeWrapper
 
 __all__ = ["PUSH_STEPS", "REQUIRED_FIELDS", "Disturbance", "EpisodeMetrics", "EpisodeTrace",
            "EvalSpec", "episode_record", "evaluate", "run_episode"]
@@ -122,7 +122,7 @@ class EvalSpec:
         disturbance: Knock a pushed box off the bumper once per episode, or None.
         env_kwargs: Extra ``gym.make`` keyword arguments (over the policy's own, e.g. a
             model's observation mode).
-        nudge: Nudge random boxes at random times (``relopush_gym.disturbance``), or None.
+        nudge: Nudge random boxes at random times (``relopush_gym.envs.disturbance``), or None.
     """
 
     env_id: str
@@ -145,7 +145,7 @@ class EvalSpec:
 def _options(spec: EvalSpec, k: int) -> dict[str, Any] | None:
     if spec.instances is None:
         return None
-    from relopush_gym.instances import load_instances
+    from relopush_gym.tasks.instances import load_instances
 
     scenarios = load_instances(spec.instances)
     if k >= len(scenarios):

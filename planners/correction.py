@@ -41,7 +41,7 @@ from planners.geometry import dubins
 from planners.plan import FailureReason, Plan, PlanFailure, SegmentKind, compute_metrics
 from planners.relopush.episode import BudgetExceeded, EpisodeState, MotionFailed, Mover
 from relopush_gym.geometry import wrap_to_pi, yaw_error_mod
-from relopush_gym.scenario import Scenario
+from relopush_gym.tasks.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 #: A candidate correction: applied to a copy of the state, raises MotionFailed if unbuildable.

@@ -8,7 +8,7 @@ from typing import Any
 
 from agents.expert.tracker import TrackerConfig
 from planners.plan import PlanFailure
-from relopush_gym.state_source import GoalTolerance
+from relopush_gym.envs.state_source import GoalTolerance
 from relopush_gym.validation import require_finite
 
 

@@ -25,8 +25,8 @@ from agents.expert.config import ExpertConfig
 from agents.expert.execution import boxes_at_goal
 from agents.expert.planning import Planner
 from planners.plan import Plan, PlanFailure, compute_metrics
-from relopush_gym.scenario import Scenario
-from relopush_gym.state_source import GoalTolerance
+from relopush_gym.envs.state_source import GoalTolerance
+from relopush_gym.tasks.scenario import Scenario
 
 logger = logging.getLogger(__name__)
 

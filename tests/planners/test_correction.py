@@ -20,9 +20,9 @@ from planners.correction import (
 )
 from planners.plan import FailureReason, Plan, PlanFailure
 from planners.validate import validate_plan
+from relopush_gym.envs.state_source import GoalTolerance
 from relopush_gym.geometry import outside_depth, square_corners
-from relopush_gym.scenario import Placement, Scenario
-from relopush_gym.state_source import GoalTolerance
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 TOL = GoalTolerance(0.05, math.radians(10.0))
 CFG = CorrectionConfig(planner=PlannerConfig(goal_tolerance=TOL.position,

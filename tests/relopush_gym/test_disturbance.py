@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import relopush_gym  # noqa: F401  (registers the envs)
-from relopush_gym.disturbance import NudgeConfig, NudgeWrapper
+from relopush_gym.envs.disturbance import NudgeConfig, NudgeWrapper
 from relopush_gym.geometry import outside_depth, square_corners
 
 CFG = NudgeConfig(distance=(0.03, 0.05), angle=(0.0, math.radians(5.0)), interval=(2.0, 4.0))

@@ -12,8 +12,8 @@ from agents.expert.execution import Run
 from agents.expert.repair import RepairPlanner
 from agents.expert.slide import PendingSlide, SlideEstimate, floor_model_slide, trim_run
 from planners.plan import FailureReason, Plan, PlanFailure, Segment, SegmentKind, compute_metrics
-from relopush_gym.scenario import Placement, Scenario
-from relopush_gym.state_source import GoalTolerance
+from relopush_gym.envs.state_source import GoalTolerance
+from relopush_gym.tasks.scenario import Placement, Scenario
 
 TOL = GoalTolerance(0.05, math.radians(10.0))
 
