@@ -68,7 +68,7 @@ class CorrectionConfig:
     """
 
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-    max_error: float = 0.25
+    max_error: float = 0.4
     max_push: float = 0.8
     min_push: float = 0.005
     aim: float = 0.4

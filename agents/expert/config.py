@@ -72,7 +72,7 @@ class ExpertConfig:
     latency_steps: int = 0
     closed_loop: bool = True
     corrections: bool = True
-    correction_budget_s: float = 3.0
+    correction_budget_s: float = 5.0
     anticipate_slide: bool | None = None
     slide_friction: float = 0.4
     slide_window_s: float = 1.0

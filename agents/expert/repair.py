@@ -35,17 +35,20 @@ def correction_planner(config: ExpertConfig, tolerance: GoalTolerance) -> Planne
     """The corrective-push planner with the expert's margins, then plainer settings.
 
     First the expert's obstacle and wall margins, then the obstacle margin alone, then no
-    margins with a shorter standoff (a box near a wall or a neighbour leaves little room).
+    margins with a shorter standoff (0.12 m, then 0.05 m with a longer approach search: a box
+    near a wall or a neighbour leaves little room). Each Hybrid A* approach may take 2 s (the
+    planner's 1 s ran out in a tight corner).
     """
     from planners.config import PlannerConfig  # lazy: the planners pull in numba kernels
     from planners.correction import CorrectionConfig, CorrectionPlanner
 
     base = PlannerConfig().with_(goal_tolerance=tolerance.position,
-                                 yaw_tolerance=tolerance.yaw)
+                                 yaw_tolerance=tolerance.yaw, reach_time_s=2.0)
     first = base.with_(obstacle_margin=config.planner_margin,
                        wall_margin=config.planner_wall_margin)
     rest = (base.with_(obstacle_margin=config.planner_margin),
-            base.with_(standoff=0.12, retreat=0.12))
+            base.with_(standoff=0.12, retreat=0.12),
+            base.with_(standoff=0.05, retreat=0.12, reach_expansions=20_000))
     cfg = CorrectionConfig(planner=first, time_budget_s=config.correction_budget_s)
     return CorrectionPlanner(cfg, rest)
 

@@ -97,7 +97,7 @@ def test_planner_corrects_every_near_box_and_skips_far_ones() -> None:
 
 
 def test_failures_are_typed() -> None:
-    far = _scenario((0.0, 0.4, 0.0), (2.0, 1.0, math.pi / 2))
+    far = _scenario((0.0, 0.6, 0.0), (2.0, 1.0, math.pi / 2))
     res = plan_correction(far, 0, CFG)
     assert isinstance(res, PlanFailure) and res.reason is FailureReason.NO_SOLUTION
     done = _scenario((0.0, 0.01, 0.0), (2.0, 1.2, math.pi / 2))
