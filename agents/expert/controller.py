@@ -379,11 +379,13 @@ class ExpertController:
     # ---- slide anticipation --------------------------------------------------------------
 
     def _new_slide(self) -> SlideEstimate:
-        """The prior: the stop from the slowest speed at the car's (or the floor's) limit."""
+        """The prior: braking from the slowest speed at the car's (or the floor's) limit,
+        plus half a control step at that speed (where, on average, the run's end falls)."""
         t = self.config.tracker
         speed = t.min_speed if t.min_speed > 0.0 else t.creep_speed
         decel = min(t.max_accel, self.config.slide_friction * GRAVITY)
-        return SlideEstimate(floor_model_slide(speed, decel / GRAVITY))
+        return SlideEstimate(floor_model_slide(speed, decel / GRAVITY)
+                             + speed * self.source.control_dt / 2.0)
 
     def _anticipates(self, run: Run) -> bool:
         """Whether ``run`` ends a push (to be cut short by the slide; called when it stops).
