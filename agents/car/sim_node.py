@@ -44,6 +44,9 @@ class SimNodeConfig:
         max_lag_steps: Physics steps one tick may catch up; more are dropped (and logged).
         seed: Seed of the noise generator.
         mushr: Topics and the mocap frame (the adapter's own config).
+        randomization: The env's randomization preset (``"real_robot"``: per-episode
+            materials, the VESC deadband and a one-step command latency in the physics), or
+            None. Pose noise and latency are this node's own (``position_noise`` ...).
     """
 
     rate_hz: float = 120.0
@@ -54,6 +57,7 @@ class SimNodeConfig:
     max_lag_steps: int = 40
     seed: int = 0
     mushr: MushrConfig = field(default_factory=MushrConfig)
+    randomization: str | None = None
 
 
 class SimCarNode:
@@ -72,11 +76,18 @@ class SimCarNode:
 
         self.config = cfg = config or SimNodeConfig()
         self._rospy = rospy
-        probe: Any = gym.make(env_id).unwrapped
+        kwargs: dict[str, Any] = {}
+        if cfg.randomization is not None:
+            kwargs["randomization"] = cfg.randomization
+        probe: Any = gym.make(env_id, **kwargs).unwrapped
         dt = float(probe.config.physics_dt)
+        if cfg.randomization is not None:  # the preset's latency is in control steps
+            steps = round(float(probe.config.control_dt) / dt)
+            kwargs["action_latency"] = probe.config.randomization_settings.action_latency * steps
         probe.close()
-        self.env: Any = gym.make(env_id, control_dt=dt).unwrapped
-        self.env.reset(options={"scenario": scenario})
+        self.env: Any = gym.make(env_id, control_dt=dt, **kwargs).unwrapped
+        self.env.reset(seed=cfg.seed if cfg.randomization is not None else None,
+                       options={"scenario": scenario})
         self._dt, self._rng = dt, np.random.default_rng(cfg.seed)
         self._lock = threading.Lock()
         self._inputs: dict[str, tuple[float, DriveCommand]] = {}

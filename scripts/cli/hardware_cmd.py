@@ -70,6 +70,11 @@ def add_car_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--deadband", type=float, default=0.02, help="speeds below -> 0")
     parser.add_argument("--min-speed", type=float, default=0.0,
                         help="nonzero speeds raised to this (VESC minimum) [m/s]")
+    parser.add_argument("--randomization", default=None,
+                        help="an env randomization preset (real_robot): sim-car simulates "
+                             "its materials, VESC deadband and command latency (pose noise "
+                             "is --noise); hardware tells the expert its latency, deadband "
+                             "and pose noise, as bring-up measures them")
     parser.add_argument("--pose-timeout", type=float, default=0.1,
                         help="watchdog: largest car pose age [s] (raise only for rehearsals "
                              "on a loaded machine)")
@@ -127,15 +132,19 @@ class _Status:
 def _episode(args: argparse.Namespace, scenario: Any) -> Any:
     from agents.car.runner import Observer, make_policy, run_on_car
     from agents.expert import execution_planner, expert_config
+    from agents.expert.config import expert_for_env
     from agents.policies import parse_policy
 
-    kwargs = {} if args.policy == "expert" else parse_policy(args.policy).env_kwargs
+    kwargs = {} if args.policy == "expert" else dict(parse_policy(args.policy).env_kwargs)
+    if args.randomization is not None:
+        kwargs["randomization"] = args.randomization
     env: Any = gym.make(args.env, **kwargs)  # the policy's observation mode, for the Observer
     base = env.unwrapped
     car, source = _car_and_source(args, env, scenario)
     try:
-        cfg = expert_config(time_budget_s=args.time_budget, planner_margin=args.margin,
-                            cruise_speed=args.cruise_speed)
+        cfg = expert_for_env(expert_config(time_budget_s=args.time_budget,
+                                           planner_margin=args.margin,
+                                           cruise_speed=args.cruise_speed), env)
         policy = make_policy(args.policy, source, cfg, execution_planner(args.planner, cfg),
                              env)
         steps = env.spec.max_episode_steps if env.spec else 9000

@@ -55,7 +55,7 @@ def main(args: argparse.Namespace) -> int:
 
         cfg = SimNodeConfig(rate_hz=args.rate, position_noise=args.noise[0],
                             yaw_noise=args.noise[1], latency=args.latency, seed=args.seed,
-                            mushr=mushr_config(args))
+                            mushr=mushr_config(args), randomization=args.randomization)
         node = SimCarNode(args.env, scenario_of(args), cfg)
     except (RosUnavailableError, ScenarioError, ValueError, OSError) as e:
         print(f"relopush sim-car: error: {e}", file=sys.stderr)
