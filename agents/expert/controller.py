@@ -43,6 +43,7 @@ from agents.expert.watch import BoxWatch, push_departure
 from planners.plan import FailureReason, Plan, PlanFailure, Segment
 from relopush_gym.envs.state_source import StateSource
 from relopush_gym.sim.state import DriveCommand, WorldState
+from relopush_gym.specs import contact_offset
 from relopush_gym.tasks.scenario import Scenario
 
 logger = logging.getLogger(__name__)
@@ -379,8 +380,11 @@ class ExpertController:
     # ---- slide anticipation --------------------------------------------------------------
 
     def _new_slide(self) -> SlideEstimate:
-        """The prior: braking from the slowest speed at the car's (or the floor's) limit,
-        plus half a control step at that speed (where, on average, the run's end falls)."""
+        """The slide's prior: braking from the slowest speed, plus half a step at it.
+
+        Braking at the car's (or, if lower, the floor's) deceleration; the half control step
+        at that speed is where, on average, the run's end falls.
+        """
         t = self.config.tracker
         speed = t.min_speed if t.min_speed > 0.0 else t.creep_speed
         decel = min(t.max_accel, self.config.slide_friction * GRAVITY)
@@ -410,7 +414,7 @@ class ExpertController:
 
     def _contact_offset(self) -> float:
         assert self._scenario is not None
-        return self._scenario.car.front + self._scenario.box_spec.size / 2.0
+        return contact_offset(self._scenario.car, self._scenario.box_spec)
 
     def _box_index(self, name: str | None) -> int:
         assert self._scenario is not None
