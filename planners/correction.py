@@ -17,6 +17,9 @@ is, every other box in place as an obstacle:
   detour: a gently curved push to a staging pose a little behind the goal, then a straight
   push onto the goal from the open side.
 
+A correction is kept only if the car can then back off and drive back to where it started
+(a correction near a wall can leave the car in a pocket no plan gets it out of).
+
 Every motion goes through :class:`planners.relopush.episode.Mover`, so it is swept-checked
 against the walls and the other boxes (with the planner's margins) as it is built, pushes only
 go forward, and the result is an ordinary :class:`~planners.plan.Plan` that
@@ -40,6 +43,8 @@ from planners.config import PlannerConfig
 from planners.geometry import dubins
 from planners.plan import FailureReason, Plan, PlanFailure, SegmentKind, compute_metrics
 from planners.relopush.episode import BudgetExceeded, EpisodeState, MotionFailed, Mover
+from planners.relopush.push_poses import straight_poses
+from planners.search.hybrid_astar import SearchStatus
 from relopush_gym.geometry import wrap_to_pi, yaw_error_mod
 from relopush_gym.tasks.scenario import Scenario
 
@@ -226,10 +231,12 @@ def _correct(mover: Mover, cfg: CorrectionConfig, state: EpisodeState, box: int)
         MotionFailed: No candidate could be built.
     """
     reasons = []
+    home = state.robot.copy()
     for cand in candidates(mover, cfg, state.boxes, box):
         trial = state.copy()
         try:
             cand.build(trial)
+            _check_exit(mover, trial, box, home)
         except MotionFailed as exc:
             reasons.append(exc.detail)
             continue
@@ -241,6 +248,28 @@ def _correct(mover: Mover, cfg: CorrectionConfig, state: EpisodeState, box: int)
         reasons.append(f"ends {pos:.3f} m / {math.degrees(yaw):.1f} deg off")
     detail = "; ".join(dict.fromkeys(reasons)) or "no corrective push fits"
     raise MotionFailed(FailureReason.NO_PUSH_EDGE, f"box {box}: {detail}")
+
+
+def _check_exit(mover: Mover, state: EpisodeState, box: int, home: FloatArray) -> None:
+    """Raise unless the car can leave the corrected box: back off, then drive ``home``.
+
+    A correction near a wall can leave the car in a pocket between the box and the walls
+    that no plan gets it out of; ``home`` (where the correction started) is the check's
+    goal when the car fits there.
+
+    Raises:
+        MotionFailed: The back-off or the drive home is blocked.
+    """
+    world = mover.world(state.boxes)
+    if not world.poses_free(home, mover.car_fp)[0]:
+        return  # started jammed (touching a box): no reference to return to
+    back = straight_poses(state.robot, -mover.config.retreat, mover.config.sample_step)
+    if not world.trusted_path_free(back[1:], mover.car_fp, [box]):
+        raise MotionFailed(FailureReason.APPROACH_FAILED, "no room to back off the box")
+    res = mover.plan_reach(np.ascontiguousarray(back[-1]), home, state.boxes)
+    if res.status is not SearchStatus.FOUND:
+        raise MotionFailed(FailureReason.APPROACH_FAILED,
+                           f"the car could not leave the box ({res.status.name})")
 
 
 def _start(scenario: Scenario, cfg: CorrectionConfig) -> EpisodeState:

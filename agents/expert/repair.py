@@ -34,10 +34,11 @@ logger = logging.getLogger(__name__)
 def correction_planner(config: ExpertConfig, tolerance: GoalTolerance) -> Planner:
     """The corrective-push planner with the expert's margins, then plainer settings.
 
-    First the expert's obstacle and wall margins, then the obstacle margin alone, then no
-    margins with a shorter standoff (0.12 m, then 0.05 m with a longer approach search: a box
-    near a wall or a neighbour leaves little room). Each Hybrid A* approach may take 2 s (the
-    planner's 1 s ran out in a tight corner).
+    First the expert's obstacle and wall margins, then the obstacle margin alone, then a 1 cm
+    obstacle margin with a shorter standoff (0.12 m, then 0.05 m with a longer approach
+    search: a box near a wall or a neighbour leaves little room; with no margin at all, an
+    approach squeezed past a box in a corner brushed it under the real car's tracking).
+    Each Hybrid A* approach may take 2 s (the planner's 1 s ran out in a tight corner).
     """
     from planners.config import PlannerConfig  # lazy: the planners pull in numba kernels
     from planners.correction import CorrectionConfig, CorrectionPlanner
@@ -47,8 +48,9 @@ def correction_planner(config: ExpertConfig, tolerance: GoalTolerance) -> Planne
     first = base.with_(obstacle_margin=config.planner_margin,
                        wall_margin=config.planner_wall_margin)
     rest = (base.with_(obstacle_margin=config.planner_margin),
-            base.with_(standoff=0.12, retreat=0.12),
-            base.with_(standoff=0.05, retreat=0.12, reach_expansions=20_000))
+            base.with_(obstacle_margin=0.01, standoff=0.12, retreat=0.12),
+            base.with_(obstacle_margin=0.01, standoff=0.05, retreat=0.12,
+                       reach_expansions=20_000))
     cfg = CorrectionConfig(planner=first, time_budget_s=config.correction_budget_s)
     return CorrectionPlanner(cfg, rest)
 
@@ -80,6 +82,7 @@ class RepairPlanner:
             full = self.planner.plan(scenario, time_budget_s=self.budget_s)
             if isinstance(full, Plan):
                 return full
+            logger.info("full re-plan failed: %s (%s)", full.reason.value, full.detail)
             spent = full.planning_time_s
         fixed = self.corrector.plan(scenario, time_budget_s=self.correction_budget_s)
         if isinstance(fixed, Plan):
