@@ -12,7 +12,8 @@ is, every other box in place as an obstacle:
   the error is mostly in yaw; every face of the box is tried, so a yaw error is fixed from
   whichever face gives the shortest curve (a face change);
 * when a single straight push leaves too much sideways error, two straight pushes from two
-  perpendicular faces are tried;
+  perpendicular faces are tried (and, last of all, the single push alone when what it leaves
+  is still inside the tolerance: the other face may be against a wall);
 * when the face to push back from is out of reach (a box that overshot towards a wall), a
   detour: a gently curved push to a staging pose a little behind the goal, then a straight
   push onto the goal from the open side.
@@ -70,6 +71,9 @@ class CorrectionConfig:
         time_budget_s: Default planning budget of one correction [s].
         detour_distances: Staging distances [m] behind the goal of the two-push detours.
         detours: At most this many detours are offered per box (the shortest).
+        partial: A single straight push that leaves up to this fraction of the tolerance
+            sideways is offered last (the other face may be against a wall).
+        partial_cost: Extra cost [m] that puts those partial corrections last.
     """
 
     planner: PlannerConfig = field(default_factory=PlannerConfig)
@@ -81,6 +85,8 @@ class CorrectionConfig:
     time_budget_s: float = 3.0
     detour_distances: tuple[float, ...] = (0.4, 0.6)
     detours: int = 6
+    partial: float = 0.95
+    partial_cost: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("max_error", "max_push", "min_push", "aim", "time_budget_s"):
@@ -158,6 +164,9 @@ def candidates(mover: Mover, cfg: CorrectionConfig, boxes: FloatArray,
                 out.append(Candidate(along + side + cfg.second_push_cost, 0.0,
                                      _twice(_straight(mover, box, psi, along),
                                             _second(mover, box, psi, err))))
+                if side <= cfg.partial * cfg.planner.goal_tolerance:  # the last resort
+                    out.append(Candidate(along + cfg.partial_cost, side,
+                                         _straight(mover, box, psi, along)))
         goal_yaw = float(goal[2] + round(float(wrap_to_pi(psi - goal[2])) / (math.pi / 2.0))
                          * math.pi / 2.0)
         start, end = mover.contact(pose[:2], psi), mover.contact(goal[:2], goal_yaw)
