@@ -48,8 +48,8 @@ def correction_planner(config: ExpertConfig, tolerance: GoalTolerance) -> Planne
     first = base.with_(obstacle_margin=config.planner_margin,
                        wall_margin=config.planner_wall_margin)
     rest = (base.with_(obstacle_margin=config.planner_margin),
-            base.with_(obstacle_margin=0.01, standoff=0.12, retreat=0.12),
-            base.with_(obstacle_margin=0.01, standoff=0.05, retreat=0.12,
+            base.with_(obstacle_margin=config.planner_margin, standoff=0.12, retreat=0.12),
+            base.with_(obstacle_margin=config.planner_margin, standoff=0.05, retreat=0.12,
                        reach_expansions=20_000))
     cfg = CorrectionConfig(planner=first, time_budget_s=config.correction_budget_s)
     return CorrectionPlanner(cfg, rest)
