@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from relopush_gym.files import write_text
 from scripts.cli.eval_cmd import machine
 
 #: Trial -> (pass bound [s], expected fault, what the issue asks).
@@ -55,10 +56,10 @@ def _run(trials: int, names: list[str], home: Path) -> dict[str, list[tuple[floa
     import rospy
 
     from agents.car.watchdog_trials import TrialRig
-    from relopush_gym.tasks.instances import load_instances, paper_instance_path
+    from relopush_gym.tasks.instances import load_instances, resolve_instance_file
 
     rospy.init_node("relopush_watchdog_bench", anonymous=True, disable_signals=True)
-    rig = TrialRig(load_instances(paper_instance_path("m3"))[0], master)
+    rig = TrialRig(load_instances(resolve_instance_file("m3"))[0], master)
     out: dict[str, list[tuple[float, str]]] = {n: [] for n in names}
     try:
         with tqdm(total=trials * len(names), unit="trial") as bar:
@@ -94,9 +95,7 @@ def _write_docs(path: Path, text: str) -> None:
         raise SystemExit(f"relopush: {path} has no {START} ... {END} block")
     head, rest = doc.split(START, 1)
     new = f"{head}{START}\n{text}\n{END}{rest.split(END, 1)[1]}"
-    tmp = path.with_suffix(path.suffix + ".part")
-    tmp.write_text(new, "utf-8")
-    os.replace(tmp, path)
+    write_text(path, new)
 
 
 def main(args: argparse.Namespace) -> int:
