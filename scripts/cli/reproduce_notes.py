@@ -83,8 +83,7 @@ def _budget_note(run: Run) -> list[str]:
     return [f"{len(hit)} plans failed on the wall-clock time budget while the 1-minute load "
             f"average was {loads[0]:.1f}-{loads[-1]:.1f} on 2 cores; those plans got "
             f"{cpu:.1f} s of CPU on average before the budget ran out, so on a quiet machine "
-            "some would have finished. docs/benchmarks_planner.md has quiet-machine runs of "
-            "the baselines (e.g. NPR solves 70 % of m5 there)."]
+            "some would have finished: the baselines' success rates depend on the load."]
 
 
 def notes(run: Run) -> list[str]:
@@ -98,7 +97,8 @@ def notes(run: Run) -> list[str]:
         "seconds per instance. Our planners keep the whole car and box footprint inside the "
         "walls and validate every plan (`validate_plan`), which the original did not; see "
         "docs/benchmarks_planner.md for what that changes (m3's baselines in particular).",
-        "Planning times come from a 2-core shared Xeon VM; the paper used an i7-13700.",
+        f"Planning times come from this machine ({run.machine_before['cpu']}, "
+        f"{run.machine_before['cores']} cores, shared); the paper used an i7-13700.",
         "Table III: the paper's numbers are 5 real-robot trials; ours are pymunk "
         "simulations of the same instances' plans, executed open loop by the expert's path "
         "tracker (no re-planning), on lines that every planner solved (as the paper chose "
