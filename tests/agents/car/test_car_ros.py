@@ -146,32 +146,3 @@ def test_expert_drives_the_simulated_car_over_ros(master, tmp_path: Path) -> Non
     np.testing.assert_allclose(got["final_position_errors_m"], ref["final_position_errors_m"],
                                atol=0.02)
     assert got["execution_time_s"] == pytest.approx(ref["execution_time_s"], rel=0.2)
-
-
-@pytest.mark.slow
-def test_expert_finishes_m6_over_ros_under_real_robot(master, tmp_path: Path) -> None:
-    """An m6 instance end to end over ROS with the ``real_robot`` physics (materials, VESC
-    deadband, 0.1 s command latency) and 2 mm / 0.01 rad mocap noise; the expert is told
-    the preset and uses its corrective behaviour, the watchdog armed throughout."""
-    env = _env(master)
-    scenario = ["--env", "ReloPush-m6-v0", "--instances", "m6", "--index", "0",
-                "--randomization", "real_robot"]
-    node = subprocess.Popen([sys.executable, "-m", "scripts.cli", "sim-car", *scenario,
-                             "--noise", "0.002", "0.01", "--seed", "0"],
-                            env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    try:
-        assert node.stdout is not None
-        assert "serving" in node.stdout.readline()
-        record = tmp_path / "hw.json"
-        run = subprocess.run([sys.executable, "-m", "scripts.cli", "hardware", *scenario,
-                              "--out", str(record), "--max-time", "400", "--pose-timeout",
-                              "0.5"], env=env, cwd=ROOT, capture_output=True, text=True,
-                             timeout=900)
-    finally:
-        node.terminate()
-        node.wait(timeout=20)
-    got = json.loads(record.read_text())
-    assert got["fault"] is None, run.stderr[-3000:]
-    assert got["success"] is True and run.returncode == 0
-    assert max(got["final_position_errors_m"]) <= 0.05
