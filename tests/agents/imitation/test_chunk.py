@@ -227,3 +227,18 @@ def test_the_diffusion_head_learns_samples_in_bounds_and_reloads(root: Path,
     assert a.shape == (2, 2) and np.all(np.abs(a) <= 1.0)
     np.testing.assert_allclose(a, b, atol=1e-5)  # deterministic: the same noise draws
     assert state[2][:, 0].tolist() == [1.0, 1.0]  # receding: the chunk's second step is next
+
+
+def test_imitate_chunk_cli_trains_a_zip_that_eval_loads(root: Path, tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]
+                                                        ) -> None:
+    from scripts.cli import main
+
+    out = tmp_path / "cli"
+    assert main(["imitate-chunk", "--root", str(root), "--dataset", ID, "--out", str(out),
+                 "--history", "1", "--horizon", "3", "--hidden", "16", "--epochs", "2",
+                 "--batch-size", "64", "--execution", "receding", "--exec-steps", "2"]) == 0
+    zip_path = out / "chunk_ReloPush-Random-v0.zip"
+    assert f"saved {zip_path}" in capsys.readouterr().out
+    policy = load_chunk(zip_path)
+    assert policy.config.execution == "receding" and policy.config.exec_steps == 2
