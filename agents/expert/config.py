@@ -8,6 +8,7 @@ from typing import Any
 
 from agents.expert.tracker import TrackerConfig
 from planners.plan import PlanFailure
+from relopush_gym.envs.state_source import GoalTolerance
 from relopush_gym.validation import require_finite
 
 
@@ -39,6 +40,20 @@ class ExpertConfig:
             in flight (a Smith predictor), not the measured one.
         closed_loop: Re-plan on the triggers above. False runs the first plan open loop, as
             the paper's robot did; contact losses are still counted (once per push).
+        corrections: Answer a box resting near but outside its goal with corrective pushes
+            (``planners.correction``): first for a "goal" re-plan, and after the full
+            planner fails for any other (``agents.expert.repair``).
+        correction_budget_s: Planning budget of one corrective re-plan [s].
+        anticipate_slide: Stop each delivering push where the box will come to rest: short
+            of the planned end by the slide estimated from the floor model and learnt from
+            the episode's earlier pushes (``agents.expert.slide``). None: on for a car
+            with a motor deadband (``tracker.min_speed > 0``, see :func:`for_actuation`),
+            which cannot creep to its stop, so boxes slide on after it.
+        slide_friction: Floor friction [-] of the slide's prior (the floor model's nominal).
+        slide_window_s: A push's slide is measured this long after its stop [s].
+        goal_margin: The expert's own at-goal test is this much [m] stricter than the env's
+            tolerance (noisy poses: a box measured just inside may be just outside).
+        goal_yaw_margin: ... and this much [rad] in yaw.
     """
 
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -56,16 +71,32 @@ class ExpertConfig:
     max_replans: int = 8
     latency_steps: int = 0
     closed_loop: bool = True
+    corrections: bool = True
+    correction_budget_s: float = 5.0
+    anticipate_slide: bool | None = None
+    slide_friction: float = 0.4
+    slide_window_s: float = 1.0
+    goal_margin: float = 0.0
+    goal_yaw_margin: float = 0.0
 
     def __post_init__(self) -> None:
         require_finite(self, ("time_budget_s", "contact_gap", "contact_lateral",
                               "drift_tolerance", "bystander_tolerance", "yaw_tolerance",
-                              "retreat", "settle_step", "settle_time_s"))
+                              "retreat", "settle_step", "settle_time_s",
+                              "correction_budget_s", "slide_friction", "slide_window_s"))
+        require_finite(self, ("goal_margin", "goal_yaw_margin"), strict=False)
         require_finite(self, ("planner_margin", "planner_wall_margin"), strict=False)
         if self.latency_steps < 0:
             raise ValueError(f"ExpertConfig.latency_steps must be >= 0, got {self.latency_steps}")
         if self.max_replans < 0:
             raise ValueError(f"ExpertConfig.max_replans must be >= 0, got {self.max_replans}")
+
+    def goal_test(self, tolerance: GoalTolerance) -> GoalTolerance:
+        """The expert's own at-goal test: ``tolerance`` less the goal margins (at least half)."""
+        if not self.goal_margin and not self.goal_yaw_margin:
+            return tolerance
+        return GoalTolerance(max(tolerance.position - self.goal_margin, tolerance.position / 2),
+                             max(tolerance.yaw - self.goal_yaw_margin, tolerance.yaw / 2))
 
 
 @dataclass(slots=True)
@@ -91,7 +122,8 @@ class ExecutionStats:
 
 def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
                   planner_margin: float = 0.03, cruise_speed: float | None = None,
-                  closed_loop: bool = True) -> ExpertConfig:
+                  closed_loop: bool = True, *, corrections: bool = True,
+                  anticipate_slide: bool | None = None) -> ExpertConfig:
     """An :class:`ExpertConfig` from the command-line knobs (one cruise speed if given)."""
     tracker = TrackerConfig()
     if cruise_speed is not None:
@@ -99,14 +131,16 @@ def expert_config(time_budget_s: float = 10.0, max_replans: int = 8,
                           reverse_speed=cruise_speed)
     return ExpertConfig(tracker=tracker, planner_margin=planner_margin,
                         time_budget_s=time_budget_s, max_replans=max_replans,
-                        closed_loop=closed_loop)
+                        closed_loop=closed_loop, corrections=corrections,
+                        anticipate_slide=anticipate_slide)
 
 
 def for_actuation(config: ExpertConfig, latency_steps: int, min_speed: float) -> ExpertConfig:
     """``config`` told the car's actuation: command latency [steps] and motor deadband [m/s].
 
     On the real car both are measured at bring-up (docs/hardware.md); in simulation
-    :func:`expert_for_env` reads them off the env's randomization.
+    :func:`expert_for_env` reads them off the env's randomization. A deadband also turns on
+    the slide anticipation unless ``config.anticipate_slide`` is False.
     """
     tracker = replace(config.tracker, min_speed=float(min_speed))
     return replace(config, tracker=tracker, latency_steps=int(latency_steps))
@@ -117,10 +151,16 @@ def expert_for_env(config: ExpertConfig, env: Any) -> ExpertConfig:
 
     Under the ``real_robot`` randomization the car applies commands a step late and cannot
     hold speeds inside the VESC's deadband; the expert is told both, as it would be after
-    measuring them on the real car (docs/hardware.md). Other envs leave ``config`` as it is.
+    measuring them on the real car (docs/hardware.md). When it plans on noisy poses, its own
+    at-goal test is three noise deviations stricter than the env's (``goal_margin``), so a
+    box measured just inside the tolerance is not left just outside. Other envs leave
+    ``config`` as it is.
     """
     rand = env.unwrapped.config.randomization_settings
     band = rand.speed_deadband
+    if rand.noisy_state_source and (rand.position_noise or rand.yaw_noise):
+        config = replace(config, goal_margin=3.0 * rand.position_noise,
+                         goal_yaw_margin=3.0 * rand.yaw_noise)
     if not rand.action_latency and band is None:
         return config
     return for_actuation(config, rand.action_latency, band[2] if band is not None else 0.0)
