@@ -49,7 +49,7 @@ def training_origin(meta: dict[str, Any]) -> str:
     """The ``origin`` of a policy's metadata (older files: inferred from ``algo``/``init``)."""
     if meta.get("origin") in ORIGINS:
         return str(meta["origin"])
-    if meta.get("algo") in ("bc", "dagger"):
+    if meta.get("algo") in ("bc", "dagger", "chunk"):  # the imitation learners
         return "demonstrations"
     init = meta.get("init")
     if isinstance(init, dict):

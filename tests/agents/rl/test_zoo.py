@@ -10,7 +10,7 @@ import pytest
 
 import relopush_gym  # noqa: F401
 from agents.policies import BuildContext, parse_policy
-from agents.rl.artifacts import PolicyFiles
+from agents.rl.artifacts import PolicyFiles, training_origin
 
 ZOO = Path(__file__).parents[3] / "agents" / "zoo"
 MODELS = sorted(ZOO.glob("*.zip"))
@@ -23,8 +23,8 @@ def test_shipped_model_loads_and_acts(path) -> None:
     kind, env_id = path.stem.split("_", 1)
     # the file name says how it was trained: bcppo_ is PPO fine-tuned from BC, ppo_ from scratch
     assert meta["algo"] == ("ppo" if kind == "bcppo" else kind) and meta["env_id"] == env_id
-    assert meta.get("origin", "scratch" if kind in ("ppo", "sac", "tqc") else None) == {
-        "bcppo": "bc-finetune", "bc": None, "dagger": None}.get(kind, "scratch")
+    assert training_origin(meta) == {"bcppo": "bc-finetune", "ppo": "scratch", "sac": "scratch",
+                                     "tqc": "scratch"}.get(kind, "demonstrations")
     if env_id not in gym.registry:
         pytest.skip(f"{env_id} is not registered on this branch yet")
     loader = parse_policy(f"{kind}:{path}")
