@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from agents.car.interface import CarFaultError, CarInterface, Fault, send_action
+from agents.car.interrupts import check, latched_interrupts
 from agents.evaluation import EpisodeMetrics
 from agents.policies import Policy
 from relopush_gym.envs.config import EnvConfig
@@ -181,41 +182,44 @@ def run_on_car(car: CarInterface, source: StateSource, policy: Policy, observer:
     n, holds, walls, fault, first, solved = 0, 0, 0, None, True, False
     world, status = source.world_state, observer.status(source.world_state)
     next_tick = start_tick = time.monotonic()
-    try:
-        while not status.success and _elapsed(car, world.t - t0, start_tick) < max_time_s:
-            future = thinker.start(policy, observer(world, status), first)
-            while car.realtime and not _ready(future, next_tick + dt):
-                next_tick += dt
-                car.send(HOLD)
-                holds += 1
-            action = future.result()
-            if first:
-                solved, first = not getattr(policy, "failed", False), False
-            if getattr(policy, "failed", False) or getattr(policy, "finished", False):
-                break
-            sent = send_action(car, action)
-            n += 1
-            walls += bool(getattr(car, "last_info", {}).get("car_wall_contact", False))
-            path.append(np.array(world.robot))
-            if on_tick is not None:
-                on_tick(Tick(n, world, sent, status, holds))
-            if car.realtime:
-                next_tick += dt
-                time.sleep(max(0.0, next_tick - time.monotonic()))
-            world = source.world_state
-            status = observer.status(world)
-    except CarFaultError as e:
-        fault = str(e)
-        logger.warning("episode ended by a car fault: %s", e)
-    except KeyboardInterrupt:
-        car.trip(Fault.SHUTDOWN, "interrupted (SIGINT/SIGTERM)")
-        raise
-    except Exception as e:
-        car.trip(Fault.EXCEPTION, f"{type(e).__name__}: {e}")
-        raise
-    finally:
-        thinker.close()
-        car.stop()
+    with latched_interrupts() as interrupted:
+        try:
+            while not status.success and _elapsed(car, world.t - t0, start_tick) < max_time_s:
+                future = thinker.start(policy, observer(world, status), first)
+                while car.realtime and not _ready(future, next_tick + dt):
+                    next_tick += dt
+                    car.send(HOLD)
+                    check(interrupted)
+                    holds += 1
+                action = future.result()
+                if first:
+                    solved, first = not getattr(policy, "failed", False), False
+                if getattr(policy, "failed", False) or getattr(policy, "finished", False):
+                    break
+                sent = send_action(car, action)
+                check(interrupted)
+                n += 1
+                walls += bool(getattr(car, "last_info", {}).get("car_wall_contact", False))
+                path.append(np.array(world.robot))
+                if on_tick is not None:
+                    on_tick(Tick(n, world, sent, status, holds))
+                if car.realtime:
+                    next_tick += dt
+                    time.sleep(max(0.0, next_tick - time.monotonic()))
+                world = source.world_state
+                status = observer.status(world)
+        except CarFaultError as e:
+            fault = str(e)
+            logger.warning("episode ended by a car fault: %s", e)
+        except KeyboardInterrupt:
+            car.trip(Fault.SHUTDOWN, "interrupted (SIGINT/SIGTERM)")
+            raise
+        except Exception as e:
+            car.trip(Fault.EXCEPTION, f"{type(e).__name__}: {e}")
+            raise
+        finally:
+            thinker.close()
+            car.stop()
     path.append(np.array(world.robot))
     metrics = _metrics(policy, world, status, t0, (n, walls), solved,
                        time.perf_counter() - start_wall, episode, np.asarray(path).reshape(-1, 3))

@@ -32,6 +32,9 @@ class Constant:
 
 
 def main() -> None:
+    # Ctrl-C on a foreground process: a child of a background job inherits SIGINT ignored,
+    # and Python then installs no KeyboardInterrupt handler of its own
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     rospy.init_node("relopush_sigint", anonymous=True, disable_signals=True)
     scenario = load_instances(paper_instance_path("m3"))[0]
     car = MushrRos1Car(scenario)
