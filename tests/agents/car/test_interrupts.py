@@ -11,6 +11,16 @@ from agents.car.interrupts import check, latched_interrupts
 
 
 def test_sigint_raises_and_latches_and_the_handler_is_restored() -> None:
+    # Python's own handler, as in a program run from a terminal (another test in this
+    # worker may have left a different one)
+    outer = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _raise_latch_restore()
+    finally:
+        signal.signal(signal.SIGINT, outer)
+
+
+def _raise_latch_restore() -> None:
     before = signal.getsignal(signal.SIGINT)
     with latched_interrupts() as latched:
         try:  # a bare except in a library swallows the interrupt ...
