@@ -122,15 +122,9 @@ def _straight(mover: Mover, box: int, heading: float, dist: float) -> Build:
 
 
 def _curved(mover: Mover, box: int, heading: float, goal_yaw: float) -> Build:
-    def build(state: EpisodeState) -> None:
-        goal = mover.scenario.goal_poses()[box]
-        start = mover.contact(state.boxes[box, :2], heading)
-        end = mover.contact(goal[:2], goal_yaw)
-        mover.approach(state, box, start)
-        path = dubins.path(start, end, mover.config.r_push, mover.config.sample_step)
-        path[-1] = end
-        mover.push(state, box, SegmentKind.DELIVER, path)
-    return build
+    """A Dubins push of ``box`` from its face along ``heading`` onto its goal (a delivery)."""
+    goal = mover.scenario.goal_poses()[box]
+    return _curved_to(mover, box, heading, goal, goal_yaw, SegmentKind.DELIVER)
 
 
 def _twice(first: Build, second: Callable[[EpisodeState], Build]) -> Build:
@@ -202,7 +196,7 @@ def _detours(mover: Mover, cfg: CorrectionConfig, pose: FloatArray, goal: FloatA
 
 
 def _curved_to(mover: Mover, box: int, heading: float, target: FloatArray,
-               end_yaw: float) -> Build:
+               end_yaw: float, kind: SegmentKind = SegmentKind.PRERELOCATE) -> Build:
     """A Dubins push of ``box`` from its face along ``heading`` to the box pose ``target``."""
     def build(state: EpisodeState) -> None:
         start = mover.contact(state.boxes[box, :2], heading)
@@ -210,7 +204,7 @@ def _curved_to(mover: Mover, box: int, heading: float, target: FloatArray,
         mover.approach(state, box, start)
         path = dubins.path(start, end, mover.config.r_push, mover.config.sample_step)
         path[-1] = end
-        mover.push(state, box, SegmentKind.PRERELOCATE, path)
+        mover.push(state, box, kind, path)
     return build
 
 
